@@ -53,17 +53,43 @@ def batch(n_samples: int, length: float, seed: int = 2024):
     return road, car, rng
 
 
-def bench_simulate(n_samples: int) -> dict:
+def _median_time(func, repeats: int, *args) -> tuple[float, float]:
+    """First-call time and the median of ``repeats`` further calls, s."""
+    _, first = _timed(func, *args)
+    return first, float(np.median([_timed(func, *args)[1] for _ in range(repeats)]))
+
+
+def bench_simulate(n_samples: int, repeats: int = 5) -> dict:
+    """``vehicle.simulate`` on the whole batch against per-sample ``scipy.signal.lsim``.
+
+    Both are timed as the median of ``repeats`` runs after a first one (lsim on 20 samples,
+    scaled); the first call of simulate is reported too: it pays for the first touch of its
+    output memory, which on this machine's virtualised memory costs up to several ms per MB
+    (lsim's small per-sample buffers do not).
+    """
     road, car, _ = batch(n_samples, 100.0)
-    _, t_vec = _timed(vehicle.simulate, car, road, DT)
+    first, t_vec = _median_time(vehicle.simulate, repeats, car, road, DT)
     n_ref = min(n_samples, 20)
     t = np.arange(road.shape[1]) * DT
-    t0 = time.perf_counter()
-    for i in range(n_ref):
-        ss = vehicle.state_space(vehicle.QuarterCar(**{f: float(np.asarray(v)[i]) if np.ndim(v) else v for f, v in car.as_dict().items()}))
-        scipy.signal.lsim(ss, road[i], t)
-    t_lsim = (time.perf_counter() - t0) / n_ref * n_samples
-    return {"samples": n_samples, "steps": road.shape[1], "simulate_s": t_vec, "lsim_s": t_lsim, "lsim_timed_samples": n_ref, "ratio": t_lsim / t_vec}
+    systems = [vehicle.state_space(car.take(i)) for i in range(n_ref)]
+
+    def lsim_route():
+        for i, ss in enumerate(systems):
+            scipy.signal.lsim(ss, road[i], t)
+
+    _, t_ref = _median_time(lsim_route, repeats)
+    t_lsim = t_ref / n_ref * n_samples
+    return {
+        "samples": n_samples,
+        "steps": road.shape[1],
+        "simulate_s": t_vec,
+        "simulate_first_s": first,
+        "lsim_s": t_lsim,
+        "lsim_timed_samples": n_ref,
+        "repeats": repeats,
+        "ratio": t_lsim / t_vec,
+        "ratio_first": t_lsim / first,
+    }
 
 
 def bench_estimators(n_samples: int) -> list[dict]:
@@ -74,7 +100,7 @@ def bench_estimators(n_samples: int) -> list[dict]:
     for name in estimators.NAMES:
         est = estimators.get(name)
         truth = road if est.oracle else None
-        _, t_est = _timed(estimators.estimate_with_info, name, observed, DT, SPEED, vehicle.PAPER_CAR, truth)
+        _, t_est = _median_time(estimators.estimate_with_info, 2, name, observed, DT, SPEED, vehicle.PAPER_CAR, truth)
         rows.append({"estimator": name, "samples": n_samples, "total_s": t_est, "ms_per_sample": 1e3 * t_est / n_samples})
     return rows
 
@@ -157,18 +183,23 @@ def write_readme(sim: dict, est: list[dict], study: dict | None) -> str:
         "",
         "## Quarter-car simulation",
         "",
-        f"{sim['samples']} samples x 100 m at 15 m/s, dt = 1 ms ({sim['steps']} steps), m1, k1, c1 varied per sample:",
+        f"{sim['samples']} samples x 100 m at 15 m/s, dt = 1 ms ({sim['steps']} steps), m1, k1, c1 varied per sample;"
+        f" median of {sim['repeats']} runs after a first one:",
         "",
         "| route | time (s) |",
         "| --- | --- |",
         f"| `vehicle.simulate` (Newmark, vectorised over samples) | {sim['simulate_s']:.2f} |",
         f"| per-sample `scipy.signal.lsim` (timed on {sim['lsim_timed_samples']} samples, scaled) | {sim['lsim_s']:.1f} |",
         "",
-        f"Speed-up: **{sim['ratio']:.0f}x** (goal: at least 20x).",
+        f"Speed-up: **{sim['ratio']:.0f}x** (goal: at least 20x: {'met' if sim['ratio'] >= 20 else '**missed**'})."
+        f" The first call of simulate in a process took {sim['simulate_first_s']:.2f} s ({sim['ratio_first']:.0f}x):"
+        " it also pays for the first touch of its output memory (6 arrays of samples x steps float64),"
+        " which this machine's virtualised memory charges at up to several ms per MB.",
         "",
         "## Estimators",
         "",
-        f"Cost per sample on a batch of {est[0]['samples'] if est else 0} class C runs of 140 m at 15 m/s, 9.5 dB, one process:",
+        f"Cost per sample on a batch of {est[0]['samples'] if est else 0} class C runs of 140 m at 15 m/s, 9.5 dB, one process"
+        " (median of 2 runs after a first one):",
         "",
         "| estimator | total (s) | ms per sample |",
         "| --- | --- | --- |",

@@ -25,7 +25,6 @@ A profile whose fitted Gd(n0) is not positive (a flagged estimate is all zeros) 
 import math
 
 import numpy as np
-import pandas as pd
 
 import os
 import sys
@@ -36,10 +35,12 @@ from roadest import estimators, io, metrics, study, vehicle  # noqa: E402
 
 
 def _estimate(name, observed, dt, speed, car, truth, log):
+    """``estimate_with_info`` on a block of samples; a block that raises is retried sample by
+    sample, and a sample that still raises is flagged (zero road, not converged)."""
     try:
         return estimators.estimate_with_info(name, observed, dt, speed, car, truth)
     except (ArithmeticError, np.linalg.LinAlgError, RuntimeError, ValueError) as exc:
-        log.warning("batch failed (%s: %s); retrying sample by sample", type(exc).__name__, exc)
+        log.warning("block failed (%s: %s); retrying sample by sample", type(exc).__name__, exc)
     n, length = next(iter(observed.values())).shape
     road = np.zeros((n, length))
     info = {"flag": np.ones(n, bool), "converged": np.zeros(n, bool)}
@@ -54,7 +55,7 @@ def _estimate(name, observed, dt, speed, car, truth, log):
                 None if truth is None else truth[j : j + 1],
             )
         except (ArithmeticError, np.linalg.LinAlgError, RuntimeError, ValueError) as exc:
-            log.warning("sample row %d failed (%s: %s): flagged", j, type(exc).__name__, exc)
+            log.warning("sample row %d of the block failed (%s: %s): flagged", j, type(exc).__name__, exc)
             continue
         road[j] = r[0]
         info["flag"][j] = bool(np.asarray(inf["flag"])[0])
@@ -62,8 +63,10 @@ def _estimate(name, observed, dt, speed, car, truth, log):
     return road, info
 
 
-SCORE_BLOCK = 64
-"""Samples scored at a time."""
+BLOCK = estimators.CHUNK
+"""Samples estimated and scored at a time: the job's memory is the float32 inputs plus one
+block's float64 work, whatever the shard size (the estimators see the same blocks of
+:data:`roadest.estimators.CHUNK` samples either way, so the results do not change)."""
 UNITS = {
     "relative_error": "%",
     "rms_error": "%",
@@ -80,39 +83,32 @@ UNITS = {
 }
 
 
-def errors_frame(s, est, resp, truth, m) -> pd.DataFrame:
+def errors_frame(s, est, resp, truth, m) -> dict:
     """The errors shard: the cell keys of settings ``s``, each sample's metrics ``m``, the
     estimator's flags (``est``), the true vehicle (``resp``) and the true road's IRI and
-    class (``truth``), in the columns of :data:`roadest.io.ERRORS_COLUMNS`."""
-    n = len(est)
-    frame = pd.DataFrame(
-        {
-            "road_class": s["road_class"],
-            "param": s["param"],
-            "var_pct": float(s["var_pct"]),
-            "speed_kmh": float(s["speed_kmh"]),
-            "snr_db": float(s["snr_db"]),
-            "sensors": s["sensors_label"],
-            "estimator": s["estimator"],
-            "oracle": bool(s["oracle"]),
-            "sample": est["sample"].to_numpy(np.int64),
-            "shard": est["shard"].to_numpy(np.int64),
-            **{name: np.asarray(m[name], float).reshape(n) for name in metrics.NAMES},
-            "flag": est["flag"].to_numpy(bool),
-            "converged": est["converged"].to_numpy(bool),
-            "bounded": resp["bounded"].to_numpy(bool),
-            "m1": resp["m1"].to_numpy(float),
-            "k1": resp["k1"].to_numpy(float),
-            "c1": resp["c1"].to_numpy(float),
-            "iri_true": truth["iri_true"].to_numpy(float),
-            "iri_est": m["iri_est"],
-            "iri_error": m["iri_error"],
-            "class_true": truth["class_true"].to_numpy().astype(str),
-            "class_est": m["class_est"],
-            "class_hit": m["class_hit"],
-        }
-    )
-    return frame[list(io.ERRORS_COLUMNS)]
+    class (``truth``), as arrays in the columns of :data:`roadest.io.ERRORS_COLUMNS`."""
+    n = len(est["sample"])
+    keys = {"road_class": s["road_class"], "param": s["param"], "sensors": s["sensors_label"], "estimator": s["estimator"]}
+    numbers = {"var_pct": s["var_pct"], "speed_kmh": s["speed_kmh"], "snr_db": s["snr_db"]}
+    frame = {
+        **{k: np.full(n, v) for k, v in keys.items()},
+        **{k: np.full(n, float(v)) for k, v in numbers.items()},
+        "oracle": np.full(n, bool(s["oracle"])),
+        "sample": est["sample"].astype(np.int64),
+        "shard": est["shard"].astype(np.int64),
+        **{name: np.asarray(m[name], float).reshape(n) for name in metrics.NAMES},
+        "flag": est["flag"],
+        "converged": est["converged"],
+        "bounded": resp["bounded"].astype(bool),
+        **{k: resp[k].astype(float) for k in ("m1", "k1", "c1")},
+        "iri_true": truth["iri_true"].astype(float),
+        "iri_est": m["iri_est"],
+        "iri_error": m["iri_error"],
+        "class_true": truth["class_true"].astype(str),
+        "class_est": np.asarray(m["class_est"]).astype(str),
+        "class_hit": np.asarray(m["class_hit"], bool),
+    }
+    return {k: frame[k] for k in io.ERRORS_COLUMNS}
 
 
 def main(snakemake):
@@ -123,13 +119,15 @@ def main(snakemake):
         n = s["sample_stop"] - s["sample_start"]
         grid = _adapter.GRID_KEYS + ("dt", "speed_kmh")
         clean = s["snr_db"] == math.inf
+        est = estimators.get(s["estimator"])
+        used = tuple(k for k in s["sensors"] if k in est.uses)  # only what the estimator reads
         if clean:  # a clean cell observes the responses themselves
             obs = io.read_artifact(
                 snakemake.input.observed,
                 n,
                 {"config_hash": resp_up["hash"], **_adapter.expected(resp_up, grid)},
                 stage="responses",
-                series=tuple(s["sensors"]),
+                series=used,
                 only=True,
             )
         else:
@@ -138,7 +136,7 @@ def main(snakemake):
                 n,
                 {"config_hash": up["hash"], **_adapter.expected(up, grid + ("snr_db",))},
                 stage="noisy",
-                series=tuple(s["sensors"]),
+                series=used,
                 only=True,
             )
         resp = (
@@ -160,35 +158,40 @@ def main(snakemake):
             series=("road",),
             only=True,
         )
-        observed = {k: obs.series(k) for k in s["sensors"]}
-        true = truth.series("road")
-        samples, r, t = obs.frame()[["sample", "shard"]], resp.frame(), truth.frame()
-        del obs, resp, truth  # the Arrow buffers: only the float64 arrays are needed now
-        car = vehicle.QuarterCar(**s["nominal_car"])
-        speed = s["speed_kmh"] * study.KMH
-        road, info = _estimate(s["estimator"], observed, s["dt"], speed, car, true if s["oracle"] else None, log)
-        del observed
-        frame = samples.copy()
-        if not ((frame["sample"].to_numpy() == r["sample"].to_numpy()).all() and (frame["sample"].to_numpy() == t["sample"].to_numpy()).all()):
+        # float32 views of the Arrow buffers; each block is widened to float64 when it is used
+        observed = {k: obs.series(k, np.float32) for k in used}
+        true = truth.series("road", np.float32)
+        samples, r, t = obs.columns(), resp.columns(), truth.columns()
+        if not (np.array_equal(samples["sample"], r["sample"]) and np.array_equal(samples["sample"], t["sample"])):
             raise ValueError(
                 f"{snakemake.input.observed}, {snakemake.input.responses} and {snakemake.input.truth} hold different samples"
             )
-        frame["flag"] = np.asarray(info["flag"], bool)
-        frame["converged"] = np.asarray(info.get("converged", np.ones(n, bool)), bool)
-        for key, value in info.items():
-            arr = np.asarray(value)
-            if key not in ("flag", "converged") and arr.shape == (n,) and arr.dtype.kind in "biuf":
-                frame[f"info_{key}"] = arr.astype(float)
+        car = vehicle.QuarterCar(**s["nominal_car"])
+        speed = s["speed_kmh"] * study.KMH
+        band, infos, parts, example = tuple(es["band_cycles_per_m"]), [], [], None
+        for i in range(0, n, BLOCK):
+            rows = slice(i, min(i + BLOCK, n))
+            true_b = true[rows].astype(np.float64)
+            road, info = _estimate(
+                s["estimator"], {k: v[rows].astype(np.float64) for k, v in observed.items()}, s["dt"], speed, car, true_b if est.oracle else None, log
+            )
+            with np.errstate(divide="ignore", invalid="ignore"):
+                parts.append(study.sample_errors(true_b, road, es["dt"], speed, band, es["margin_m"], {k: v[rows] for k, v in t.items()}))
+            infos.append(info)
+            if example is None:
+                example = road[:1]
+        frame = {"sample": samples["sample"], "shard": samples["shard"]}
+        for key in ("flag", "converged"):
+            frame[key] = np.concatenate([np.asarray(b[key], bool) for b in infos])
+        for key in dict.fromkeys(k for b in infos for k in b if k not in ("flag", "converged")):
+            # a numeric per-sample diagnostic; NaN for a block that failed and has none
+            blocks = [np.asarray(b.get(key, np.full(len(b["flag"]), np.nan))) for b in infos]
+            if all(x.ndim == 1 and x.dtype.kind in "biuf" for x in blocks):
+                frame[f"info_{key}"] = np.concatenate(blocks).astype(float)
         meta = {**s, "stage": "estimates", "config_hash": s["hash"], "units": {"road": "m"}}
         io.write_artifact(frame, snakemake.output.estimates, meta)
-        first = slice(0, min(n, 1))
-        io.write_artifact(frame.iloc[first], snakemake.output.example, {**meta, "stage": "examples"}, series={"road": road[first]})
-        # Scored in blocks of samples, so the filters' temporaries stay small.
-        band, parts = tuple(es["band_cycles_per_m"]), []
-        for i in range(0, n, SCORE_BLOCK):
-            rows = slice(i, min(i + SCORE_BLOCK, n))
-            with np.errstate(divide="ignore", invalid="ignore"):
-                parts.append(study.sample_errors(true[rows], road[rows], es["dt"], speed, band, es["margin_m"], t.iloc[rows]))
+        first = {k: v[: min(n, 1)] for k, v in frame.items()}
+        io.write_artifact(first, snakemake.output.example, {**meta, "stage": "examples"}, series={"road": example})
         m = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
         errors = errors_frame(es, frame, r, t, m)
         io.write_artifact(errors, snakemake.output.errors, {**es, "stage": "errors", "config_hash": es["hash"], "units": UNITS})

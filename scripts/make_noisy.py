@@ -23,12 +23,13 @@ def main(snakemake):
             series=tuple(s["sensors"]),
             only=True,
         )
-        frame = resp.frame()[["sample", "shard"]]
+        cols = resp.columns()
+        frame = {"sample": cols["sample"], "shard": cols["shard"]}
         cell = study.Cell(s["road_class"], s["param"], s["var_pct"], s["speed_kmh"], s["snr_db"])
         series = {}
         for sensor in s["sensors"]:
-            clean = resp.series(sensor)
-            out = np.empty_like(clean)
+            clean = resp.series(sensor, np.float32)  # a view of the stored values
+            out = np.empty_like(clean)  # float32, as stored
             for row, i in enumerate(frame["sample"]):
                 rng = study.sample_rng(s["seed"], "noise", study.noise_key(cell, sensor), int(i))
                 out[row] = noise.add_noise(clean[row], s["snr_db"], rng)

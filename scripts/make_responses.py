@@ -1,8 +1,11 @@
 """Snakemake adapter of the responses stage: clean quarter-car responses on the time grid
-(the true vehicle and the configured sensors; the road itself is in the truth stage)."""
+(the true vehicle and the configured sensors; the road itself is in the truth stage).
+
+The samples are simulated in blocks of :data:`BLOCK` into the float32 arrays that are
+stored, so the job's memory does not grow with the shard (each sample's simulation is
+independent: blocks give the same numbers as one batch)."""
 
 import numpy as np
-import pandas as pd
 
 import os
 import sys
@@ -12,30 +15,38 @@ import _adapter  # noqa: E402
 from roadest import io, study, vehicle  # noqa: E402
 
 
+BLOCK = 64
+"""Samples simulated at a time."""
+
+
 def main(snakemake):
     s = snakemake.params.settings
     with _adapter.logged(snakemake, "responses") as log:
         n = s["sample_stop"] - s["sample_start"]
         roads = _adapter.read_roads(snakemake, n)
-        samples = roads.frame()["sample"].to_numpy()
+        samples = roads.columns()["sample"]
         nominal = vehicle.QuarterCar(**s["nominal_car"])
         car, bounded = study.vehicles(
             nominal, s["seed"], samples, s["param"], s["var_pct"], s["distribution"]
         )
         speed = s["speed_kmh"] * study.KMH
-        road_t = vehicle.road_to_time(roads.series("road"), s["dx_m"], speed, s["dt"])
-        resp = vehicle.simulate(car, road_t, s["dt"])
-        sensors = resp.sensors()
-        frame = pd.DataFrame(
-            {
-                "sample": samples,
-                "shard": np.full(n, s["shard"], dtype=np.int64),
-                "m1": np.asarray(car.m1, float),
-                "k1": np.asarray(car.k1, float),
-                "c1": np.asarray(car.c1, float),
-                "bounded": bounded,
-            }
-        )
+        profiles = roads.series("road", np.float32)
+        series, steps = {}, 0
+        for i in range(0, n, BLOCK):
+            rows = slice(i, min(i + BLOCK, n))
+            road_t = vehicle.road_to_time(profiles[rows].astype(np.float64), s["dx_m"], speed, s["dt"])
+            sensors = vehicle.simulate(car.take(rows), road_t, s["dt"]).sensors()
+            steps = road_t.shape[-1]
+            for k in s["sensors"]:
+                series.setdefault(k, np.empty((n, steps), np.float32))[rows] = sensors[k]
+        frame = {
+            "sample": samples,
+            "shard": np.full(n, s["shard"], dtype=np.int64),
+            "m1": np.asarray(car.m1, float),
+            "k1": np.asarray(car.k1, float),
+            "c1": np.asarray(car.c1, float),
+            "bounded": bounded,
+        }
         meta = {
             **s,
             "stage": "responses",
@@ -53,9 +64,8 @@ def main(snakemake):
         }
         # The road on the time grid is not stored here: the truth stage keeps one copy per
         # (class, speed), not one per vehicle variation.
-        series = {k: sensors[k] for k in s["sensors"]}
         io.write_artifact(frame, snakemake.output[0], meta, series=series)
-        log.info("%d responses of %d steps; %d bounded draws", n, road_t.shape[-1], int(bounded.sum()))
+        log.info("%d responses of %d steps; %d bounded draws", n, steps, int(bounded.sum()))
 
 
 main(snakemake)  # noqa: F821

@@ -1,7 +1,6 @@
 """Snakemake adapter of the roads stage: ISO 8608 profiles, one shard of one class."""
 
 import numpy as np
-import pandas as pd
 
 import os
 import sys
@@ -20,7 +19,7 @@ def main(snakemake):
             rng = study.sample_rng(s["seed"], "roads", study.road_key(s["road_class"]), int(i))
             road = iso8608.profile(s["road_class"], s["length_m"], s["dx_m"], rng, s["method"])
             rows.append(iso8608.taper(road, s["dx_m"], s["taper_m"]))
-        frame = pd.DataFrame({"sample": samples, "shard": np.full(samples.size, s["shard"], dtype=np.int64)})
+        frame = {"sample": samples, "shard": np.full(samples.size, s["shard"], dtype=np.int64)}
         meta = {**s, "stage": "roads", "config_hash": s["hash"], "units": {"road": "m", "dx_m": "m"}}
         io.write_artifact(frame, snakemake.output[0], meta, series={"road": np.array(rows)})
         log.info("%d profiles of %d points", len(rows), len(rows[0]))

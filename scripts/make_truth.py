@@ -3,7 +3,6 @@ grid, with what every estimator's errors need of it (IRI, fitted Gd(n0), ISO cla
 once instead of in each errors job (:func:`roadest.study.truth_summary`)."""
 
 import numpy as np
-import pandas as pd
 
 import os
 import sys
@@ -22,13 +21,7 @@ def main(snakemake):
         # The road under the tyre exactly as the responses stage simulates it.
         road_t = vehicle.road_to_time(roads.series("road"), s["dx_m"], speed, s["dt"])
         summary = study.truth_summary(road_t, s["dt"], speed, tuple(s["band_cycles_per_m"]), s["margin_m"])
-        frame = pd.DataFrame(
-            {
-                "sample": roads.frame()["sample"].to_numpy(np.int64),
-                "shard": np.full(n, s["shard"], dtype=np.int64),
-                **summary,
-            }
-        )
+        frame = {"sample": roads.columns()["sample"].astype(np.int64), "shard": np.full(n, s["shard"], dtype=np.int64), **summary}
         meta = {
             **s,
             "stage": "truth",

@@ -18,6 +18,7 @@ import json
 import math
 import os
 import tempfile
+from typing import Mapping
 
 import numpy as np
 import pandas as pd
@@ -96,14 +97,25 @@ class Artifact:
         """Number of rows (samples)."""
         return self.table.num_rows
 
+    def _scalar_names(self) -> list[str]:
+        return [f.name for f in self.table.schema if not pa.types.is_list(f.type)]
+
     def frame(self) -> pd.DataFrame:
         """The scalar (non-list) columns as a DataFrame."""
-        keep = [f.name for f in self.table.schema if not pa.types.is_list(f.type)]
-        return self.table.select(keep).to_pandas()
+        return self.table.select(self._scalar_names()).to_pandas()
 
-    def series(self, name: str) -> np.ndarray:
-        """A list<float32> column as a float64 array of shape ``(rows, n)``."""
-        return series_array(self.table, name, self.path)
+    def columns(self) -> dict[str, np.ndarray]:
+        """The scalar (non-list) columns as NumPy arrays (strings as ``str`` arrays)."""
+        out = {}
+        for name in self._scalar_names():
+            col = self.table.column(name)
+            out[name] = col.to_numpy().astype(str) if pa.types.is_string(col.type) else col.to_numpy()
+        return out
+
+    def series(self, name: str, dtype=np.float64) -> np.ndarray:
+        """A list<float32> column as an array of shape ``(rows, n)``: float64 by default;
+        ``dtype=np.float32`` returns a read-only view of the Arrow buffer (no copy)."""
+        return series_array(self.table, name, self.path, dtype)
 
 
 def _series_layout(table: pa.Table, name: str, path: str) -> tuple[pa.Array, np.ndarray]:
@@ -124,12 +136,13 @@ def _series_layout(table: pa.Table, name: str, path: str) -> tuple[pa.Array, np.
     return col, offsets
 
 
-def series_array(table: pa.Table, name: str, path: str = "<table>") -> np.ndarray:
-    """A ``list<float32>`` column of ``table`` as a 2-D float64 array; ``ValueError`` if ragged."""
+def series_array(table: pa.Table, name: str, path: str = "<table>", dtype=np.float64) -> np.ndarray:
+    """A ``list<float32>`` column of ``table`` as a 2-D array of ``dtype`` (float64 by default;
+    float32 is a view of the Arrow buffer, no copy); ``ValueError`` if ragged."""
     col, offsets = _series_layout(table, name, path)
     rows = len(offsets) - 1
     values = col.values.slice(offsets[0], offsets[-1] - offsets[0]).to_numpy(zero_copy_only=False)
-    return values.astype(np.float64).reshape(rows, (offsets[-1] - offsets[0]) // rows if rows else 0)
+    return values.astype(dtype, copy=False).reshape(rows, (offsets[-1] - offsets[0]) // rows if rows else 0)
 
 
 def series_column(values) -> pa.Array:
@@ -148,12 +161,12 @@ def _encode(meta: dict) -> dict[bytes, bytes]:
     return out
 
 
-def write_artifact(df: pd.DataFrame, path: str, metadata: dict, series: dict | None = None) -> None:
+def write_artifact(df: pd.DataFrame | pa.Table | Mapping[str, np.ndarray], path: str, metadata: dict, series: dict | None = None) -> None:
     """Write one artifact atomically.
 
     Parameters
     ----------
-    df : pandas.DataFrame or pyarrow.Table
+    df : pandas.DataFrame, pyarrow.Table or dict of 1-D arrays
         Scalar columns (and, for a Table, possibly series columns), one row per sample.
     path : str
         Target file (its directory is created).
@@ -167,6 +180,8 @@ def write_artifact(df: pd.DataFrame, path: str, metadata: dict, series: dict | N
         raise ValueError("metadata must name the artifact's 'stage'")
     if isinstance(df, pa.Table):
         table = df
+    elif isinstance(df, Mapping):
+        table = pa.table({k: np.asarray(v) for k, v in df.items()})
     else:
         table = pa.Table.from_pandas(df.reset_index(drop=True), preserve_index=False)
     for i, field in enumerate(table.schema):

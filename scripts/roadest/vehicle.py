@@ -69,6 +69,10 @@ class QuarterCar:
         """A copy with some fields changed."""
         return dataclasses.replace(self, **changes)
 
+    def take(self, rows) -> "QuarterCar":
+        """The cars of some samples (``rows``: a slice or index array); scalar fields are kept."""
+        return dataclasses.replace(self, **{f: np.asarray(v)[rows] for f, v in self.as_dict().items() if np.ndim(v) == 1})
+
     def natural_frequencies(self) -> tuple[np.ndarray, np.ndarray]:
         """Undamped body and wheel-hop natural frequencies, Hz (eigenvalues of M^-1 K)."""
         m1, m2, k1, k2 = (np.asarray(getattr(self, f), dtype=float) for f in ("m1", "m2", "k1", "k2"))

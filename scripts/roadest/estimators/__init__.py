@@ -45,6 +45,9 @@ class Estimator:
         ``(samples, n)``; ``info`` maps names to per-sample arrays and holds ``"flag"``.
     sensors : tuple of str
         Sensors it needs.
+    uses : tuple of str
+        Sensors it reads when they are recorded (``sensors`` and any optional ones); the
+        others need not be loaded.
     oracle : bool
         True if it uses the true road.
     module : str
@@ -56,19 +59,26 @@ class Estimator:
     sensors: tuple[str, ...]
     oracle: bool
     module: str
+    uses: tuple[str, ...] = ()
 
 
 REGISTRY: dict[str, Estimator] = {}
 NAMES: list[str] = []
 
 
-def register(name: str, sensors: tuple[str, ...], oracle: bool = False):
-    """Decorator that registers an estimator function under ``name``."""
+def register(name: str, sensors: tuple[str, ...], oracle: bool = False, optional: tuple[str, ...] = ()):
+    """Decorator that registers an estimator function under ``name``: it needs ``sensors``
+    and uses the ``optional`` ones when they are recorded."""
     if oracle != name.endswith("_oracle"):
         raise ValueError(f"estimator {name!r}: oracles, and only oracles, are named '*_oracle'")
 
     def wrap(func: Callable) -> Callable:
-        REGISTRY[name] = Estimator(name, func, tuple(sensors), oracle, func.__module__)
+        unknown = set(sensors) | set(optional)
+        unknown -= set(SENSORS)
+        if unknown:
+            raise ValueError(f"estimator {name!r}: unknown sensor(s) {sorted(unknown)}; allowed: {', '.join(SENSORS)}")
+        uses = tuple(s for s in SENSORS if s in sensors or s in optional)
+        REGISTRY[name] = Estimator(name, func, tuple(sensors), oracle, func.__module__, uses)
         if name not in NAMES:
             NAMES.append(name)
         return func

@@ -106,7 +106,7 @@ def _batch(obs: dict[str, np.ndarray], dt: float, speed: float, car: QuarterCar,
     return road, info
 
 
-@register("adaptive", sensors=("a1",))
+@register("adaptive", sensors=("a1",), optional=("a2", "deflection"))
 def adaptive(observed, dt, speed, car, truth=None, *, batch: int = 50, iters: int = 20):
     """Identify the vehicle (m1, k1, c1) and the road level from the data, then Wiener-invert.
 
