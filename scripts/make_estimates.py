@@ -1,10 +1,12 @@
 """Snakemake adapter of the estimates stage: one estimator on one shard of a cell.
 
-The estimator sees the noisy signals of the configured sensors (for a clean cell, snr~inf,
-the clean responses) and the nominal car; an oracle also gets the true road on the time grid
-(from the truth artifact: the road the responses stage simulated over). A batch that
-raises is retried sample by sample; a sample that still raises is flagged (its road is
-zeros), so one bad sample never stops the study.
+The estimator sees the noisy signals of the configured sensors it uses (for a clean cell,
+snr~inf, the clean responses) and the nominal car; an oracle also gets the true road on the
+time grid (from the truth artifact: the road the responses stage simulated over). The shard
+is estimated and scored in blocks of :data:`BLOCK` samples read from float32 views of the
+stored series, so a job's memory stays near the stored inputs whatever the shard size. A
+block that raises is retried sample by sample; a sample that still raises is flagged (its
+road is zeros), so one bad sample never stops the study.
 
 The same job then scores the estimates (:func:`roadest.study.sample_errors`: every metric,
 IRI and ISO 8608 class against the true road of the truth artifact, whose own IRI, Gd(n0) and

@@ -49,6 +49,11 @@ def test_registry_labels_the_oracle():
     assert not any(estimators.is_oracle(n) for n in ("wiener", "kalman", "ica"))
     for name in ("wiener", "kalman", "ica", "ica_oracle"):
         assert estimators.get(name).sensors == ("a1",)
+        assert estimators.get(name).uses == ("a1",)  # the workflow loads nothing else for them
+    assert estimators.get("adaptive").uses == ("a1", "a2", "deflection")
+    with pytest.raises(ValueError, match="unknown sensor"):
+        estimators.register("bad_optional", sensors=("a1",), optional=("speedometer",))
+    assert "bad_optional" not in estimators.NAMES
 
 
 def test_missing_sensor_and_truth_rules():

@@ -63,6 +63,10 @@ def test_vectorised_matches_single_calls():
         for name in ("x1", "x2", "v1", "v2", "a1", "a2"):
             np.testing.assert_allclose(getattr(batch, name)[i], getattr(single, name), rtol=1e-12, atol=1e-15)
     assert not np.allclose(batch.a1[0], batch.a1[2])
+    # take(): the cars of some samples, as the workflow's blocks use them
+    part = vehicle.simulate(CAR.replace(m1=m1).take(slice(1, 3)), np.tile(road, (2, 1)), dt)
+    np.testing.assert_allclose(part.a1, batch.a1[1:], rtol=1e-12, atol=1e-15)
+    assert CAR.replace(m1=m1).take(2).m1 == 520.0 and CAR.replace(m1=m1).take(2).n_samples is None
 
 
 def test_constant_road_offset_rests():

@@ -72,12 +72,12 @@ def register(name: str, sensors: tuple[str, ...], oracle: bool = False, optional
     if oracle != name.endswith("_oracle"):
         raise ValueError(f"estimator {name!r}: oracles, and only oracles, are named '*_oracle'")
 
+    unknown = sorted((set(sensors) | set(optional)) - set(SENSORS))
+    if unknown:
+        raise ValueError(f"estimator {name!r}: unknown sensor(s) {unknown}; allowed: {', '.join(SENSORS)}")
+    uses = tuple(s for s in SENSORS if s in sensors or s in optional)
+
     def wrap(func: Callable) -> Callable:
-        unknown = set(sensors) | set(optional)
-        unknown -= set(SENSORS)
-        if unknown:
-            raise ValueError(f"estimator {name!r}: unknown sensor(s) {sorted(unknown)}; allowed: {', '.join(SENSORS)}")
-        uses = tuple(s for s in SENSORS if s in sensors or s in optional)
         REGISTRY[name] = Estimator(name, func, tuple(sensors), oracle, func.__module__, uses)
         if name not in NAMES:
             NAMES.append(name)
