@@ -19,16 +19,12 @@ SCRIPTS = Path(workflow.basedir) / "scripts"
 # and returns them on free, so a job that builds and drops many (samples, steps) arrays pays
 # the first touch of each page again and again (slow on virtualised hosts: ~3.5 ms per MB
 # here). Keeping freed memory in the heap for reuse halves the time of vehicle.simulate and
-# of the metrics; peak memory is unchanged. Arrow's default pool (mimalloc) also maps fresh
-# pages for every Parquet read (0.3-0.5 s of system time per read here); its "system" pool
-# is glibc's, which then reuses them (measured: the second and third reads of an estimates
-# job drop from ~0.4 s to ~0.05 s each). Jobs inherit these from the environment; a user's
+# of the metrics; peak memory is unchanged. Jobs inherit these from the environment; a user's
 # own settings win.
 for _key, _value in {
     "MALLOC_MMAP_THRESHOLD_": "4294967296",
     "MALLOC_TRIM_THRESHOLD_": "4294967296",
     "MALLOC_TOP_PAD_": "268435456",
-    "ARROW_DEFAULT_MEMORY_POOL": "system",
 }.items():
     os.environ.setdefault(_key, _value)
 
