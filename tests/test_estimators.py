@@ -222,6 +222,31 @@ def test_ica_runs_on_500_samples(short_batch, name):
     assert np.all((info["component"] >= 0) & (info["component"] < 4))
 
 
+def test_ica_oracle_reuses_icas_fits(short_batch):
+    """The workflow hands ica's FastICA fits to ica_oracle: the same result as fitting again."""
+    from sklearn.decomposition import FastICA
+
+    road, obs = short_batch
+    a1, truth = obs["a1"][:130], road[:130]  # more than two registry chunks
+    _, info = estimators.estimate_with_info("ica", {"a1": a1}, DT, SPEED, CAR)
+    own, own_info = estimators.estimate_with_info("ica_oracle", {"a1": a1}, DT, SPEED, CAR, truth)
+    reused, reused_info = estimators.estimate_with_info("ica_oracle", {"a1": a1}, DT, SPEED, CAR, truth, fit=info)
+    np.testing.assert_array_equal(reused, own)
+    for key in own_info:
+        np.testing.assert_array_equal(reused_info[key], own_info[key], err_msg=key)
+    # The stored unmixing is scikit-learn's: its transform gives the same sources.
+    fit = ica_mod.fit_from_info(info)
+    X = ica_mod.embed(a1[7] - a1[7].mean(), 4, int(round(0.05 / DT)))
+    ref = FastICA(n_components=4, whiten="unit-variance", whiten_solver="eigh", max_iter=50, random_state=0).fit(X[::16])
+    np.testing.assert_allclose((X - fit["center"][7]) @ fit["unmix"][7].T, ref.transform(X), rtol=1e-10, atol=1e-12)
+    with pytest.raises(ValueError, match="no stored fit"):
+        estimators.estimate("wiener", {"a1": a1}, DT, SPEED, CAR, fit=info)
+    with pytest.raises(ValueError, match="one row per sample"):
+        estimators.estimate("ica_oracle", {"a1": a1[:5]}, DT, SPEED, CAR, truth[:5], fit=info)
+    with pytest.raises(ValueError, match="domain='time'"):
+        estimators.estimate("ica_oracle", {"a1": a1[:5]}, DT, SPEED, CAR, truth[:5], fit={k: v[:5] for k, v in info.items()}, domain="frequency")
+
+
 @pytest.mark.parametrize("domain", ["time", "frequency"])
 def test_ica_non_convergence_is_recorded_not_raised(short_batch, domain):
     road, obs = short_batch

@@ -52,7 +52,10 @@ def expected_jobs(cfg, cells=None, estimators=None):
     if cells is None:
         cells = study_cells(cfg)
     shards = math.ceil(cfg["n_samples"] / cfg["shard_size"])
-    est = len(cfg["estimators"] if estimators is None else estimators)
+    from roadest import estimators as registry
+
+    names = set(cfg["estimators"] if estimators is None else estimators)
+    est = len(names | {registry.get(n).fit_from for n in names} - {None})  # ica_oracle reuses ica's fits
     return {
         "roads": len({c[0] for c in cells}) * shards,
         "responses": len({c[:4] for c in cells}) * shards,

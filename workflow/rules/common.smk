@@ -168,6 +168,21 @@ CELLS = study.cells(config)
 RESPONSES = study.response_keys(config)
 CLASSES = study.road_classes(config)
 ESTIMATORS = list(config["estimators"])
+
+
+def _with_fit_sources(names):
+    """The estimators to run: the configured ones and those whose fits they reuse
+    (``fit_from``: ica_oracle takes ica's FastICA fits instead of fitting again)."""
+    from roadest import estimators
+
+    out = []
+    for name in names:
+        src = estimators.get(name).fit_from
+        out += [n for n in (src, name) if n is not None and n not in out]
+    return out
+
+
+RUN_ESTIMATORS = _with_fit_sources(ESTIMATORS)
 N_SHARDS = study.n_shards(config["n_samples"], config["shard_size"])
 SHARDS = list(range(N_SHARDS))
 SENSORS = list(config["sensors"])
@@ -184,7 +199,7 @@ WILDCARDS = {
     "var": _alternatives(study.fmt(c.var_pct) for c in CELLS),
     "speed": _alternatives(study.fmt(c.speed_kmh) for c in CELLS),
     "snr": _alternatives(study.fmt(c.snr_db) for c in CELLS),
-    "estimator": _alternatives(ESTIMATORS),
+    "estimator": _alternatives(RUN_ESTIMATORS),
     "shard": _alternatives(str(s) for s in SHARDS),
 }
 
@@ -337,7 +352,7 @@ _EST_SOURCES = {
         "roadest.iri",
         _estimator_module(e),
     )
-    for e in ESTIMATORS
+    for e in RUN_ESTIMATORS
 }
 
 
@@ -506,8 +521,33 @@ def estimates_settings(w):
     return _estimates(w.road, w.param, w.var, w.speed, w.snr, w.estimator, w.shard)
 
 
+def fit_settings(w):
+    """Settings of the estimates whose fits this estimator reuses (empty if none)."""
+    from roadest import estimators
+
+    src = estimators.get(w.estimator).fit_from
+    return (
+        {}
+        if src is None
+        else _estimates(w.road, w.param, w.var, w.speed, w.snr, src, w.shard)
+    )
+
+
 def errors_settings(w):
     return _errors(w.road, w.param, w.var, w.speed, w.snr, w.estimator, w.shard)
+
+
+def reused_fits(w):
+    """The estimates artifact of the estimator whose fits this one reuses (``fit_from``, e.g.
+    ica's for ica_oracle), or nothing."""
+    from roadest import estimators
+
+    src = estimators.get(w.estimator).fit_from
+    return (
+        []
+        if src is None
+        else data("estimates").format(**{**dict(w.items()), "estimator": src})
+    )
 
 
 def observed(w):

@@ -1,11 +1,14 @@
 rule estimates:
     """One estimator on one shard of a cell, scored in the same job: the errors shard (every
     metric, IRI and ISO class per sample), the flags and diagnostics of every sample, and the
-    first sample's estimated road (examples, for the figures)."""
+    first sample's estimated road (examples, for the figures). An estimator that reuses
+    another's fits (ica_oracle: ica's FastICA fits) reads them from that one's estimates.
+    """
     input:
         observed=observed,
         responses=data("responses"),
         truth=data("truth"),
+        fits=reused_fits,
         lib=lib_sources("estimates"),
         adapter="scripts/make_estimates.py",
     output:
@@ -20,6 +23,7 @@ rule estimates:
         "../envs/roadest.yaml"
     params:
         settings=estimates_settings,
+        fits=fit_settings,
         errors=errors_settings,
         noisy=noisy_settings,
         responses=responses_settings,

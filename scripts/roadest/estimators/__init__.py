@@ -48,6 +48,11 @@ class Estimator:
     uses : tuple of str
         Sensors it reads when they are recorded (``sensors`` and any optional ones); the
         others need not be loaded.
+    fit_from : str or None
+        An estimator whose per-sample ``info`` holds fits this one can reuse: passed as the
+        option ``fit`` (a dict of per-sample arrays, sliced with the samples), they spare it
+        the same computation with the same result (the workflow passes ``ica``'s FastICA
+        fits to ``ica_oracle``).
     oracle : bool
         True if it uses the true road.
     module : str
@@ -60,15 +65,17 @@ class Estimator:
     oracle: bool
     module: str
     uses: tuple[str, ...] = ()
+    fit_from: str | None = None
 
 
 REGISTRY: dict[str, Estimator] = {}
 NAMES: list[str] = []
 
 
-def register(name: str, sensors: tuple[str, ...], oracle: bool = False, optional: tuple[str, ...] = ()):
-    """Decorator that registers an estimator function under ``name``: it needs ``sensors``
-    and uses the ``optional`` ones when they are recorded."""
+def register(name: str, sensors: tuple[str, ...], oracle: bool = False, optional: tuple[str, ...] = (), fit_from: str | None = None):
+    """Decorator that registers an estimator function under ``name``: it needs ``sensors``,
+    uses the ``optional`` ones when they are recorded, and accepts the fits of estimator
+    ``fit_from`` as its per-sample option ``fit`` (see :class:`Estimator`)."""
     if oracle != name.endswith("_oracle"):
         raise ValueError(f"estimator {name!r}: oracles, and only oracles, are named '*_oracle'")
 
@@ -78,7 +85,7 @@ def register(name: str, sensors: tuple[str, ...], oracle: bool = False, optional
     uses = tuple(s for s in SENSORS if s in sensors or s in optional)
 
     def wrap(func: Callable) -> Callable:
-        REGISTRY[name] = Estimator(name, func, tuple(sensors), oracle, func.__module__, uses)
+        REGISTRY[name] = Estimator(name, func, tuple(sensors), oracle, func.__module__, uses, fit_from)
         if name not in NAMES:
             NAMES.append(name)
         return func
@@ -143,9 +150,19 @@ def estimate_with_info(
     est = get(name)
     rows, dt, speed, truth, shape = _prepare(est, observed, dt, speed, car, truth)
     n_rows = next(iter(rows.values())).shape[0]
+    fit = options.pop("fit", None)
+    if fit is not None:
+        if est.fit_from is None:
+            raise ValueError(f"estimator {name!r} takes no stored fit (option 'fit')")
+        fit = {k: np.asarray(v) for k, v in fit.items()}
+        bad = {k: v.shape for k, v in fit.items() if v.ndim == 0 or v.shape[0] != n_rows}
+        if bad:
+            raise ValueError(f"fit must hold one row per sample ({n_rows}); got shapes {bad}")
     roads, infos = [], []
     for i0 in range(0, n_rows, CHUNK):  # bounded memory whatever the batch size
         part = slice(i0, i0 + CHUNK)
+        if fit is not None:
+            options["fit"] = {k: v[part] for k, v in fit.items()}
         road, info = est.func({s: a[part] for s, a in rows.items()}, dt, speed, car, None if truth is None else truth[part], **options)
         roads.append(np.asarray(road, dtype=float))
         infos.append(info)

@@ -44,7 +44,10 @@ Interpretations made here (each is an option; defaults in brackets):
    estimate from the same ``a1`` (``reference="wiener"``, or ``"kalman"``); the fitted
    least-squares coefficient gives the sign and scale. ``ica_oracle`` does the same against
    the true road, as the paper does ("swaps the estimated sources and random profiles"): it
-   is an oracle, registered with ``oracle=True``. Both compare in the spatial band
+   is an oracle, registered with ``oracle=True``. The FastICA fit itself never sees the
+   road, so ``ica_oracle`` can take ``ica``'s fits of the same recordings (option ``fit``,
+   from ``ica``'s info; the workflow does this) instead of fitting again, with the same
+   result. Both compare in the spatial band
    ``select_band`` [0.05 to 1 cycles/m, the metrics' default] over the whole run, with the
    squared gain of the metrics' zero-phase Butterworth band-pass as the weight of each
    frequency bin (Parseval). The road is the chosen source times its coefficient.
@@ -226,6 +229,7 @@ def ica_road(
     fit_stride: int = 16,
     fit_band: tuple[float, float] = DEFAULT_BAND,
     select_band: tuple[float, float] = DEFAULT_BAND,
+    fit: dict[str, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """ICA sources of the embedded ``a1``, one chosen and scaled against ``reference``.
 
@@ -242,6 +246,10 @@ def ica_road(
         the true road for ``ica_oracle``.
     channels, lag_s, domain, fun, max_iter, tol, random_state, fit_stride, fit_band, select_band
         See the module docstring (lag in s, bands in cycles/m).
+    fit : dict, optional
+        The time-domain FastICA fits of these samples, as ``info`` of an earlier call on the
+        same ``a1`` with the same options returns them (:func:`fit_from_info`): then FastICA
+        is not run again and the result is the same. Only for ``domain="time"``.
 
     Returns
     -------
@@ -249,13 +257,20 @@ def ica_road(
         m, shape of ``a1``, finite.
     info : dict
         Per-sample ``converged``, ``flag``, ``n_iter``, ``component``, ``scale``,
-        ``residual`` (relative weighted misfit to the reference in ``select_band``).
+        ``residual`` (relative weighted misfit to the reference in ``select_band``); for
+        ``domain="time"`` also the fit: ``fit_converged`` and the unmixing
+        ``unmix_<i>_<j>`` and centre ``center_<j>`` (sources ``(X - center) @ unmix.T``;
+        NaN where the fit raised).
     """
     lag = _check_options(channels, lag_s, dt, domain, fun, max_iter, fit_stride)
-    from sklearn.decomposition import FastICA  # deferred: ~1 s of start-up, only ICA jobs need it
-
     channels = int(channels)
     ns, n = a1.shape
+    if fit is not None:
+        if domain != "time":
+            raise ValueError("fit (a stored FastICA fit) is only for domain='time'")
+        fit = _check_fit(fit, ns, channels)
+    else:
+        from sklearn.decomposition import FastICA  # deferred: ~1 s of start-up, only ICA jobs need it
     nfft = scipy.fft.next_fast_len(n, real=True)
     f = _spectral.frequencies(nfft, dt)
     weight = band_weight(f, dt, speed, select_band)
@@ -269,6 +284,9 @@ def ica_road(
         "scale": np.zeros(ns),
         "residual": np.ones(ns),
     }
+    if domain == "time":
+        unmix, center = np.full((ns, channels, channels), np.nan), np.full((ns, channels), np.nan)
+        info["fit_converged"] = np.zeros(ns, bool)
     fit_bins = (f >= fit_band[0] * speed) & (f <= fit_band[1] * speed)
     for s in range(ns):
         X = embed(a1[s] - a1[s].mean(), channels, lag)
@@ -276,21 +294,29 @@ def ica_road(
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
                 if domain == "time":
-                    ica = FastICA(
-                        n_components=channels,
-                        algorithm="parallel",
-                        whiten="unit-variance",
-                        fun=fun,
-                        whiten_solver="eigh",
-                        max_iter=int(max_iter),
-                        tol=tol,
-                        random_state=random_state,
-                    )
-                    ica.fit(X[:: int(fit_stride)])
-                    sources = ica.transform(X)  # (n, channels), centred and unmixed
+                    if fit is None:
+                        ica = FastICA(
+                            n_components=channels,
+                            algorithm="parallel",
+                            whiten="unit-variance",
+                            fun=fun,
+                            whiten_solver="eigh",
+                            max_iter=int(max_iter),
+                            tol=tol,
+                            random_state=random_state,
+                        )
+                        ica.fit(X[:: int(fit_stride)])
+                        unmix[s], center[s] = ica.components_, ica.mean_
+                        n_iter = int(ica.n_iter_)
+                        converged = n_iter < int(max_iter)
+                    else:
+                        if not (np.all(np.isfinite(fit["unmix"][s])) and np.all(np.isfinite(fit["center"][s]))):
+                            continue  # the stored fit raised
+                        unmix[s], center[s] = fit["unmix"][s], fit["center"][s]
+                        n_iter, converged = int(fit["n_iter"][s]), bool(fit["fit_converged"][s])
+                    # (n, channels), centred and unmixed: FastICA.transform, also for a stored fit
+                    sources = (X - center[s]) @ unmix[s].T
                     src_f = scipy.fft.rfft(sources, n=nfft, axis=0).T
-                    n_iter = int(ica.n_iter_)
-                    converged = n_iter < int(max_iter)
                 else:
                     V = scipy.fft.rfft(X, n=nfft, axis=0)  # (nf, channels)
                     obs = V[fit_bins]
@@ -306,18 +332,57 @@ def ica_road(
                     sources = scipy.fft.irfft(src_f, n=nfft, axis=-1)[:, :n].T
                     src_f = scipy.fft.rfft(sources, n=nfft, axis=0).T  # real sources' spectra
             warned = any(not issubclass(w.category, _IGNORED_WARNINGS) for w in caught)
+            converged = bool(converged) and not warned  # a stored fit carries its own warnings
+            if domain == "time":
+                info["fit_converged"][s] = converged
             j, coef, resid = select(src_f, ref_f[s], weight)
             est = coef * sources[:, j]
             if not np.all(np.isfinite(est)):
                 continue
             road[s] = est
-            info["converged"][s] = bool(converged) and not warned
+            info["converged"][s] = converged
             info["flag"][s] = not info["converged"][s]
             info["n_iter"][s], info["component"][s] = n_iter, j
             info["scale"][s], info["residual"][s] = coef, resid
         except (ValueError, np.linalg.LinAlgError, FloatingPointError):
             continue
+    if domain == "time":
+        for i in range(channels):
+            info[f"center_{i}"] = center[:, i]
+            for j in range(channels):
+                info[f"unmix_{i}_{j}"] = unmix[:, i, j]
     return road, info
+
+
+FIT_KEYS = ("n_iter", "fit_converged")
+"""Per-sample fit diagnostics a stored fit needs besides ``unmix_<i>_<j>`` and ``center_<j>``."""
+
+
+def fit_from_info(info: dict[str, np.ndarray], channels: int = 4) -> dict[str, np.ndarray]:
+    """The stored FastICA fits in ``info`` (an ``ica`` or ``ica_oracle`` info dict, or the
+    ``info_*`` columns of its estimates artifact without the prefix) as the ``fit`` argument
+    of :func:`ica_road`: ``unmix`` ``(samples, channels, channels)``, ``center``
+    ``(samples, channels)``, ``n_iter``, ``fit_converged``."""
+    need = [f"unmix_{i}_{j}" for i in range(channels) for j in range(channels)] + [f"center_{i}" for i in range(channels)]
+    missing = [k for k in need + list(FIT_KEYS) if k not in info]
+    if missing:
+        raise ValueError(f"info holds no FastICA fit of {channels} channels: missing {', '.join(missing[:4])}")
+    ns = len(np.asarray(info["n_iter"]))
+    unmix = np.stack([np.asarray(info[f"unmix_{i}_{j}"], float) for i in range(channels) for j in range(channels)], -1)
+    return {
+        "unmix": unmix.reshape(ns, channels, channels),
+        "center": np.stack([np.asarray(info[f"center_{i}"], float) for i in range(channels)], -1),
+        "n_iter": np.asarray(info["n_iter"]).astype(np.int64),
+        "fit_converged": np.asarray(info["fit_converged"]).astype(bool),
+    }
+
+
+def _check_fit(fit: dict, ns: int, channels: int) -> dict:
+    shapes = {"unmix": (ns, channels, channels), "center": (ns, channels), "n_iter": (ns,), "fit_converged": (ns,)}
+    for key, shape in shapes.items():
+        if key not in fit or np.shape(fit[key]) != shape:
+            raise ValueError(f"fit[{key!r}] must have shape {shape} (one fit per sample, {channels} channels), got {np.shape(fit.get(key))}")
+    return fit
 
 
 def _blind_reference(a1: np.ndarray, dt: float, speed: float, car: QuarterCar, reference: str) -> np.ndarray:
@@ -340,7 +405,13 @@ def ica(observed, dt, speed, car, truth=None, *, reference: str = "wiener", **op
     return ica_road(a1, dt, speed, ref, **options)
 
 
-@register("ica_oracle", sensors=("a1",), oracle=True)
-def ica_oracle(observed, dt, speed, car, truth=None, **options):
-    """ORACLE: the paper's ICA with the source chosen, signed and scaled by the true road."""
-    return ica_road(observed["a1"], dt, speed, truth, **options)
+@register("ica_oracle", sensors=("a1",), oracle=True, fit_from="ica")
+def ica_oracle(observed, dt, speed, car, truth=None, fit=None, **options):
+    """ORACLE: the paper's ICA with the source chosen, signed and scaled by the true road.
+
+    ``fit``: ``ica``'s FastICA fits of the same recordings (:func:`fit_from_info` of its
+    info), reused instead of fitting again; the fit never sees the road, only the choice does.
+    """
+    if fit is not None and not {"unmix", "center"} <= set(fit):
+        fit = fit_from_info(fit, int(options.get("channels", 4)))
+    return ica_road(observed["a1"], dt, speed, truth, fit=fit, **options)
