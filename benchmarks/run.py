@@ -102,6 +102,11 @@ def bench_estimators(n_samples: int) -> list[dict]:
         truth = road if est.oracle else None
         _, t_est = _median_time(estimators.estimate_with_info, 2, name, observed, DT, SPEED, vehicle.PAPER_CAR, truth)
         rows.append({"estimator": name, "samples": n_samples, "total_s": t_est, "ms_per_sample": 1e3 * t_est / n_samples})
+        if est.fit_from is not None:  # as the workflow runs it: with the other estimator's fits
+            fit = estimators.estimate_with_info(est.fit_from, observed, DT, SPEED, vehicle.PAPER_CAR)[1]
+            _, t_est = _median_time(lambda: estimators.estimate_with_info(name, observed, DT, SPEED, vehicle.PAPER_CAR, truth, fit=fit), 2)
+            label = f"{name} with {est.fit_from}'s fits (as the workflow runs it)"
+            rows.append({"estimator": label, "samples": n_samples, "total_s": t_est, "ms_per_sample": 1e3 * t_est / n_samples})
     return rows
 
 
