@@ -139,15 +139,25 @@ def bench_study(jobs: int = 2) -> dict:
     subprocess.run(snakemake, cwd=WORK, capture_output=True, text=True, check=True)
     noop = time.perf_counter() - t0
     bench_files = list((WORK / "results" / "benchmarks").rglob("*.tsv"))
-    frames = [pd.read_csv(p, sep="\t").assign(rule=p.relative_to(WORK / "results" / "benchmarks").parts[0]) for p in bench_files]
+    frames = []
+    for p in bench_files:
+        parts = p.relative_to(WORK / "results" / "benchmarks").parts
+        est = next((x.split("~", 1)[1] for x in parts if x.startswith("estimator~")), "")
+        frames.append(pd.read_csv(p, sep="\t").assign(rule=parts[0], estimator=est))
     b = pd.concat(frames, ignore_index=True)
     b["max_rss"] = pd.to_numeric(b["max_rss"], errors="coerce")
     b["cpu_time"] = pd.to_numeric(b["cpu_time"], errors="coerce")
     per_rule = b.groupby("rule").agg(
         jobs=("s", "size"), sum_s=("s", "sum"), max_s=("s", "max"), sum_cpu_s=("cpu_time", "sum"), max_rss_mb=("max_rss", "max")
     )
+    per_estimator = (
+        b[b["rule"] == "estimates"]
+        .groupby("estimator")
+        .agg(jobs=("s", "size"), mean_s=("s", "mean"), mean_cpu_s=("cpu_time", "mean"), max_rss_mb=("max_rss", "max"))
+    )
     in_job = float(b["s"].sum())
     return {
+        "per_estimator": per_estimator,
         "wall_s": wall,
         "noop_s": noop,
         "jobs": len(b),
@@ -239,6 +249,16 @@ def write_readme(sim: dict, est: list[dict], study: dict | None) -> str:
             "Per rule (from the rules' `benchmark:` files):",
             "",
             study["per_rule"].to_markdown(floatfmt=".2f"),
+            "",
+            "Estimates jobs per estimator (each job: Python and library start-up, about 1.2 s of"
+            " CPU here, reading its inputs, estimating and scoring 500 samples; `wiener`, whose"
+            " estimator itself takes about 0.3 s, shows that fixed part):",
+            "",
+            study["per_estimator"].to_markdown(floatfmt=".2f"),
+            "",
+            f"Snakemake's own process and the jobs' start-up before their benchmark begins account for"
+            f" the {study['study_cpu_s'] - study['in_job_cpu_s']:.0f} CPU s between the study's"
+            f" {study['study_cpu_s']:.0f} s and the jobs' {study['in_job_cpu_s']:.0f} s.",
         ]
     text = "\n".join(lines) + "\n"
     (ROOT / "benchmarks" / "README.md").write_text(text)
