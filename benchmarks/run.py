@@ -114,6 +114,29 @@ def _du(path: Path) -> int:
     return sum(p.stat().st_size for p in path.rglob("*") if p.is_file())
 
 
+def job_benchmarks(work: Path):
+    """The rules' benchmark files of a finished run in ``work``: every job's row, the sums per
+    rule, and the estimates jobs per estimator."""
+    bench_files = list((work / "results" / "benchmarks").rglob("*.tsv"))
+    frames = []
+    for p in bench_files:
+        parts = p.relative_to(work / "results" / "benchmarks").parts
+        est = next((x.split("~", 1)[1] for x in parts if x.startswith("estimator~")), "")
+        frames.append(pd.read_csv(p, sep="\t").assign(rule=parts[0], estimator=est))
+    b = pd.concat(frames, ignore_index=True)
+    b["max_rss"] = pd.to_numeric(b["max_rss"], errors="coerce")
+    b["cpu_time"] = pd.to_numeric(b["cpu_time"], errors="coerce")
+    per_rule = b.groupby("rule").agg(
+        jobs=("s", "size"), sum_s=("s", "sum"), max_s=("s", "max"), sum_cpu_s=("cpu_time", "sum"), max_rss_mb=("max_rss", "max")
+    )
+    per_estimator = (
+        b[b["rule"] == "estimates"]
+        .groupby("estimator")
+        .agg(jobs=("s", "size"), mean_s=("s", "mean"), mean_cpu_s=("cpu_time", "mean"), max_rss_mb=("max_rss", "max"))
+    )
+    return b, per_rule, per_estimator
+
+
 def bench_study(jobs: int = 2) -> dict:
     if WORK.exists():
         shutil.rmtree(WORK)
@@ -138,23 +161,7 @@ def bench_study(jobs: int = 2) -> dict:
     t0 = time.perf_counter()
     subprocess.run(snakemake, cwd=WORK, capture_output=True, text=True, check=True)
     noop = time.perf_counter() - t0
-    bench_files = list((WORK / "results" / "benchmarks").rglob("*.tsv"))
-    frames = []
-    for p in bench_files:
-        parts = p.relative_to(WORK / "results" / "benchmarks").parts
-        est = next((x.split("~", 1)[1] for x in parts if x.startswith("estimator~")), "")
-        frames.append(pd.read_csv(p, sep="\t").assign(rule=parts[0], estimator=est))
-    b = pd.concat(frames, ignore_index=True)
-    b["max_rss"] = pd.to_numeric(b["max_rss"], errors="coerce")
-    b["cpu_time"] = pd.to_numeric(b["cpu_time"], errors="coerce")
-    per_rule = b.groupby("rule").agg(
-        jobs=("s", "size"), sum_s=("s", "sum"), max_s=("s", "max"), sum_cpu_s=("cpu_time", "sum"), max_rss_mb=("max_rss", "max")
-    )
-    per_estimator = (
-        b[b["rule"] == "estimates"]
-        .groupby("estimator")
-        .agg(jobs=("s", "size"), mean_s=("s", "mean"), mean_cpu_s=("cpu_time", "mean"), max_rss_mb=("max_rss", "max"))
-    )
+    b, per_rule, per_estimator = job_benchmarks(WORK)
     in_job = float(b["s"].sum())
     return {
         "per_estimator": per_estimator,
