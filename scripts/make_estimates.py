@@ -36,11 +36,12 @@ import _adapter  # noqa: E402
 from roadest import estimators, io, metrics, study, vehicle  # noqa: E402
 
 
-def _estimate(name, observed, dt, speed, car, truth, log, **options):
-    """``estimate_with_info`` on a block of samples; a block that raises is retried sample by
-    sample, and a sample that still raises is flagged (zero road, not converged)."""
+def _estimate(name, observed, dt, speed, car, truth, log, fit=None):
+    """``estimate_with_info`` on a block of samples (``fit``: another estimator's per-sample
+    fits to reuse, or None); a block that raises is retried sample by sample, and a sample
+    that still raises is flagged (zero road, not converged)."""
     try:
-        return estimators.estimate_with_info(name, observed, dt, speed, car, truth, **options)
+        return estimators.estimate_with_info(name, observed, dt, speed, car, truth, **({} if fit is None else {"fit": fit}))
     except (ArithmeticError, np.linalg.LinAlgError, RuntimeError, ValueError) as exc:
         log.warning("block failed (%s: %s); retrying sample by sample", type(exc).__name__, exc)
     n, length = next(iter(observed.values())).shape
@@ -55,7 +56,7 @@ def _estimate(name, observed, dt, speed, car, truth, log, **options):
                 speed,
                 car,
                 None if truth is None else truth[j : j + 1],
-                **{k: {kk: vv[j : j + 1] for kk, vv in v.items()} for k, v in options.items()},
+                **({} if fit is None else {"fit": {k: v[j : j + 1] for k, v in fit.items()}}),
             )
         except (ArithmeticError, np.linalg.LinAlgError, RuntimeError, ValueError) as exc:
             log.warning("sample row %d of the block failed (%s: %s): flagged", j, type(exc).__name__, exc)
@@ -161,16 +162,6 @@ def main(snakemake):
             series=("road",),
             only=True,
         )
-        fits = None
-        if snakemake.input.fits:  # another estimator's fits of these samples, to reuse
-            fs = snakemake.params.fits
-            art = io.read_artifact(
-                snakemake.input.fits, n, {"config_hash": fs["hash"], **_adapter.expected(fs, grid)}, stage="estimates"
-            )
-            cols = art.columns()
-            fits = {k[len("info_") :]: v for k, v in cols.items() if k.startswith("info_")}
-            if not np.array_equal(cols["sample"], obs.columns()["sample"]):
-                raise ValueError(f"{snakemake.input.fits} and {snakemake.input.observed} hold different samples")
         # float32 views of the Arrow buffers; each block is widened to float64 when it is used
         observed = {k: obs.series(k, np.float32) for k in used}
         true = truth.series("road", np.float32)
@@ -179,15 +170,30 @@ def main(snakemake):
             raise ValueError(
                 f"{snakemake.input.observed}, {snakemake.input.responses} and {snakemake.input.truth} hold different samples"
             )
+        fits = None
+        if snakemake.input.fits:  # another estimator's fits of these samples, to reuse
+            fs = snakemake.params.fits
+            cols = io.read_artifact(
+                snakemake.input.fits, n, {"config_hash": fs["hash"], **_adapter.expected(fs, grid)}, stage="estimates"
+            ).columns()
+            if not np.array_equal(cols["sample"], samples["sample"]):
+                raise ValueError(f"{snakemake.input.fits} and {snakemake.input.observed} hold different samples")
+            fits = {k[len("info_") :]: v for k, v in cols.items() if k.startswith("info_")}
         car = vehicle.QuarterCar(**s["nominal_car"])
         speed = s["speed_kmh"] * study.KMH
         band, infos, parts, example = tuple(es["band_cycles_per_m"]), [], [], None
         for i in range(0, n, BLOCK):
             rows = slice(i, min(i + BLOCK, n))
             true_b = true[rows].astype(np.float64)
-            options = {} if fits is None else {"fit": {k: v[rows] for k, v in fits.items()}}
             road, info = _estimate(
-                s["estimator"], {k: v[rows].astype(np.float64) for k, v in observed.items()}, s["dt"], speed, car, true_b if est.oracle else None, log, **options
+                s["estimator"],
+                {k: v[rows].astype(np.float64) for k, v in observed.items()},
+                s["dt"],
+                speed,
+                car,
+                true_b if est.oracle else None,
+                log,
+                None if fits is None else {k: v[rows] for k, v in fits.items()},
             )
             with np.errstate(divide="ignore", invalid="ignore"):
                 parts.append(study.sample_errors(true_b, road, es["dt"], speed, band, es["margin_m"], {k: v[rows] for k, v in t.items()}))
