@@ -247,9 +247,9 @@ def ica_road(
     channels, lag_s, domain, fun, max_iter, tol, random_state, fit_stride, fit_band, select_band
         See the module docstring (lag in s, bands in cycles/m).
     fit : dict, optional
-        The time-domain FastICA fits of these samples, as ``info`` of an earlier call on the
-        same ``a1`` with the same options returns them (:func:`fit_from_info`): then FastICA
-        is not run again and the result is the same. Only for ``domain="time"``.
+        The time-domain FastICA fits of these samples: :func:`fit_from_info` of the ``info``
+        of an earlier call on the same ``a1`` with the same options. FastICA is then not run
+        again, and the result is the same. Only for ``domain="time"``.
 
     Returns
     -------
