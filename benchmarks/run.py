@@ -197,6 +197,24 @@ def _machine() -> str:
     return f"{os.cpu_count()} cores, {mem:.0f} GiB memory, {platform.machine()}, Python {platform.python_version()}, numpy {np.__version__}"
 
 
+PROFILING = """## Profiling one job
+
+Snakemake writes each `script:` job to `.snakemake/scripts/` and deletes it afterwards; keep
+it and run it under a profiler (it reads the same inputs and writes the same outputs):
+
+```
+snakemake --profile profiles/default -j1 --forcerun estimates --allowed-rules estimates \\
+    --skip-script-cleanup -- results/data/errors/road~C/param~mkc/var~60/speed~54/snr~9.5/estimator~ica/shard~0.parquet
+export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1  # as Snakemake sets them for a 1-thread job
+.venv/bin/python -m cProfile -s cumtime .snakemake/scripts/tmp*.make_estimates.py | head -40
+/usr/bin/time -f "%e s wall, %U s user, %S s system, %M KB" .venv/bin/python .snakemake/scripts/tmp*.make_estimates.py
+```
+
+(`py-spy record -p <pid>` on the running `snakemake` shows the scheduler's own time.) On this
+machine the system time of a job is mostly the first touch of fresh memory: compare it with
+the user time before optimising arithmetic."""
+
+
 def write_readme(sim: dict, est: list[dict], study: dict | None) -> str:
     lines = [
         "# roadest benchmarks",
@@ -267,6 +285,7 @@ def write_readme(sim: dict, est: list[dict], study: dict | None) -> str:
             f" the {study['study_cpu_s'] - study['in_job_cpu_s']:.0f} CPU s between the study's"
             f" {study['study_cpu_s']:.0f} s and the jobs' {study['in_job_cpu_s']:.0f} s.",
         ]
+    lines += ["", *PROFILING.splitlines()]
     text = "\n".join(lines) + "\n"
     (ROOT / "benchmarks" / "README.md").write_text(text)
     return text
