@@ -521,11 +521,16 @@ def estimates_settings(w):
     return _estimates(w.road, w.param, w.var, w.speed, w.snr, w.estimator, w.shard)
 
 
-def fit_settings(w):
-    """Settings of the estimates whose fits this estimator reuses (empty if none)."""
+def _fit_source(w):
+    """The estimator whose fits this job's estimator reuses (``fit_from``), or None."""
     from roadest import estimators
 
-    src = estimators.get(w.estimator).fit_from
+    return estimators.get(w.estimator).fit_from
+
+
+def fit_settings(w):
+    """Settings of the estimates whose fits this estimator reuses (empty if none)."""
+    src = _fit_source(w)
     return (
         {}
         if src is None
@@ -540,9 +545,7 @@ def errors_settings(w):
 def reused_fits(w):
     """The estimates artifact of the estimator whose fits this one reuses (``fit_from``, e.g.
     ica's for ica_oracle), or nothing."""
-    from roadest import estimators
-
-    src = estimators.get(w.estimator).fit_from
+    src = _fit_source(w)
     return (
         []
         if src is None

@@ -358,20 +358,22 @@ FIT_KEYS = ("n_iter", "fit_converged")
 """Per-sample fit diagnostics a stored fit needs besides ``unmix_<i>_<j>`` and ``center_<j>``."""
 
 
-def fit_from_info(info: dict[str, np.ndarray], channels: int = 4) -> dict[str, np.ndarray]:
+def fit_from_info(info: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """The stored FastICA fits in ``info`` (an ``ica`` or ``ica_oracle`` info dict, or the
     ``info_*`` columns of its estimates artifact without the prefix) as the ``fit`` argument
     of :func:`ica_road`: ``unmix`` ``(samples, channels, channels)``, ``center``
-    ``(samples, channels)``, ``n_iter``, ``fit_converged``."""
+    ``(samples, channels)``, ``n_iter``, ``fit_converged``; the number of channels is that of
+    the stored ``center_<j>`` entries."""
+    channels = sum(1 for k in info if k.startswith("center_"))
     need = [f"unmix_{i}_{j}" for i in range(channels) for j in range(channels)] + [f"center_{i}" for i in range(channels)]
     missing = [k for k in need + list(FIT_KEYS) if k not in info]
-    if missing:
-        raise ValueError(f"info holds no FastICA fit of {channels} channels: missing {', '.join(missing[:4])}")
+    if not channels or missing:
+        raise ValueError(f"info holds no FastICA fit: missing {', '.join(missing[:4]) or 'center_0'}")
     ns = len(np.asarray(info["n_iter"]))
-    unmix = np.stack([np.asarray(info[f"unmix_{i}_{j}"], float) for i in range(channels) for j in range(channels)], -1)
+    unmix = np.stack([np.asarray(info[k], float) for k in need[: channels * channels]], -1)
     return {
         "unmix": unmix.reshape(ns, channels, channels),
-        "center": np.stack([np.asarray(info[f"center_{i}"], float) for i in range(channels)], -1),
+        "center": np.stack([np.asarray(info[k], float) for k in need[channels * channels :]], -1),
         "n_iter": np.asarray(info["n_iter"]).astype(np.int64),
         "fit_converged": np.asarray(info["fit_converged"]).astype(bool),
     }
@@ -409,9 +411,8 @@ def ica(observed, dt, speed, car, truth=None, *, reference: str = "wiener", **op
 def ica_oracle(observed, dt, speed, car, truth=None, fit=None, **options):
     """ORACLE: the paper's ICA with the source chosen, signed and scaled by the true road.
 
-    ``fit``: ``ica``'s FastICA fits of the same recordings (:func:`fit_from_info` of its
-    info), reused instead of fitting again; the fit never sees the road, only the choice does.
+    ``fit``: ``ica``'s info for the same recordings, with the same options; its FastICA
+    fits (:func:`fit_from_info`) are reused instead of fitting again. The fit never sees the
+    road, only the choice does.
     """
-    if fit is not None and not {"unmix", "center"} <= set(fit):
-        fit = fit_from_info(fit, int(options.get("channels", 4)))
-    return ica_road(observed["a1"], dt, speed, truth, fit=fit, **options)
+    return ica_road(observed["a1"], dt, speed, truth, fit=None if fit is None else fit_from_info(fit), **options)
