@@ -350,3 +350,50 @@ def test_user_environment_undoes_the_job_environment():
            bench.ENV_MARK: "1", bench.ENV_ORIGINAL: original}  # fmt: skip
     assert bench.user_environment(env) == {"MALLOC_TOP_PAD_": "1", "HOME": "/h"}
     assert bench.user_environment({"HOME": "/h"}) == {"HOME": "/h"}
+
+
+def test_the_floor_of_an_estimates_job(results, tmp_path):
+    """The floor section: its parts, their sum beside the measured overhead and the target,
+    and what the start-up leaves of the study's ratio target (numbers written here)."""
+    floor = {
+        "startup_s": {
+            "interpreter": 0.01,
+            "every job (roadest.io: numpy, pyarrow)": 0.2,
+            "an estimates job": 1.2,
+            "scipy.signal": 0.7,
+            "scikit-learn": 0.6,
+        },
+        "read_s": 0.4,
+        "read_inputs": ["data/noisy/x/shard~0.parquet"],
+        "scoring": {"samples": 500, "truth_s": 0.25, "per_estimator_s": 0.3},
+        "estimators_per_job": 5,
+        "floor_s": 1.2 + 0.4 + 0.25 + 5 * 0.3,
+    }
+    jobs = bench.estimates_jobs(
+        bench.read_benchmarks(results), bench.read_estimate_artifacts(results)
+    )
+    study = {"bench": bench.read_benchmarks(results), "jobs": jobs, "snakemake_own_s": 60.0,
+             "compute_s": 100.0}  # fmt: skip
+    text = "\n".join(bench._floor_lines(floor, study, 2.75))
+    assert "| scoring one estimator's estimates (`study.sample_errors`), x 5 | 1.50 |" in text
+    assert "| **floor: the sum** | **3.35** |" in text
+    assert "median) | 2.75 |" in text and "| target | 0.5 |" in text
+    # 4 jobs x 0.2 s and 2 estimates jobs x 1.0 s more: 60 + 0.8 + 2 = 63 s > 0.3 x 100 s
+    assert "leaves 30 CPU s" in text and ": 63 s before any job" in text
+    assert "(above what the target leaves)" in text
+    # the inputs of an estimates job of a finished run
+    data = tmp_path / "r" / "data"
+    keys = "road~C/cond~paper"
+    for rel in (f"noisy/{keys}/param~m/var~20/speed~54/snr~9.5", f"responses/{keys}/param~m/var~20/speed~54", f"truth/{keys}/speed~54"):  # fmt: skip
+        (data / rel).mkdir(parents=True)
+        (data / rel / "shard~0.parquet").write_bytes(b"")
+    noisy, resp, truth = bench.figure_cell_inputs(tmp_path / "r")
+    assert noisy.parent.name == "snr~9.5" and resp.parent.name == "speed~54"
+    assert truth.parent.parent.name == "cond~paper" and truth.name == "shard~0.parquet"
+    assert bench.figure_cell_inputs(tmp_path / "none") is None
+
+
+def test_scoring_is_timed_on_the_jobs_blocks():
+    """bench_scoring scores a small batch and times both parts."""
+    out = bench.bench_scoring(8, repeats=1)
+    assert out["samples"] == 8 and out["truth_s"] > 0 and out["per_estimator_s"] > 0
