@@ -23,6 +23,7 @@ Usage::
     .venv/bin/python docs/adaptive_study.py            # every cell, 500 samples
     .venv/bin/python docs/adaptive_study.py --samples 50 --cells goal a1
     .venv/bin/python docs/adaptive_study.py --realism --samples 100 --seed 3 [--liftoff]
+    .venv/bin/python docs/adaptive_study.py --study-bound benchmarks/work/study/results
 """
 
 from __future__ import annotations
@@ -30,10 +31,11 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import time
+from pathlib import Path
 
 import numpy as np
 
-from roadest import estimators, iso8608, metrics, noise, vehicle
+from roadest import config, estimators, io, iso8608, metrics, noise, vehicle
 from roadest.estimators import _adaptive_filter as filt
 from roadest.estimators import _adaptive_ident as ident
 from roadest.estimators import adaptive
@@ -482,6 +484,62 @@ def run_realism(cond: str, n: int, seed: int, liftoff: bool) -> dict:
     }
 
 
+LINEAR_CAR_KEYS = ("c2",)
+"""Keys of a condition's ``car`` that leave the car linear (a bound exists)."""
+
+
+def study_bound(results: Path, shard: int = 0) -> list[dict]:
+    """ORACLE: :func:`true_vehicle_bound` on a finished default study's stored samples.
+
+    For each condition of the realism study whose car is linear (the paper's, or with tyre
+    damping), on the study's cell (class C, m1, k1 and c1 +-60 %, 54 km/h, 9.5 dB; shard
+    ``shard``): the true vehicle from the responses artifact, adaptive's noise floors and
+    fitted road prior from its estimates artifact, scored against the truth artifact; beside
+    adaptive's own errors of the same samples (the errors artifact).
+    """
+    cfg = config.load([])
+    spec = cfg.studies["realism"]
+    cell = "road~C/cond~{}/param~mkc/var~60/speed~54"
+    rows = []
+    for cond in spec.conditions:
+        car_keys = dict((cfg.conditions.get(cond) or {}).get("car", {}))
+        if set(car_keys) - set(LINEAR_CAR_KEYS):
+            continue  # a nonlinear car: no linear bound
+        c = cell.format(cond)
+
+        def stored(stage, rel, c=c, cond=cond):  # a stage the condition does not change
+            path = results / "data" / stage / rel.format(c) / f"shard~{shard}.parquet"
+            if not path.exists():
+                path = Path(str(path).replace(f"cond~{cond}/", "cond~paper/"))
+            return io.read_artifact(str(path))
+
+        noisy = stored("noisy", "{}/snr~9.5")
+        resp = stored("responses", "{}").columns()
+        true = stored("truth", "road~C/cond~" + cond + "/speed~54").series("road")
+        est = stored("estimates", "{}/snr~9.5/estimator~adaptive").columns()
+        err = stored("errors", "{}/snr~9.5/estimator~adaptive").columns()["relative_error"]
+        dt, speed = float(noisy.meta["dt"]), float(noisy.meta["speed_kmh"]) / 3.6
+        obs = {k: noisy.series(k) for k in ("a1", "a2", "deflection")}
+        info = {k: est[f"info_{k}"] for k in ("gd_n0", "waviness", "curvature")}
+        car = vehicle.QuarterCar(**cfg.to_dict()["nominal_car"])
+        bound = true_vehicle_bound(
+            obs, dt, speed, info, resp["m1"], resp["k1"], resp["c1"], car.m2, car.k2,
+            float(car_keys.get("c2", 0.0)),
+        )  # fmt: skip
+        e = metrics.relative_error(true, bound, dt, speed)
+        rows.append(
+            {
+                "condition": cond,
+                "samples": len(e),
+                "bound mean %": float(np.mean(e)),
+                "bound max %": float(np.max(e)),
+                "adaptive mean %": float(np.nanmean(err)),
+                "adaptive max %": float(np.nanmax(err)),
+            }
+        )
+    return rows
+
+
 def markdown(rows: list[dict]) -> str:
     keys = list(rows[0])
     out = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
@@ -508,8 +566,20 @@ def main() -> None:
         help="run these conditions of the independent realism bench instead (none named: all)",
     )
     parser.add_argument("--liftoff", action="store_true", help="bench: the tyre may leave the road")
+    parser.add_argument(
+        "--study-bound",
+        type=Path,
+        metavar="RESULTS",
+        help="ORACLE: the true-vehicle bound on a finished default study's stored samples"
+        " (its results/ directory, e.g. benchmarks/work/study/results) instead",
+    )
     args = parser.parse_args()
     rows = []
+    if args.study_bound is not None:
+        rows = study_bound(args.study_bound)
+        print(f"ORACLE true-vehicle bound on the stored samples of {args.study_bound}")
+        print(markdown(rows))
+        return
     if args.realism is not None:
         for cond in args.realism or list(REALISM):
             rows.append(run_realism(cond, args.samples, args.seed, args.liftoff))
