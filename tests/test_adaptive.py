@@ -572,3 +572,42 @@ def test_bad_options_raise(option, value):
     observed, _, _ = _recording(seed=3, off=0.2, snr_db=20.0, n=1)
     with pytest.raises(ValueError, match=option):
         estimators.estimate("adaptive", observed, DT, SPEED, NOMINAL, **{option: value})
+
+
+def test_a_100_hz_logger_at_9_5_db_is_beyond_the_realism_target():
+    """Issue 14's target (mean <= 6 %) for a 100 Hz logger at 9.5 dB per sensor is below what
+    the true car gives, and ``adaptive`` is near that bound (docs/adaptive.md, Table 9).
+
+    ORACLE reference, not an estimator: the multichannel Wiener filter with each sample's
+    true m1, k1, c1, the true road prior (class C's Gd(n0), w = 2) and the true white-noise
+    PSDs (2 dt sigma^2, sigma from the SNR against each recorded signal's own power). The
+    study's cell: 140 m runs at 15 m/s, m1, k1, c1 uniform within +-60 %.
+    """
+    from roadest import conditions, recorder
+
+    rng = np.random.default_rng(12)
+    n, length, snr = 40, 140.0, 9.5
+    prof = iso8608.taper(iso8608.profile("C", length, DX, rng, n_profiles=n), DX, 5.0)
+    u = rng.uniform(-0.6, 0.6, size=(3, n))
+    car = NOMINAL.replace(
+        m1=NOMINAL.m1 * (1 + u[0]), k1=NOMINAL.k1 * (1 + u[1]), c1=NOMINAL.c1 * (1 + u[2])
+    )
+    clean = vehicle.simulate(car, vehicle.road_to_time(prof, DX, SPEED, DT), DT).sensors()
+    recorded, dt = recorder.record(clean, DT, rate_hz=100.0)
+    obs = {k: noise.add_noise(v, snr, rng) for k, v in recorded.items()}
+    true = conditions.recorded_road(prof, DX, SPEED, DT, dt)
+    sigma2 = {k: np.mean(v**2, axis=-1) / 10 ** (snr / 10) for k, v in recorded.items()}
+    grid = filt.Grid(obs, dt, SPEED, warp=False)
+    beta = np.tile([np.log(iso8608.GD_N0["C"])], (n, 1))
+    R, _ = filt.posterior(
+        grid, {k: 2 * dt * s for k, s in sigma2.items()}, car.m1, car.k1 / car.m1,
+        car.c1 / car.m1, NOMINAL.m2, NOMINAL.k2, 0.0, beta, "iso",
+    )  # fmt: skip
+    bound = metrics.relative_error(true, grid.series(R), dt, SPEED, margin_m=MARGIN)
+    est = estimators.estimate("adaptive", obs, dt, SPEED, NOMINAL)
+    err = metrics.relative_error(true, est, dt, SPEED, margin_m=MARGIN)
+    assert bound.mean() > 6.0  # the target is out of reach
+    assert err.mean() < bound.mean() + 2.0  # and adaptive is near the bound
+    print(
+        f"bound {bound.mean():.2f} / {bound.max():.2f}, adaptive {err.mean():.2f} / {err.max():.2f}"
+    )
