@@ -292,6 +292,35 @@ def read_computed(results: str | Path, jobs: Iterable[str]) -> dict[str, list[st
     return out
 
 
+STARTUP = re.compile(r"start-up ([0-9.]+) CPU s")
+PARTS = re.compile(
+    r"CPU s: reading ([0-9.]+), the true road's band-pass ([0-9.]+), estimating ([0-9.]+),"
+    r" scoring ([0-9.]+), writing ([0-9.]+)"
+)
+PART_NAMES = ("startup", "reading", "truth_bandpass", "estimating", "scoring", "writing")
+
+
+def job_parts(log_text: str) -> dict[str, float]:
+    """A job's CPU by part from its log (scripts/_adapter.py writes the start-up on the first
+    line, make_estimates.py the other parts on its last lines), s; NaN where a part is not
+    logged (other stages log only the start-up)."""
+    out = dict.fromkeys(PART_NAMES, np.nan)
+    if m := STARTUP.search(log_text):
+        out["startup"] = float(m.group(1))
+    if found := PARTS.findall(log_text):
+        out.update(zip(PART_NAMES[1:], map(float, found[-1])))
+    return out
+
+
+def read_job_parts(results: str | Path, jobs: Iterable[str]) -> pd.DataFrame:
+    """:func:`job_parts` of each job's log (``results/logs/<job>.log``), indexed by job."""
+    rows = {}
+    for job in jobs:
+        p = Path(results) / "logs" / f"{job}.log"
+        rows[job] = job_parts(p.read_text(errors="replace")) if p.exists() else job_parts("")
+    return pd.DataFrame.from_dict(rows, orient="index", columns=list(PART_NAMES))
+
+
 def estimates_jobs(
     bench: pd.DataFrame,
     artifacts: pd.DataFrame,
@@ -607,7 +636,7 @@ def workflow_ms(est_rows: Sequence[Mapping]) -> dict[str, float]:
     return out
 
 
-# ---- the floor of a job: what it costs before and besides estimating ---------------------
+# ---- what the libraries cost to import ---------------------------------------------------
 
 STARTUP_IMPORTS = {
     "interpreter": "pass",
@@ -617,128 +646,28 @@ STARTUP_IMPORTS = {
     "scipy.signal": "import scipy.signal",
     "scikit-learn": "import sklearn.decomposition",
 }
-"""What a fresh job's Python imports before its first estimate: the estimates adapter's own
-imports and the two libraries its library loads on first use (scipy.signal, by the metrics'
-band-pass and the estimators; scikit-learn, by ``ica``'s FastICA)."""
+"""Imports timed in fresh processes: the estimates adapter's with the two libraries its
+library loads (scipy.signal for scoring and the estimators, scikit-learn for ``ica``'s
+FastICA), and each of those alone."""
 
 
-def _child_cpu(code: str, repeats: int = 3) -> float:
-    """Median CPU (user + system, s) of a fresh ``python -c code`` with scripts/ on the path,
-    in this process's environment (the jobs' one)."""
+def bench_imports(repeats: int = 3) -> dict[str, float]:
+    """Median CPU (user + system, s) of a fresh ``python -c`` running each of
+    :data:`STARTUP_IMPORTS`, with scripts/ on the path, in this process's environment (the
+    jobs' one)."""
     import resource
 
     env = {**os.environ, "PYTHONPATH": str(ROOT / "scripts")}
-    runs = []
-    for _ in range(repeats):
-        before = resource.getrusage(resource.RUSAGE_CHILDREN)
-        subprocess.run([sys.executable, "-c", code], check=True, env=env, cwd=ROOT)
-        after = resource.getrusage(resource.RUSAGE_CHILDREN)
-        runs.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
-    return float(np.median(runs))
-
-
-READ_CODE = """
-import sys, time
-import numpy as np
-from roadest import io
-noisy, responses, truth = sys.argv[1:4]
-c0 = time.process_time()
-obs = io.read_artifact(noisy, stage="noisy", only=True, series=("a1", "a2", "deflection"))
-views = [obs.series(k, np.float32) for k in ("a1", "a2", "deflection")]
-io.read_artifact(responses, stage="responses", only=True).columns()
-t = io.read_artifact(truth, stage="truth", only=True, series=("road",))
-road = t.series("road", np.float32)
-obs.columns(), t.columns()
-print(time.process_time() - c0)
-"""
-
-
-def read_cpu(noisy: Path, responses: Path, truth: Path, repeats: int = 3) -> float:
-    """Median CPU (s) a fresh process takes to read and check one estimates job's inputs (the
-    noisy series of all three sensors, the true vehicle, the true road), imports excluded."""
-    env = {**os.environ, "PYTHONPATH": str(ROOT / "scripts")}
-    cmd = [sys.executable, "-c", READ_CODE, str(noisy), str(responses), str(truth)]
-    runs = [
-        float(subprocess.run(cmd, check=True, env=env, capture_output=True, text=True).stdout)
-        for _ in range(repeats)
-    ]
-    return float(np.median(runs))
-
-
-def bench_scoring(n_samples: int, repeats: int = 3) -> dict:
-    """CPU (s) of scoring one estimator's estimates of the benchmark batch as an estimates
-    job does (in its blocks, the true road's band-pass shared): ``truth_s`` the band-pass of
-    the true roads (once per job), ``per_estimator_s`` :func:`roadest.study.sample_errors`
-    of one estimator (here ``wiener``'s estimates; the cost does not depend on the values)."""
-    from roadest import estimators, metrics, noise, study, vehicle
-
-    road, car, rng = batch(n_samples, BATCH_LENGTH)
-    res = vehicle.simulate(car, road, DT)
-    observed = {k: noise.add_noise(v, SNR_DB, rng) for k, v in res.sensors().items()}
-    est = estimators.estimate("wiener", observed, DT, SPEED, vehicle.PAPER_CAR)
-    band, margin = metrics.DEFAULT_BAND, metrics.DEFAULT_MARGIN_M
-    truth = study.truth_summary(road, DT, SPEED, band, margin)
-    w = study.central_window(road.shape[-1], DT, SPEED, margin)
-    block = min(estimators.CHUNK, study.block_rows(road.shape[-1]))
-    rows = [slice(i, min(i + block, n_samples)) for i in range(0, n_samples, block)]
-    band_true = [metrics.bandpass(road[r], DT, SPEED, band)[:, w] for r in rows]
-
-    def truth_part():
-        for r in rows:
-            metrics.bandpass(road[r], DT, SPEED, band)[:, w]
-
-    def one_estimator():
-        for r, bt in zip(rows, band_true):
-            t = {k: v[r] for k, v in truth.items()}
-            study.sample_errors(road[r], est[r], DT, SPEED, band, margin, t, band_true=bt)
-
-    return {
-        "samples": n_samples,
-        "truth_s": _median_time(truth_part, repeats)["cpu_s"],
-        "per_estimator_s": _median_time(one_estimator, repeats)["cpu_s"],
-    }
-
-
-def figure_cell_inputs(results: Path) -> tuple[Path, Path, Path] | None:
-    """The noisy, responses and truth artifacts of one estimates job of a finished run (the
-    first noisy shard with all three inputs), or None."""
-    for noisy in sorted((results / "data" / "noisy").rglob("shard~*.parquet")):
-        k = path_keys(noisy.relative_to(results / "data" / "noisy").parts)
-        base = results / "data"
-        cell = f"road~{k['road']}/cond~{k['cond']}"
-        responses = (
-            base
-            / "responses"
-            / cell
-            / f"param~{k['param']}/var~{k['var']}/speed~{k['speed']}"
-            / noisy.name
-        )
-        truth = base / "truth" / cell / f"speed~{k['speed']}" / noisy.name
-        if responses.is_file() and truth.is_file():
-            return noisy, responses, truth
-    return None
-
-
-def bench_floor(n_samples: int, results: Path | None, estimators_per_job: int) -> dict:
-    """What an estimates job of ``n_samples`` samples costs besides its estimators' compute,
-    at the least: start-up (its imports), reading its inputs (from a finished run's
-    ``results``, if given), the true road's band-pass and scoring each of its estimators.
-    Writing its outputs is not counted (a lower bound)."""
-    startup = {name: _child_cpu(code) for name, code in STARTUP_IMPORTS.items()}
-    inputs = figure_cell_inputs(results) if results is not None else None
-    scoring = bench_scoring(n_samples)
-    read = read_cpu(*inputs) if inputs else np.nan
-    job = startup["an estimates job"]
-    floor = job + (0.0 if np.isnan(read) else read) + scoring["truth_s"]
-    floor += estimators_per_job * scoring["per_estimator_s"]
-    return {
-        "startup_s": startup,
-        "read_s": read,
-        "read_inputs": [str(p.relative_to(results)) for p in inputs] if inputs else None,
-        "scoring": scoring,
-        "estimators_per_job": estimators_per_job,
-        "floor_s": floor,
-    }
+    out = {}
+    for name, code in STARTUP_IMPORTS.items():
+        runs = []
+        for _ in range(repeats):
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            subprocess.run([sys.executable, "-c", code], check=True, env=env, cwd=ROOT)
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            runs.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
+        out[name] = float(np.median(runs))
+    return out
 
 
 # ---- runs of the workflow in scratch copies ---------------------------------------------
@@ -889,6 +818,7 @@ def analyse_run(work: Path, run: dict) -> dict:
         "peak_rss_exact_mb": max(peak.values(), default=np.nan),
         "results_mb": du_mb(results),
         "data_mb": {p.name: du_mb(p) for p in sorted((results / "data").iterdir()) if p.is_dir()},
+        "parts": read_job_parts(results, bench.index),
         "realism": realism_share(bench),
         "realism_exact": realism_share(bench.assign(cpu_exact=pd.Series(exact)), "cpu_exact")
         if exact
@@ -1127,8 +1057,6 @@ def render(report: dict) -> str:
             "Not measured in this run (`--skip-study`).",
             "",
         ]
-        if report.get("floor"):
-            lines += _floor_lines(report["floor"], None, None)
     else:
         lines += _study_lines(study, est, report)
     lines += _estimator_lines(sim, est)
@@ -1243,10 +1171,8 @@ def _study_lines(study: dict, est: list[dict], report: dict) -> list[str]:
         ),
         "",
     ]
-    if report.get("floor"):
-        col = "overhead_exact_s" if "overhead_exact_s" in jobs else "overhead_s"
-        med = float(jobs[col].median()) if len(jobs) else None
-        lines += _floor_lines(report["floor"], study, med)
+    if "parts" in study:
+        lines += _parts_lines(study, report.get("imports"))
     # the whole study
     cpu, wall, compute = run["cpu_s"], run["wall_s"], study["compute_s"]
     lines += [
@@ -1338,72 +1264,67 @@ def _study_lines(study: dict, est: list[dict], report: dict) -> list[str]:
     return lines
 
 
-def _floor_lines(floor: dict, study: dict | None, overhead_median: float | None) -> list[str]:
-    """The floor of an estimates job (:func:`bench_floor`) beside the measured overhead, and
-    what the floor makes of the study's CPU ratio."""
-    t, sc, st = TARGETS, floor["scoring"], floor["startup_s"]
-    n_est = floor["estimators_per_job"]
-    read = floor["read_s"]
+def _parts_lines(study: dict, imports: dict | None) -> list[str]:
+    """Where the estimates jobs' CPU goes, from their own logs (:func:`job_parts`), and what
+    the jobs' start-up leaves of the study's ratio target."""
+    t, jobs, parts = TARGETS, study["jobs"], study["parts"]
+    lines = ["### Where an estimates job's CPU goes", ""]
+    p = parts.reindex(jobs.index).dropna() if len(jobs) else parts.iloc[:0]
+    if not len(p):
+        return lines + ["Not in this run's logs (jobs made by an older make_estimates.py).", ""]
+    exact = "cpu_exact" in jobs and jobs["cpu_exact"].notna().all()
+    cpu = jobs.loc[p.index, "cpu_exact" if exact else "cpu_time"]
+    rest = cpu - p.sum(axis=1)
+    over = cpu - p["estimating"]
     rows = [
-        (
-            "start-up: an estimates job's imports (the adapter's, scipy.signal, scikit-learn)",
-            st["an estimates job"],
-        ),
-        (
-            "reading and checking its inputs (a fresh process; "
-            + (
-                f"`{floor['read_inputs'][0]}` and its responses and truth)"
-                if floor["read_inputs"]
-                else "no finished run)"
-            ),
-            read,
-        ),
-        ("the true road's band-pass (once per job)", sc["truth_s"]),
-        (
-            f"scoring one estimator's estimates (`study.sample_errors`), x {n_est}",
-            n_est * sc["per_estimator_s"],
-        ),
-    ]
-    lines = [
-        "### Where the overhead goes: the floor of an estimates job",
+        ("start-up: the interpreter, Snakemake's preamble, the adapter's imports (numpy, pyarrow,"
+         " scipy)", p["startup"]),
+        ("reading and checking the inputs", p["reading"]),
+        ("the true road's band-pass (once per block, shared by the estimators)",
+         p["truth_bandpass"]),
+        ("scoring every estimator (`study.sample_errors`)", p["scoring"]),
+        ("writing the outputs", p["writing"]),
+        ("the rest (after the log's last line: the interpreter's exit)", rest),
+        ("**overhead: job CPU - estimating**", over),
+        ("estimating (`compute_cpu_s`, summed)", p["estimating"]),
+        ("job CPU" + (" (exact)" if exact else " (`cpu_time`)"), cpu),
+    ]  # fmt: skip
+    lines += [
+        f"Each estimates job logs the CPU of its parts (`time.process_time`; the start-up is"
+        f" what the process had used when the adapter began). Medians over the {len(p)} jobs"
+        " (so the parts need not add up to the median overhead), s:",
         "",
-        f"Measured in this run, each a median of 3: CPU of fresh processes (start-up, reading)"
-        f" and of scoring the section-4 batch's {sc['samples']} samples in the job's blocks"
-        f" ({sc['per_estimator_s']:.2f} s per estimator). Writing the outputs is not counted,"
-        " so the sum is a lower bound of what an estimates job costs besides its estimators:",
-        "",
-        "| part | CPU (s) |",
-        "| --- | --- |",
-        *[f"| {name} | {'-' if np.isnan(v) else f'{v:.2f}'} |" for name, v in rows],
-        f"| **floor: the sum** | **{floor['floor_s']:.2f}** |",
-        "| the overhead measured above (exact job CPU - `compute_cpu_s`, median) |"
-        + (f" {overhead_median:.2f} |" if overhead_median is not None else " - |"),
-        f"| target | {t['overhead_median_s']} |",
-        "",
-        f"For scale: the interpreter alone costs {st['interpreter']:.2f} s and numpy with"
-        f" pyarrow {st['every job (roadest.io: numpy, pyarrow)']:.2f} s. The estimates job's"
-        f" imports alone ({st['an estimates job']:.2f} s) exceed the {t['overhead_median_s']} s"
-        f" target; alone, `import scipy.signal` costs {st['scipy.signal']:.2f} s and"
-        f" `import sklearn.decomposition` (pandas and scipy.stats with it)"
-        f" {st['scikit-learn']:.2f} s.",
+        "| part | median | max |",
+        "| --- | --- | --- |",
+        *[f"| {name} | {v.median():.2f} | {v.max():.2f} |" for name, v in rows],
+        f"| target for the overhead | {t['overhead_median_s']} | |",
         "",
     ]
-    if study is not None and np.isfinite(study.get("snakemake_own_s", np.nan)):
-        n_jobs, n_est_jobs = len(study["bench"]), len(study["jobs"])
-        base = st["every job (roadest.io: numpy, pyarrow)"]
-        least = (
-            study["snakemake_own_s"] + n_jobs * base + n_est_jobs * (st["an estimates job"] - base)
-        )
-        allowed = (t["cpu_ratio"] - 1.0) * study["compute_s"]
+    if imports:
         lines += [
-            f"The study's ratio target ({t['cpu_ratio']}) leaves"
-            f" {allowed:.0f} CPU s for everything but estimating. Snakemake's own process took"
-            f" {study['snakemake_own_s']:.0f} s of this run and the start-up of its"
-            f" {n_jobs} jobs at least {least - study['snakemake_own_s']:.0f} s more ({n_jobs} x"
-            f" {base:.2f} s, and the estimates jobs' {n_est_jobs} x"
-            f" {st['an estimates job'] - base:.2f} s more): {least:.0f} s before any job reads,"
-            " simulates or scores anything"
-            + (" (above what the target leaves)." if least > allowed else "."),
+            "For scale, fresh processes importing one thing each (median of 3, CPU s, at"
+            " another moment of the run): the interpreter alone"
+            f" {imports['interpreter']:.2f}, numpy with pyarrow (`from roadest import io`,"
+            f" every stage's job) {imports['every job (roadest.io: numpy, pyarrow)']:.2f},"
+            f" `import scipy.signal` {imports['scipy.signal']:.2f},"
+            f" `import sklearn.decomposition` (pandas and scipy.stats with it)"
+            f" {imports['scikit-learn']:.2f}, all that an estimates job imports"
+            f" {imports['an estimates job']:.2f}. scikit-learn is imported on `ica`'s first"
+            " block, so its import counts in `ica`'s `compute_cpu_s` above, not in the"
+            " overhead.",
+            "",
+        ]
+    startup = study["parts"]["startup"]
+    if np.isfinite(study.get("snakemake_own_s", np.nan)) and startup.notna().any():
+        allowed = (t["cpu_ratio"] - 1.0) * study["compute_s"]
+        least = study["snakemake_own_s"] + float(startup.sum())
+        lines += [
+            f"The study's ratio target ({t['cpu_ratio']}) leaves {allowed:.0f} CPU s for"
+            " everything but estimating. Snakemake's own process took"
+            f" {study['snakemake_own_s']:.0f} s of this run and its {int(startup.notna().sum())}"
+            f" jobs' start-up (their logs' first lines) {float(startup.sum()):.0f} s more:"
+            f" {least:.0f} s before any job reads, simulates or scores anything"
+            + (" (over what the target leaves)." if least > allowed else "."),
             "",
         ]
     return lines
@@ -1748,16 +1669,8 @@ def main(argv=None) -> int:
         report["study"] = bench_study(work / "study", overlays)
         run = report["study"]["run"]
         print(f"  wall {run['wall_s']:.0f} s, CPU {run['cpu_s']:.0f} s", flush=True)
-    print("the floor of an estimates job ...", flush=True)
-    jobs = report["study"]["jobs"] if "study" in report else pd.DataFrame()
-    report["floor"] = bench_floor(
-        args.samples,
-        work / "study" / "results" if "study" in report else None,
-        int(jobs["n_computed"].median())
-        if len(jobs)
-        else len({r["estimator"] for r in report["estimators"]}),
-    )
-    print(f"  {report['floor']['floor_s']:.2f} s", flush=True)
+    print("imports ...", flush=True)
+    report["imports"] = bench_imports()
     if not args.skip_scale:
         print("scale runs ...", flush=True)
         report["scale"] = bench_scale(

@@ -17,7 +17,11 @@ if HERE not in sys.path[:1]:
 
 @contextlib.contextmanager
 def logged(snakemake, name: str):
-    """Log to the rule's log file; log any exception with its traceback, then re-raise."""
+    """Log to the rule's log file; log any exception with its traceback, then re-raise.
+
+    The first line gives the CPU the job's process spent before it (``start-up``: the
+    interpreter, Snakemake's preamble, the adapter's imports), the last the job's wall time
+    and CPU time so far (``make bench`` reads both)."""
     logging.basicConfig(
         filename=snakemake.log[0],
         filemode="w",
@@ -27,14 +31,14 @@ def logged(snakemake, name: str):
     )
     log = logging.getLogger(name)
     logging.captureWarnings(True)
-    t0 = time.perf_counter()
-    log.info("start %s: %s", name, dict(snakemake.wildcards.items()))
+    t0, startup = time.perf_counter(), time.process_time()
+    log.info("start %s: %s; start-up %.3f CPU s", name, dict(snakemake.wildcards.items()), startup)
     try:
         yield log
     except BaseException:
         log.exception("failed")
         raise
-    log.info("done in %.3f s", time.perf_counter() - t0)
+    log.info("done in %.3f s, %.3f CPU s", time.perf_counter() - t0, time.process_time())
 
 
 def check_written(outputs, written, what: str) -> None:

@@ -16,8 +16,8 @@ Each estimator's results are three artifacts, the same as one job per estimator 
 - the errors shard (one row per sample, ``roadest.io.ERRORS_COLUMNS``: every metric, IRI and
   ISO 8608 class against the true road of the truth artifact, :func:`roadest.study.sample_errors`);
 - the estimates artifact: every sample's flag, convergence and per-sample diagnostics
-  (``info_*``), and the CPU time the estimator took (``compute_cpu_s``), without the road
-  series;
+  (``info_*``), and the CPU time the estimator took (``compute_cpu_s``) and its scoring took
+  (``scoring_cpu_s``), without the road series;
 - the examples artifact: the first sample's estimated road (for the figures).
 
 They are declared ``update()`` outputs, so Snakemake leaves them in place when the job runs
@@ -26,6 +26,9 @@ now (its settings, its code's digest, its upstream's digests) is not run again, 
 artifacts are left as they are. So editing one estimator's source re-runs every cell's job,
 but each job computes that estimator only. A profile whose fitted Gd(n0) is not positive (a
 flagged estimate is all zeros) has no class: ``class_est`` is the empty string.
+
+The log's first line gives the job's start-up CPU and its last lines the CPU of each part:
+reading, the true road's band-pass, estimating, scoring, writing (``make bench`` reads them).
 """
 
 import os
@@ -33,6 +36,7 @@ import sys
 import time
 
 import numpy as np
+import scipy.signal  # noqa: F401  scoring's band-pass: loaded with the job, not in its first block
 
 sys.path.insert(0, os.path.dirname(os.path.realpath(__file__)))  # this checkout's library first
 import _adapter  # noqa: E402
@@ -192,6 +196,7 @@ def main(snakemake):
         log.info("to estimate: %s; up to date: %s", todo, [e for e in names if e not in todo])
         if not todo:
             return
+        c_read = time.process_time()
         grid = _adapter.GRID_KEYS + ("dt", "speed_kmh")
         # a clean cell with the ideal recorder observes the responses themselves
         clean = snakemake.input.observed == snakemake.input.responses
@@ -238,6 +243,7 @@ def main(snakemake):
         observed = {k: obs.series(k, np.float32) for k in used}
         true = truth.series("road", np.float32)
         samples, r, t = obs.columns(), resp.columns(), truth.columns()
+        cpu_read = time.process_time() - c_read
         if not (
             np.array_equal(samples["sample"], r["sample"])
             and np.array_equal(samples["sample"], t["sample"])
@@ -263,13 +269,16 @@ def main(snakemake):
         w = study.central_window(true.shape[-1], dt, speed, margin)
         infos = {e: [] for e in todo}
         parts = {e: [] for e in todo}
-        example, cpu = {}, dict.fromkeys(todo, 0.0)
+        example, cpu, scoring = {}, dict.fromkeys(todo, 0.0), dict.fromkeys(todo, 0.0)
+        cpu_truth = 0.0
         block = min(BLOCK, study.block_rows(true.shape[-1]))
         for i in range(0, n, block):
             rows = slice(i, min(i + block, n))
             true_b = true[rows].astype(np.float64)
             obs_b = {k: v[rows].astype(np.float64) for k, v in observed.items()}
+            c0 = time.process_time()
             band_true = metrics.bandpass(true_b, dt, speed, band)[:, w]
+            cpu_truth += time.process_time() - c0
             t_b = {k: v[rows] for k, v in t.items()}
             for e in todo:
                 est = estimators.get(e)
@@ -289,15 +298,18 @@ def main(snakemake):
                     log,
                     fit,
                 )
-                cpu[e] += time.process_time() - c0
+                c1 = time.process_time()
+                cpu[e] += c1 - c0
                 with np.errstate(divide="ignore", invalid="ignore"):
                     parts[e].append(
                         study.sample_errors(
                             true_b, road, dt, speed, band, margin, t_b, band_true=band_true
                         )
                     )
+                scoring[e] += time.process_time() - c1
                 infos[e].append(info)
                 example.setdefault(e, road[:1])
+        c_write = time.process_time()
         for e in todo:
             s, es = p.settings[e], p.errors[e]
             frame = _frame(samples, infos[e])
@@ -306,7 +318,8 @@ def main(snakemake):
                 "stage": "estimates",
                 "config_hash": s["hash"],
                 "compute_cpu_s": cpu[e],
-                "units": {"road": "m", "compute_cpu_s": "s"},
+                "scoring_cpu_s": scoring[e],
+                "units": {"road": "m", "compute_cpu_s": "s", "scoring_cpu_s": "s"},
             }
             io.write_artifact(frame, outputs[e]["estimates"], meta)
             first = {k: v[: min(n, 1)] for k, v in frame.items()}
@@ -331,6 +344,15 @@ def main(snakemake):
                 float(np.nanmean(errors["relative_error"])),
                 cpu[e],
             )
+        log.info(
+            "CPU s: reading %.3f, the true road's band-pass %.3f, estimating %.3f, scoring %.3f,"
+            " writing %.3f",
+            cpu_read,
+            cpu_truth,
+            sum(cpu.values()),
+            sum(scoring.values()),
+            time.process_time() - c_write,
+        )
 
 
 main(snakemake)  # noqa: F821

@@ -11,6 +11,7 @@ import textwrap
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from roadest import config, io, study
@@ -352,48 +353,51 @@ def test_user_environment_undoes_the_job_environment():
     assert bench.user_environment({"HOME": "/h"}) == {"HOME": "/h"}
 
 
-def test_the_floor_of_an_estimates_job(results, tmp_path):
-    """The floor section: its parts, their sum beside the measured overhead and the target,
-    and what the start-up leaves of the study's ratio target (numbers written here)."""
-    floor = {
-        "startup_s": {
-            "interpreter": 0.01,
-            "every job (roadest.io: numpy, pyarrow)": 0.2,
-            "an estimates job": 1.2,
-            "scipy.signal": 0.7,
-            "scikit-learn": 0.6,
-        },
-        "read_s": 0.4,
-        "read_inputs": ["data/noisy/x/shard~0.parquet"],
-        "scoring": {"samples": 500, "truth_s": 0.25, "per_estimator_s": 0.3},
-        "estimators_per_job": 5,
-        "floor_s": 1.2 + 0.4 + 0.25 + 5 * 0.3,
-    }
-    jobs = bench.estimates_jobs(
-        bench.read_benchmarks(results), bench.read_estimate_artifacts(results)
+def test_job_parts_are_read_from_the_logs(results):
+    """The CPU by part of make_estimates.py's log lines; NaN for what a log does not give."""
+    text = (
+        "t INFO start estimates: {'road': 'C'}; start-up 1.250 CPU s\n"
+        "t INFO wiener on 10 samples: 0 flagged; mean relative_error 1.0 %; 0.25 CPU s\n"
+        "t INFO CPU s: reading 0.400, the true road's band-pass 0.125, estimating 4.250,"
+        " scoring 1.500, writing 0.050\n"
+        "t INFO done in 9.000 s, 8.000 CPU s\n"
     )
-    study = {"bench": bench.read_benchmarks(results), "jobs": jobs, "snakemake_own_s": 60.0,
-             "compute_s": 100.0}  # fmt: skip
-    text = "\n".join(bench._floor_lines(floor, study, 2.75))
-    assert "| scoring one estimator's estimates (`study.sample_errors`), x 5 | 1.50 |" in text
-    assert "| **floor: the sum** | **3.35** |" in text
-    assert "median) | 2.75 |" in text and "| target | 0.5 |" in text
-    # 4 jobs x 0.2 s and 2 estimates jobs x 1.0 s more: 60 + 0.8 + 2 = 63 s > 0.3 x 100 s
-    assert "leaves 30 CPU s" in text and ": 63 s before any job" in text
-    assert "(above what the target leaves)" in text
-    # the inputs of an estimates job of a finished run
-    data = tmp_path / "r" / "data"
-    keys = "road~C/cond~paper"
-    for rel in (f"noisy/{keys}/param~m/var~20/speed~54/snr~9.5", f"responses/{keys}/param~m/var~20/speed~54", f"truth/{keys}/speed~54"):  # fmt: skip
-        (data / rel).mkdir(parents=True)
-        (data / rel / "shard~0.parquet").write_bytes(b"")
-    noisy, resp, truth = bench.figure_cell_inputs(tmp_path / "r")
-    assert noisy.parent.name == "snr~9.5" and resp.parent.name == "speed~54"
-    assert truth.parent.parent.name == "cond~paper" and truth.name == "shard~0.parquet"
-    assert bench.figure_cell_inputs(tmp_path / "none") is None
+    assert bench.job_parts(text) == {"startup": 1.25, "reading": 0.4, "truth_bandpass": 0.125,
+                                     "estimating": 4.25, "scoring": 1.5, "writing": 0.05}  # fmt: skip
+    other = bench.job_parts("t INFO start roads: {}; start-up 0.300 CPU s\n")
+    assert other["startup"] == 0.3 and np.isnan(other["scoring"])
+    assert all(np.isnan(v) for v in bench.job_parts("").values())
+    # the fixture's estimates jobs: the paper job's log is missing, the events job's has no parts
+    b = bench.read_benchmarks(results)
+    parts = bench.read_job_parts(results, b.index)
+    assert list(parts.columns) == list(bench.PART_NAMES) and parts.isna().all().all()
 
 
-def test_scoring_is_timed_on_the_jobs_blocks():
-    """bench_scoring scores a small batch and times both parts."""
-    out = bench.bench_scoring(8, repeats=1)
-    assert out["samples"] == 8 and out["truth_s"] > 0 and out["per_estimator_s"] > 0
+def test_where_an_estimates_jobs_cpu_goes(results):
+    """The parts table (medians over jobs, the overhead as job CPU minus estimating) and what
+    the jobs' start-up leaves of the study's ratio target, on numbers written here."""
+    b = bench.read_benchmarks(results)
+    jobs = bench.estimates_jobs(b, bench.read_estimate_artifacts(results))
+    jobs["cpu_exact"] = [8.0, 6.0]
+    parts = pd.DataFrame(
+        {"startup": [1.0, 2.0], "reading": [0.5, 0.5], "truth_bandpass": [0.1, 0.3],
+         "estimating": [4.25, 3.0], "scoring": [1.5, 0.5], "writing": [0.1, 0.1]},
+        index=jobs.index,
+    ).reindex(b.index)  # fmt: skip
+    parts.loc[parts["startup"].isna(), "startup"] = 0.25  # the other stages log the start-up only
+    study = {"jobs": jobs, "parts": parts, "snakemake_own_s": 60.0, "compute_s": 100.0}
+    imports = dict.fromkeys(bench.STARTUP_IMPORTS, 0.5)
+    text = "\n".join(bench._parts_lines(study, imports))
+    # overheads 8 - 4.25 = 3.75 and 6 - 3 = 3: median 3.375; rests 8 - 7.45, 6 - 6.4: 0.075
+    assert "| **overhead: job CPU - estimating** | 3.38 | 3.75 |" in text
+    assert "| start-up: the interpreter" in text and "| 1.50 | 2.00 |" in text
+    assert "| the rest (after the log's last line: the interpreter's exit) | 0.08 | 0.55 |" in text
+    assert (
+        "| job CPU (exact) | 7.00 | 8.00 |" in text and "| target for the overhead | 0.5 |" in text
+    )
+    # 60 s of Snakemake and 1 + 2 + 0.25 + 0.25 s of start-up > 0.3 x 100 s
+    assert "leaves 30 CPU s" in text and "4 jobs' start-up (their logs' first lines) 4 s" in text
+    assert ": 64 s before any job reads" in text and "(over what the target leaves)" in text
+    assert "Not in this run's logs" in "\n".join(
+        bench._parts_lines({**study, "parts": parts * np.nan}, None)
+    )
