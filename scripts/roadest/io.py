@@ -267,6 +267,10 @@ def read_meta(path: str) -> dict:
         schema = pq.read_schema(path)
     except (OSError, pa.ArrowException) as exc:
         raise ValueError(f"{path}: not a readable Parquet file ({exc})") from None
+    return _decode_meta(schema, path)
+
+
+def _decode_meta(schema: pa.Schema, path: str) -> dict:
     raw = schema.metadata or {}
     meta = {}
     for k, v in raw.items():
@@ -327,22 +331,26 @@ def read_artifact(
     -------
     Artifact
     """
-    meta = read_meta(path)
-    if meta["format"] != FORMAT:
-        raise ValueError(
-            f"{path}: artifact format {meta['format']}, this code reads format {FORMAT}"
-        )
-    if stage is not None and meta["stage"] != stage:
-        raise ValueError(
-            f"{path}: expected a {stage!r} artifact, the file is a {meta['stage']!r} artifact"
-        )
-    schema = SCHEMAS.get(meta["stage"], {})
-    columns = None
-    if only:
-        names = pq.read_schema(path).names
-        columns = [c for c in names if c in schema or c in series]
+    # One open of the file for its metadata and columns. ParquetFile.read, not
+    # pq.read_table: the latter goes through pyarrow.dataset, whose import costs a job more
+    # CPU (about 0.5 s here) than reading a 50 MB artifact.
     try:
-        table = pq.read_table(path, columns=columns)
+        with pq.ParquetFile(path) as pf:
+            meta = _decode_meta(pf.schema_arrow, path)
+            if meta["format"] != FORMAT:
+                raise ValueError(
+                    f"{path}: artifact format {meta['format']}, this code reads format {FORMAT}"
+                )
+            if stage is not None and meta["stage"] != stage:
+                raise ValueError(
+                    f"{path}: expected a {stage!r} artifact, the file is a {meta['stage']!r}"
+                    " artifact"
+                )
+            schema = SCHEMAS.get(meta["stage"], {})
+            names = pf.schema_arrow.names
+            table = pf.read(
+                columns=[c for c in names if c in schema or c in series] if only else None
+            )
     except (OSError, pa.ArrowException) as exc:
         raise ValueError(f"{path}: not a readable Parquet file ({exc})") from None
     for name, typ in schema.items():
