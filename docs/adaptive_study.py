@@ -117,14 +117,26 @@ def recordings(cell: Cell, n: int, seed: int, chunk: int = 100):
 
 
 def true_vehicle_bound(
-    obs: dict, dt: float, speed: float, info: dict, m1, k1, c1, m2: float, k2: float, c2=0.0
+    obs: dict,
+    dt: float,
+    speed: float,
+    info: dict,
+    m1,
+    k1,
+    c1,
+    m2: float,
+    k2: float,
+    c2=0.0,
+    force: np.ndarray | None = None,
 ) -> np.ndarray:
     """ORACLE reference: the multichannel Wiener filter given the true m1, k1, c1 (and c2).
 
     Noise PSDs and the road prior are the ones the estimator itself used (the noise estimate
     from the recording, the fitted Gd(n0), waviness and curvature); only the vehicle is
     taken from the truth. Per-sample ``m1``, ``k1``, ``c1``, ``c2`` (shape ``(samples,)``);
-    ``m2``, ``k2`` the nominal car's.
+    ``m2``, ``k2`` the nominal car's. ``force``: the true internal force of a nonlinear
+    suspension per unit sprung mass, m/s^2, ``(samples, n)`` on the recording's grid, whose
+    response is removed (for an asymmetric damper, ``delta |d'|``).
     """
     Z, f = ident.spectra(obs, dt)
     fit = (f >= adaptive.FIT_LOW_HZ) & (
@@ -133,7 +145,8 @@ def true_vehicle_bound(
     N = ident.noise_psds(obs, Z, f, dt, speed, fit)
     beta = np.column_stack([np.log(info["gd_n0"]), info["waviness"], info["curvature"]])
     grid = filt.Grid(obs, dt, speed, warp=False)
-    R, _ = filt.posterior(grid, N, m1, k1 / m1, c1 / m1, m2, k2, c2, beta, "convex")
+    phi = None if force is None else grid.spectrum(force)
+    R, _ = filt.posterior(grid, N, m1, k1 / m1, c1 / m1, m2, k2, c2, beta, "convex", phi)
     return grid.series(R)
 
 
@@ -484,18 +497,21 @@ def run_realism(cond: str, n: int, seed: int, liftoff: bool) -> dict:
     }
 
 
-LINEAR_CAR_KEYS = ("c2",)
-"""Keys of a condition's ``car`` that leave the car linear (a bound exists)."""
+BOUND_CAR_KEYS = ("c2", "damper_ratio")
+"""Keys of a condition's ``car`` for which :func:`study_bound` has a bound: linear cars, and
+an asymmetric damper, whose true force is removed."""
 
 
 def study_bound(results: Path, shard: int = 0) -> list[dict]:
     """ORACLE: :func:`true_vehicle_bound` on a finished default study's stored samples.
 
     For each condition of the realism study whose car is linear (the paper's, or with tyre
-    damping), on the study's cell (class C, m1, k1 and c1 +-60 %, 54 km/h, 9.5 dB; shard
+    damping) or has an asymmetric damper (whose true force, from the true deflection's rate,
+    is removed: the filter is then given everything but the road), on the study's cell (class C, m1, k1 and c1 +-60 %, 54 km/h, 9.5 dB; shard
     ``shard``): the true vehicle from the responses artifact, adaptive's noise floors and
     fitted road prior from its estimates artifact, scored against the truth artifact; beside
-    adaptive's own errors of the same samples (the errors artifact).
+    adaptive's own errors of the same samples (the errors artifact), both over the samples
+    adaptive did not flag (as Table 9).
     """
     cfg = config.load([])
     spec = cfg.studies["realism"]
@@ -503,8 +519,8 @@ def study_bound(results: Path, shard: int = 0) -> list[dict]:
     rows = []
     for cond in spec.conditions:
         car_keys = dict((cfg.conditions.get(cond) or {}).get("car", {}))
-        if set(car_keys) - set(LINEAR_CAR_KEYS):
-            continue  # a nonlinear car: no linear bound
+        if set(car_keys) - set(BOUND_CAR_KEYS):
+            continue  # another nonlinear car: no bound here
         c = cell.format(cond)
 
         def stored(stage, rel, c=c, cond=cond):  # a stage the condition does not change
@@ -514,19 +530,27 @@ def study_bound(results: Path, shard: int = 0) -> list[dict]:
             return io.read_artifact(str(path))
 
         noisy = stored("noisy", "{}/snr~9.5")
-        resp = stored("responses", "{}").columns()
+        responses = stored("responses", "{}")
+        resp = responses.columns()
         true = stored("truth", "road~C/cond~" + cond + "/speed~54").series("road")
         est = stored("estimates", "{}/snr~9.5/estimator~adaptive").columns()
-        err = stored("errors", "{}/snr~9.5/estimator~adaptive").columns()["relative_error"]
+        errors = stored("errors", "{}/snr~9.5/estimator~adaptive").columns()
+        ok = ~errors["flag"]  # as Table 9: adaptive's flagged samples left out of both
+        err = errors["relative_error"][ok]
         dt, speed = float(noisy.meta["dt"]), float(noisy.meta["speed_kmh"]) / 3.6
         obs = {k: noisy.series(k) for k in ("a1", "a2", "deflection")}
         info = {k: est[f"info_{k}"] for k in ("gd_n0", "waviness", "curvature")}
         car = vehicle.QuarterCar(**cfg.to_dict()["nominal_car"])
+        force = None
+        if "damper_ratio" in car_keys:  # delta |d'|, delta = (c_r - c_c) / (2 m1), true d'
+            r = float(car_keys["damper_ratio"])
+            rate = np.abs(np.gradient(responses.series("deflection"), dt, axis=-1))
+            force = (resp["c1"] * (r - 1) / (r + 1) / resp["m1"])[:, None] * rate
         bound = true_vehicle_bound(
             obs, dt, speed, info, resp["m1"], resp["k1"], resp["c1"], car.m2, car.k2,
-            float(car_keys.get("c2", 0.0)),
+            float(car_keys.get("c2", 0.0)), force,
         )  # fmt: skip
-        e = metrics.relative_error(true, bound, dt, speed)
+        e = metrics.relative_error(true, bound, dt, speed)[ok]
         rows.append(
             {
                 "condition": cond,

@@ -607,7 +607,48 @@ def test_a_100_hz_logger_at_9_5_db_is_beyond_the_realism_target():
     est = estimators.estimate("adaptive", obs, dt, SPEED, NOMINAL)
     err = metrics.relative_error(true, est, dt, SPEED, margin_m=MARGIN)
     assert bound.mean() > 6.0  # the target is out of reach
-    assert err.mean() < bound.mean() + 2.0  # and adaptive is near the bound
-    print(
-        f"bound {bound.mean():.2f} / {bound.max():.2f}, adaptive {err.mean():.2f} / {err.max():.2f}"
-    )
+    assert err.mean() < bound.mean() + 1.5  # and adaptive is near it (measured: 10.9, 11.4)
+
+
+def test_a_1_to_3_damper_sinks_the_body_and_its_noise_hides_the_road():
+    """Why the damper 1:3 cell's worst samples stay over 12 % (docs/adaptive.md, Table 9).
+
+    ORACLE reference, not an estimator: the multichannel Wiener filter with the true car, the
+    true road prior and noise PSDs, and the damper's true internal force (``delta |d'|`` from
+    the clean deflection, delta = (c_r - c_c) / (2 m1)) removed. On nearly clean data (60 dB)
+    it rebuilds the road within about 2 % (the rate is the clean deflection's finite
+    difference). A light, soft, heavily damped body (the default study's worst sample: m1,
+    k1, c1 x 0.44, 0.42, 1.41) sinks under the 1:3 damper, so the deflection's mean makes
+    most of the mean square the SNR is taken against, and at 9.5 dB the same oracle is
+    several times worse than with a symmetric damper on the same car.
+    """
+    rng = np.random.default_rng(5)
+    n = 10
+    prof = iso8608.taper(iso8608.profile("C", 140.0, DX, rng, n_profiles=n), DX, 5.0)
+    road = vehicle.road_to_time(prof, DX, SPEED, DT)
+    grid_err, dc_share = {}, {}
+    for ratio in (1.0, 3.0):
+        car = NOMINAL.replace(
+            m1=np.full(n, 0.44 * NOMINAL.m1), k1=np.full(n, 0.42 * NOMINAL.k1),
+            c1=np.full(n, 1.41 * NOMINAL.c1), m2=np.full(n, NOMINAL.m2),
+            k2=np.full(n, NOMINAL.k2), damper_ratio=ratio,
+        )  # fmt: skip
+        clean = vehicle.simulate(car, road, DT).sensors()
+        d = clean["deflection"]
+        dc_share[ratio] = np.median(d.mean(-1) ** 2 / np.mean(d**2, -1))
+        force = (car.c1 * (ratio - 1) / (ratio + 1) / car.m1)[:, None] * np.abs(
+            np.gradient(d, DT, axis=-1)
+        )
+        beta = np.tile([np.log(iso8608.GD_N0["C"])], (n, 1))
+        for snr in (60.0, 9.5):
+            obs = {k: noise.add_noise(v, snr, rng) for k, v in clean.items()}
+            N = {k: 2 * DT * 10 ** (-snr / 10) * np.mean(v**2, -1) for k, v in clean.items()}
+            grid = filt.Grid(obs, DT, SPEED, warp=False)
+            R, _ = filt.posterior(
+                grid, N, car.m1, car.k1 / car.m1, car.c1 / car.m1, NOMINAL.m2, NOMINAL.k2, 0.0,
+                beta, "iso", grid.spectrum(force),
+            )  # fmt: skip
+            grid_err[ratio, snr] = metrics.relative_error(road, grid.series(R), DT, SPEED).mean()
+    assert grid_err[1.0, 60.0] < 2.0 and grid_err[3.0, 60.0] < 3.0  # measured 0.9, 2.3
+    assert dc_share[1.0] < 0.01 and dc_share[3.0] > 0.5  # the body sinks: measured 0.88
+    assert grid_err[3.0, 9.5] > 2.0 * grid_err[1.0, 9.5]  # measured 11.3 against 4.0
