@@ -514,7 +514,7 @@ def study_bound(results: Path, shard: int = 0) -> list[dict]:
     adaptive did not flag (as Table 9).
     """
     cfg = config.load([])
-    spec = cfg.studies["realism"]
+    spec, car = cfg.studies["realism"], cfg.nominal_car
     cell = "road~C/cond~{}/param~mkc/var~60/speed~54"
     rows = []
     for cond in spec.conditions:
@@ -540,7 +540,6 @@ def study_bound(results: Path, shard: int = 0) -> list[dict]:
         dt, speed = float(noisy.meta["dt"]), float(noisy.meta["speed_kmh"]) / 3.6
         obs = {k: noisy.series(k) for k in ("a1", "a2", "deflection")}
         info = {k: est[f"info_{k}"] for k in ("gd_n0", "waviness", "curvature")}
-        car = vehicle.QuarterCar(**cfg.to_dict()["nominal_car"])
         force = None
         if "damper_ratio" in car_keys:  # delta |d'|, delta = (c_r - c_c) / (2 m1), true d'
             r = float(car_keys["damper_ratio"])

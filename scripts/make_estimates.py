@@ -143,6 +143,12 @@ def _current(path: str, digest: str) -> bool:
         return False
 
 
+def _is_diagnostic(key: str, x: np.ndarray) -> bool:
+    """An entry of an estimator's ``info`` that is stored as ``info_<key>``: numeric, one value
+    per sample, and not the flag or the convergence."""
+    return key not in ("flag", "converged") and x.ndim == 1 and x.dtype.kind in "biuf"
+
+
 def _frame(samples: dict, infos: list[dict]) -> dict:
     """The estimates artifact's columns: sample, shard, flag, converged and every numeric
     per-sample diagnostic as ``info_<name>`` (NaN for a block that failed and has none)."""
@@ -151,7 +157,7 @@ def _frame(samples: dict, infos: list[dict]) -> dict:
         frame[key] = np.concatenate([np.asarray(b[key], bool) for b in infos])
     for key in dict.fromkeys(k for b in infos for k in b if k not in ("flag", "converged")):
         blocks = [np.asarray(b.get(key, np.full(len(b["flag"]), np.nan))) for b in infos]
-        if all(x.ndim == 1 and x.dtype.kind in "biuf" for x in blocks):
+        if all(_is_diagnostic(key, x) for x in blocks):
             frame[f"info_{key}"] = np.concatenate(blocks).astype(float)
     return frame
 
@@ -163,12 +169,8 @@ def _fits(frame: dict) -> dict:
 
 def _block_fits(info: dict) -> dict:
     """The same fits from an estimator's ``info`` of one block, as they would be stored."""
-    out = {}
-    for k, v in info.items():
-        x = np.asarray(v)
-        if k not in ("flag", "converged") and x.ndim == 1 and x.dtype.kind in "biuf":
-            out[k] = x.astype(float)
-    return out
+    arrays = {k: np.asarray(v) for k, v in info.items()}
+    return {k: x.astype(float) for k, x in arrays.items() if _is_diagnostic(k, x)}
 
 
 def main(snakemake):

@@ -25,7 +25,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-if TYPE_CHECKING:  # pandas is loaded by pyarrow when a frame is asked for (start-up: ~0.2 s)
+if TYPE_CHECKING:  # for the hints only: pyarrow imports pandas itself when it converts arrays
     import pandas as pd
 
 PREFIX = "roadest."
