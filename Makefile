@@ -38,8 +38,8 @@ test: $(STAMP)
 	$(BIN)/python -m pytest
 
 lint: $(STAMP)
-	$(BIN)/ruff check scripts tests benchmarks docs
-	$(BIN)/ruff format --check scripts tests benchmarks docs
+	$(BIN)/ruff check scripts tests benchmarks docs experiments
+	$(BIN)/ruff format --check scripts tests benchmarks docs experiments
 	$(BIN)/snakefmt --check Snakefile workflow/rules
 	$(BIN)/snakemake --lint --configfile config/config.yaml
 

@@ -12,7 +12,7 @@ noise realisations for every p, so the columns differ only by the variation.
 Uses the library only: roadest.iso8608.profile + taper, vehicle.road_to_time,
 vehicle.simulate, noise.add_noise, estimators.estimate_with_info, metrics.relative_error.
 
-    .venv/bin/python docs/what_works.py [--estimators wiener,kalman,ica,ica_oracle] [--samples 100]
+    .venv/bin/python experiments/what_works.py [--estimators wiener,kalman,ica,ica_oracle] [--samples 100]
 
 An estimator may carry options, ``name[key=value;key=value]``, e.g.
 ``--estimators "ica[domain='frequency'],ica_oracle[channels=8;lag_s=0.1]"``.

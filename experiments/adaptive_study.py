@@ -13,17 +13,17 @@ oracle bound on what identification can reach; it uses the truth and is labelled
 RMS relative errors of the identified m1, k1/m1 and c1/m1, the flag count, and the cost of
 ``adaptive`` per sample (best of three calls on a batch of 50 samples, wall clock and CPU time).
 
-With ``--realism`` it runs instead the realism bench of issue 14: an independent simulation
+With ``--realism`` it runs instead the realism bench: an independent simulation
 (no roadest simulator: its own road synthesis, a nonlinear quarter car with an asymmetric
 damper, tyre damping and lift-off integrated by RK4, a 100 Hz logger, noise) of roads, cars
 and loggers the estimator's model does not describe (:data:`REALISM`).
 
 Usage::
 
-    .venv/bin/python docs/adaptive_study.py            # every cell, 500 samples
-    .venv/bin/python docs/adaptive_study.py --samples 50 --cells goal a1
-    .venv/bin/python docs/adaptive_study.py --realism --samples 100 --seed 3 [--liftoff]
-    .venv/bin/python docs/adaptive_study.py --study-bound benchmarks/work/study/results
+    .venv/bin/python experiments/adaptive_study.py            # every cell, 500 samples
+    .venv/bin/python experiments/adaptive_study.py --samples 50 --cells goal a1
+    .venv/bin/python experiments/adaptive_study.py --realism --samples 100 --seed 3 [--liftoff]
+    .venv/bin/python experiments/adaptive_study.py --study-bound benchmarks/work/study/results
 """
 
 from __future__ import annotations
@@ -217,7 +217,7 @@ def run_cell(cell: Cell, n: int, seed: int) -> dict:
 
 
 # --------------------------------------------------------------------------------------------
-# The realism bench (issue 14): an independent simulation, none of roadest's simulators.
+# The realism bench: an independent simulation, none of roadest's simulators.
 #
 # Roads by spectral synthesis here, the quarter car (asymmetric damper, tyre damping, gravity
 # and tyre lift-off) integrated by a vectorised RK4 of its own at 4 kHz (checked against
