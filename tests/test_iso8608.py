@@ -36,7 +36,7 @@ def test_class_table_matches_iso():
 
 
 def test_class_a_sigma_closed_form():
-    # DESIGN.md: class A over the ISO band has sigma ~3.8 mm, doubling per class.
+    # ISO 8608 (docs/design.md, "Reference facts"): class A over the ISO band has sigma ~3.8 mm, doubling per class.
     assert np.sqrt(iso8608.band_variance(iso8608.GD_N0["A"])) == pytest.approx(3.8e-3, rel=0.01)
     assert np.sqrt(iso8608.band_variance(iso8608.GD_N0["B"])) == pytest.approx(7.6e-3, rel=0.01)
 

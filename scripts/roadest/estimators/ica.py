@@ -52,7 +52,7 @@ Interpretations made here (each is an option; defaults in brackets):
    squared gain of the metrics' zero-phase Butterworth band-pass as the weight of each
    frequency bin (Parseval). The road is the chosen source times its coefficient.
 
-What to expect (estimation-findings.md): an ISO 8608 road is Gaussian and one road drives
+What to expect (docs/design.md, "What the physics allows"; docs/estimators.md): an ISO 8608 road is Gaussian and one road drives
 every channel, so FastICA, which separates non-Gaussian, instantaneously mixed sources, can
 only return arbitrary rotations of the whitened channels; its non-convergence is common.
 The results are shown as they are.

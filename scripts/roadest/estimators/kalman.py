@@ -5,11 +5,11 @@ Blind: it sees only the sprung-mass acceleration ``a1`` and the nominal car.
 Model (continuous time, nominal car, state ``z = [x1, x2, v1, v2, r]``):
 
 - the quarter-car of :func:`roadest.vehicle.state_space` driven by the road ``r``;
-- the road as the ISO 8608 time-domain model of DESIGN.md, a first-order process driven by
+- the road as the ISO 8608 time-domain model of docs/design.md ("Reference facts"), a first-order process driven by
   white noise, ``r' = -2 pi n00 V r + w(t)``, with ``w`` of two-sided intensity
   ``q = 2 pi^2 n0^2 Gd(n0) V`` (m^2/s), so that the road's one-sided spatial PSD is
   ``Gd(n0) n0^2 / (n^2 + n00^2)``: the ISO slope above ``n00`` (default 0.011 cycles/m), flat
-  below; the same process as ``roadest.iso8608.profile(method="white_noise")``. (DESIGN.md
+  below; the same process as ``roadest.iso8608.profile(method="white_noise")``. (docs/design.md
   writes the driving term as ``2 pi n0 sqrt(Gd V) W(t)``; the intensity above is the one that
   reproduces the ISO PSD with a one-sided PSD convention, checked against iso8608.)
 - measurement ``a1 = -(k1 (x1 - x2) + c1 (v1 - v2)) / m1 + e``, ``e`` white, variance

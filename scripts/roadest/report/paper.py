@@ -1,7 +1,7 @@
 """The paper's published values (Tables 3, 7 and 8), transcribed exactly, and its inconsistencies.
 
-Source: "Robustness study of the road profile estimation technique under uncertainty"
-(``paper/000_ec98258b11986b75.txt``). All values are errors in percent between the real and
+Source: *Robustness study of the road profile estimation technique under uncertainty*
+(docs/design.md, "The paper"). All values are errors in percent between the real and
 the ICA-estimated road profile. The paper never defines its error metric, so these numbers
 are shown beside ours, never used as a target.
 
