@@ -38,7 +38,7 @@ def time_command(args: Sequence[str], cwd: Path, repeats: int = 3) -> dict:
     walls, cpus = [], []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        cpus.append(child_cpu(_cli(args), cwd=cwd, env=_env(), stdout=subprocess.DEVNULL))
+        cpus.append(child_cpu(_cli(args), cwd=cwd, env=_env()))
         walls.append(time.perf_counter() - t0)
     cmd = " ".join(["roadest", *(Path(a).name if os.sep in a else a for a in args)])
     return {"command": cmd, "repeats": repeats, "wall_s": float(np.median(walls)),
@@ -62,7 +62,7 @@ def make_drives(work: Path) -> list[Path]:
         out = work / f"drive{seed}.csv"
         args = ["simulate", "--class", "C", "--speed-kmh", f"{DRIVE_SPEED_KMH:g}"]
         args += ["--length", f"{DRIVE_M:g}", "--seed", str(seed), "--out", str(out)]
-        subprocess.run(_cli(args), check=True, env=_env(), stdout=subprocess.DEVNULL)
+        child_cpu(_cli(args), env=_env())
         drives.append(out)
     prof = iso8608.profile("C", DRIVE_M, DX, np.random.default_rng(DRIVE_SEEDS[0]))
     x = np.arange(prof.shape[-1]) * DX
@@ -75,11 +75,12 @@ def bench_cli(work: Path, repeats: int = 3) -> dict:
     """Section 6: ``roadest simulate``, ``estimate`` and ``iri`` on :data:`DRIVE_M` m, and
     :func:`bench_calibrate` (None until the command exists)."""
     drives = make_drives(work)
+    speed = ["--speed-kmh", f"{DRIVE_SPEED_KMH:g}"]  # the recordings have no speed column
     sim = ["simulate", "--class", "C", "--speed-kmh", f"{DRIVE_SPEED_KMH:g}", "--length"]
     sim += [f"{DRIVE_M:g}", "--seed", "3", "--out", str(work / "timed.csv")]
     rows = [
         time_command(sim, work, repeats),
-        time_command(["estimate", str(drives[0])], work, repeats),
+        time_command(["estimate", str(drives[0]), *speed], work, repeats),
         time_command(["iri", str(work / "profile.csv")], work, repeats),
     ]
     return {"drive_m": DRIVE_M, "speed_kmh": DRIVE_SPEED_KMH, "commands": rows,
@@ -93,8 +94,9 @@ def bench_cli(work: Path, repeats: int = 3) -> dict:
 
 
 def calibrate_args(drives: Sequence[Path]) -> list[str]:
-    """The command line of ``roadest calibrate`` on the timed drives."""
-    return ["calibrate", *(str(d) for d in drives)]
+    """The command line of ``roadest calibrate`` on the timed drives (recorded at
+    :data:`DRIVE_SPEED_KMH`)."""
+    return ["calibrate", *(str(d) for d in drives), "--speed-kmh", f"{DRIVE_SPEED_KMH:g}"]
 
 
 def bench_calibrate(work: Path, drives: Sequence[Path], repeats: int = 3) -> dict | None:

@@ -25,11 +25,15 @@ FastICA), and each of those alone."""
 
 
 def child_cpu(cmd: list[str], **kwargs) -> float:
-    """CPU s (user + system) of running ``cmd`` to its end (``subprocess.run`` keywords;
-    it must succeed)."""
+    """CPU s (user + system) of running ``cmd`` to its end (further ``subprocess.run``
+    keywords in ``kwargs``; its output is discarded). ``RuntimeError`` with the end of its
+    stderr if it fails."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    subprocess.run(cmd, check=True, **kwargs)
+    proc = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, **kwargs)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if proc.returncode:
+        tail = proc.stderr.decode(errors="replace")[-2000:]
+        raise RuntimeError(f"{' '.join(map(str, cmd))} failed ({proc.returncode}):\n{tail}")
     return after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
 
 

@@ -37,7 +37,7 @@ def samples_lines(scale: dict) -> list[str]:
     g, gc = growth(per), growth(comp)
     lines = [
         f"The study (`tables`, from clean, -j2) on a reduced cell set:"
-        f" {len(scale['conditions'])} cells ({CELL_TEXT}, under the conditions"
+        f" {len(scale['conditions'])} cell{'s' if len(scale['conditions']) != 1 else ''} ({CELL_TEXT}, under the conditions"
         f" {', '.join(scale['conditions'])}), shards of {scale['shard_size']} samples; the"
         " CPU is Snakemake's and its jobs' (`os.wait4`). Linear growth keeps the CPU per"
         " sample constant (ratio 1):",
