@@ -1,0 +1,609 @@
+"""Calibrate a car with a phone once on a reference road, then survey other roads with it.
+
+A survey phone records the vertical acceleration of a holder in a two-axle car
+(:mod:`roadest.halfcar`). A transfer function fitted at one speed does not carry over to
+another, because the rear wheel meets the front wheel's road one wheelbase later and the
+notches this makes move with speed; a *physical* model does. So the calibration fits the
+half-car's parameters, and the survey inverts the fitted model at its own speed.
+
+Calibration on a reference profile (:func:`calibrate`)
+------------------------------------------------------
+Input: one or more drives over a road whose profile is known (distance, elevation), each the
+phone's dynamic vertical acceleration (m/s^2; the mean is removed here, as
+:mod:`roadest.recording` removes gravity and bias), its time step and the distance travelled
+at each sample (or a constant speed).
+
+1. Alignment (:func:`align`): the recording need not start where the profile does. The
+   nominal model's acceleration along the whole profile is computed at the drive's mean
+   speed, read at ``offset + distance`` for every candidate offset (steps of a quarter of a
+   sample's travel), and the offset of the highest correlation with the recording is kept
+   (refined by a parabola through the peak); reported in m.
+2. Fit: ``scipy.optimize.least_squares`` (trust region, physical bounds :data:`BOUNDS`) on
+   the Hann-windowed spectra of the recorded and the predicted acceleration over the fit band
+   (default 0.5 to 20 Hz: above the drift of a GPS distance, below the logger's anti-alias
+   filter), each drive weighted by its own energy. The prediction is the model's
+   response to the road under each wheel at each sample (front ``r(x0 + s(t))``, rear one
+   wheelbase behind), started 5 s before the recording on the same profile, so any speed
+   profile is handled. Fitted: the springs and dampers of both axles, the pitch inertia, the
+   position of the centre of gravity along the (known) wheelbase, the phone's position, the
+   holder's frequency and damping ratio, a gain (the accelerometer's scale) and a small
+   offset correction per drive; the masses, tyres and wheelbase stay nominal (the
+   acceleration's response to the road depends on ratios such as ``k / M``: scaling every
+   mass, stiffness and damping together changes nothing, so one scale must be fixed).
+3. Report: R^2 of the predicted against the recorded acceleration in the band, per drive;
+   the band where the two are coherent (``scipy.signal.coherence`` >= :data:`COHERENCE_MIN`),
+   in Hz and in cycles/m at each drive's speed; and every parameter that ended on a bound
+   (a failure of the fit, not a property of the car).
+
+Inverse (:func:`estimate_profile`)
+----------------------------------
+A Wiener inversion of the fitted model, as :mod:`roadest.estimators.wiener` does for the
+quarter-car, with the same conventions (:mod:`roadest.estimators._spectral`): the mirror
+extension, the road prior ``Gd(n0) n0^2 V / f^2`` with Gd fitted by moments over 0.05 to 1
+cycles/m, and the noise floor estimated from the recording itself over 50 % to 95 % of the
+Nyquist frequency, where a road-excited car responds no more. The model is ``gain (H_f +
+H_r exp(-2 pi i f L / V))``: at its notches ``|H|^2 S`` falls below the noise and the Wiener
+gain goes to zero there instead of amplifying noise.
+
+Calibration on a reference IRI (:func:`calibrate_iri_gain`)
+-----------------------------------------------------------
+A reference IRI per section (start, end, m/km) is one number per section: it cannot
+identify a car's ten parameters, only one scalar that the data tell apart from the road,
+i.e. a gain on the IRI an uncalibrated estimate gives (IRI is proportional to the profile's
+amplitude). That gain, fitted through the origin by least squares, is what is implemented;
+how much it buys, and that it does not carry across speeds as a physical model does, is
+measured in tests/test_calibration.py.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import tempfile
+
+import numpy as np
+import scipy.fft
+import scipy.optimize
+import scipy.signal
+
+from . import _checks, halfcar, iri
+from .estimators import _spectral
+from .halfcar import HalfCar
+
+FIT_FIELDS = (
+    "k_front",
+    "c_front",
+    "k_rear",
+    "c_rear",
+    "i_pitch",
+    "a",
+    "x_phone",
+    "holder_hz",
+    "holder_zeta",
+)
+"""The half-car fields the calibration fits (the holder's two only for a car with one)."""
+BAND_HZ = (0.5, 20.0)
+"""Default fit band, Hz (its top end is also kept below 0.2 / dt)."""
+COHERENCE_MIN = 0.9
+"""Coherence above which the fitted model is trusted."""
+PREROLL_S = 5.0
+"""Road simulated before the recording's first sample, s (the car's memory)."""
+MAX_OFFSET_FIX_M = 0.5
+"""Largest correction of an alignment offset the fit may make, m."""
+MAX_SPEED_SPREAD = 0.1
+"""Largest (max - min) / mean speed :func:`estimate_profile` inverts as one constant speed."""
+
+
+def bounds(nominal: HalfCar) -> dict[str, tuple[float, float]]:
+    """Physical bounds of each fitted field, given the nominal car's masses and wheelbase.
+
+    Springs 5 to 150 kN/m and dampers 0.2 to 15 kN s/m (passenger cars to light trucks); the
+    dynamic index ``I / (M a b)`` 0.4 to 2.5; the centre of gravity 20 % to 80 % of the
+    wheelbase behind the front axle; the phone between 0.5 m behind the rear axle and 0.5 m
+    ahead of the front one; the holder 3 to 40 Hz with a damping ratio 0.01 to 1.
+    """
+    L, M = nominal.wheelbase, nominal.m_body
+    return {
+        "k_front": (5e3, 1.5e5),
+        "c_front": (200.0, 1.5e4),
+        "k_rear": (5e3, 1.5e5),
+        "c_rear": (200.0, 1.5e4),
+        "i_pitch": (0.4 * M * (0.2 * L) * (0.8 * L), 2.5 * M * (0.5 * L) ** 2),
+        "a": (0.2 * L, 0.8 * L),
+        "x_phone": (-0.8 * L - 0.5, 0.8 * L + 0.5),
+        "holder_hz": (3.0, 40.0),
+        "holder_zeta": (0.01, 1.0),
+        "gain": (0.5, 2.0),
+    }
+
+
+@dataclasses.dataclass(frozen=True)
+class Drive:
+    """One recorded drive: the phone's vertical acceleration and where the car was.
+
+    Attributes
+    ----------
+    accel : ndarray
+        Dynamic vertical acceleration of the phone, m/s^2, shape ``(n,)`` (mean removed).
+    dt : float
+        Time step, s.
+    distance : ndarray
+        Distance travelled by the front axle since the first sample, m, shape ``(n,)``.
+    """
+
+    accel: np.ndarray
+    dt: float
+    distance: np.ndarray
+
+    @property
+    def speed(self) -> float:
+        """Mean speed, m/s."""
+        return float((self.distance[-1] - self.distance[0]) / ((self.accel.size - 1) * self.dt))
+
+
+def drive(accel, dt: float, *, speed: float | None = None, distance=None) -> Drive:
+    """A checked :class:`Drive` from an acceleration and either a constant speed (m/s) or
+    the distance travelled at each sample (m, non-decreasing)."""
+    a = _checks.finite_signal("accel", accel, ndim=(1,), min_length=64)
+    dt = _checks.positive("dt", dt)
+    if (speed is None) == (distance is None):
+        raise ValueError("give exactly one of speed (m/s) or distance (m at each sample)")
+    if speed is not None:
+        d = _checks.positive("speed", speed) * dt * np.arange(a.size)
+    else:
+        d = _checks.finite_signal("distance", distance, ndim=(1,))
+        if d.shape != a.shape:
+            raise ValueError(f"distance must have the shape of accel {a.shape}, got {d.shape}")
+        if np.any(np.diff(d) < 0) or d[-1] <= d[0]:
+            raise ValueError("distance must be non-decreasing and increase over the drive (m)")
+        d = d - d[0]
+    return Drive(accel=a - a.mean(), dt=dt, distance=d)
+
+
+def _fit_band(dt: float, band_hz) -> tuple[float, float]:
+    lo, hi = BAND_HZ if band_hz is None else _checks.band("band_hz", band_hz, upper=0.5 / dt)
+    return lo, min(hi, 0.2 / dt)
+
+
+def _wheel_inputs(d: Drive, profile, dx: float, offset: float, wheelbase: float):
+    """Road under each wheel from ``PREROLL_S`` before the first sample to the last, m,
+    and the number of pre-roll samples (before the drive the car ran at its first speed)."""
+    n_pre = int(round(PREROLL_S / d.dt))
+    v0 = max(d.distance[10] / (10 * d.dt), 0.1)  # the first samples' speed, m/s
+    pre = d.distance[0] - v0 * d.dt * np.arange(n_pre, 0, -1)
+    s = offset + np.concatenate([pre, d.distance])
+    x = np.arange(profile.size) * dx
+    return np.interp(s, x, profile), np.interp(s - wheelbase, x, profile), n_pre
+
+
+class _Predictor:
+    """The spectra of the road under each wheel of one drive, and the recorded spectrum:
+    everything the fit's residual needs that does not change with the car."""
+
+    def __init__(self, d: Drive, profile, dx, offset, wheelbase, band):
+        rf, rr, self.n_pre = _wheel_inputs(d, profile, dx, offset, wheelbase)
+        self.n = d.accel.size
+        self.nfft = scipy.fft.next_fast_len(rf.size + self.n, real=True)
+        self.f = scipy.fft.rfftfreq(self.nfft, d.dt)
+        self.RF = scipy.fft.rfft(rf - rf[0], self.nfft)
+        self.RR = scipy.fft.rfft(rr - rr[0], self.nfft)
+        self.window = scipy.signal.get_window("hann", self.n)
+        fw = scipy.fft.rfftfreq(self.n, d.dt)
+        self.sel = (fw >= band[0]) & (fw <= band[1])
+        self.rec = scipy.fft.rfft(self.window * d.accel)[self.sel]
+        self.scale = 1.0 / max(np.sqrt(np.sum(np.abs(self.rec) ** 2)), 1e-300)
+        self.keep = self.f <= 1.25 * band[1]  # the model is evaluated up to just past the band
+        self.speed = d.speed
+        self.dt = d.dt
+
+    def predict(self, car: HalfCar, gain: float, shift_m: float) -> np.ndarray:
+        """Predicted phone acceleration at the recording's samples, m/s^2."""
+        f, k = self.f[self.keep], self.keep
+        h = halfcar.axle_responses(car, f)["phone"]
+        phase = np.exp(2j * np.pi * f * shift_m / self.speed)
+        spec = np.zeros(self.f.size, complex)
+        spec[k] = gain * phase * (h[0] * self.RF[k] + h[1] * self.RR[k])
+        y = scipy.fft.irfft(spec, self.nfft)
+        y = y[self.n_pre : self.n_pre + self.n]
+        return y - y.mean()
+
+    def residual(self, car: HalfCar, gain: float, shift_m: float) -> np.ndarray:
+        r = scipy.fft.rfft(self.window * self.predict(car, gain, shift_m))[self.sel] - self.rec
+        return self.scale * np.concatenate([r.real, r.imag])
+
+
+def _nominal_prediction(nominal: HalfCar, profile, dx: float, speed: float, dt: float):
+    """The nominal model's phone acceleration along the whole profile at a constant speed:
+    ``(positions of the front axle, m; acceleration, m/s^2)``."""
+    t = np.arange(int(((profile.size - 1) * dx) / (speed * dt)) + 1) * dt
+    full = Drive(accel=np.zeros(t.size), dt=dt, distance=speed * t)
+    p = _Predictor(full, profile, dx, 0.0, nominal.wheelbase, (0.0, 0.5 / dt))
+    return speed * t, p.predict(nominal, 1.0, 0.0)
+
+
+def align(
+    nominal: HalfCar,
+    profile,
+    dx: float,
+    d: Drive,
+    offsets: tuple[float, float] | None = None,
+) -> tuple[float, float]:
+    """Where the recording starts on the reference profile, by cross-correlation.
+
+    Parameters
+    ----------
+    nominal : HalfCar
+        The model that predicts the acceleration (any plausible car will do: the
+        correlation's peak is set by the road, the car only filters it).
+    profile : ndarray
+        Reference elevation at ``x = j * dx``, m.
+    dx : float
+        Spacing, m.
+    d : Drive
+        The recording.
+    offsets : (float, float), optional
+        Range of front-axle positions (m on the profile) at the first sample to search;
+        default every offset that keeps the drive on the profile.
+
+    Returns
+    -------
+    offset : float
+        Front axle's position on the profile at the first sample, m.
+    correlation : float
+        Correlation coefficient at the peak (low values: the road is not this one).
+    """
+    profile = _checks.finite_signal("profile", profile, ndim=(1,))
+    dx = _checks.positive("dx", dx)
+    span = (profile.size - 1) * dx
+    top = span - d.distance[-1]
+    if top <= 0:
+        raise ValueError(
+            f"the drive ({d.distance[-1]:.1f} m) is longer than the profile ({span:.1f} m)"
+        )
+    lo, hi = (0.0, top) if offsets is None else _checks.band("offsets", offsets, upper=top)
+    xs, pred = _nominal_prediction(nominal, profile, dx, d.speed, d.dt)
+    band = _fit_band(d.dt, None)
+    sos = scipy.signal.butter(2, band, btype="band", output="sos", fs=1.0 / d.dt)
+    pred = scipy.signal.sosfiltfilt(sos, pred)
+    rec = scipy.signal.sosfiltfilt(sos, d.accel)
+    rec = (rec - rec.mean()) / (np.std(rec) * rec.size)
+    step = d.speed * d.dt / 4.0
+    cand = np.arange(lo, hi + step / 2, step)
+    corr = np.empty(cand.size)
+    for i, x0 in enumerate(cand):
+        p = np.interp(x0 + d.distance, xs, pred)
+        corr[i] = np.dot(rec, p - p.mean()) / max(np.std(p), 1e-300)
+    k = int(np.argmax(corr))
+    shift = 0.0
+    if 0 < k < cand.size - 1:
+        c0, c1, c2 = corr[k - 1 : k + 2]
+        den = c0 - 2 * c1 + c2
+        shift = 0.5 * (c0 - c2) / den if den < 0 else 0.0
+    return float(cand[k] + shift * step), float(corr[k])
+
+
+@dataclasses.dataclass(frozen=True)
+class Calibration:
+    """A calibrated car with a phone: the fitted half-car and what the fit can vouch for.
+
+    Attributes
+    ----------
+    car : HalfCar
+        The fitted model (masses, tyres and wheelbase as the nominal car's).
+    gain : float
+        Scale of the phone's accelerometer (recorded over modelled acceleration).
+    offsets_m : tuple of float
+        Front axle's position on the reference profile at each drive's first sample, m.
+    speeds : tuple of float
+        Mean speed of each calibration drive, m/s.
+    r2 : tuple of float
+        Per drive, ``1 - |recorded - predicted|^2 / |recorded|^2`` over the fit band.
+    band_hz : tuple of float
+        Fit band, Hz.
+    trusted_hz : tuple of (float, float)
+        Per drive, the band around the body's modes where the coherence between predicted and
+        recorded acceleration is at least :data:`COHERENCE_MIN`, Hz.
+    on_bound : tuple of str
+        Fitted parameters that ended on a bound (empty for a sound fit).
+    iri_gain : float
+        Gain on the IRI of :func:`estimate_profile` (1: none; see :func:`calibrate_iri_gain`).
+    """
+
+    car: HalfCar
+    gain: float
+    offsets_m: tuple
+    speeds: tuple
+    r2: tuple
+    band_hz: tuple
+    trusted_hz: tuple
+    on_bound: tuple = ()
+    iri_gain: float = 1.0
+
+    @property
+    def trusted_cycles_m(self) -> tuple:
+        """Per drive, :attr:`trusted_hz` divided by the drive's speed, cycles/m."""
+        return tuple((lo / v, hi / v) for (lo, hi), v in zip(self.trusted_hz, self.speeds))
+
+    def to_dict(self) -> dict:
+        """Plain Python types (YAML- and JSON-safe)."""
+        out = dataclasses.asdict(self)
+        out["car"] = {k: v for k, v in self.car.as_dict().items()}
+        for k in ("offsets_m", "speeds", "r2", "band_hz", "on_bound"):
+            out[k] = list(out[k])
+        out["trusted_hz"] = [list(b) for b in self.trusted_hz]
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict) -> Calibration:
+        """Inverse of :meth:`to_dict`; ``ValueError`` naming a missing or unknown key."""
+        fields = {f.name for f in dataclasses.fields(cls)}
+        missing = {f.name for f in dataclasses.fields(cls) if f.default is dataclasses.MISSING}
+        if not isinstance(data, dict) or missing - set(data) or set(data) - fields:
+            got = sorted(data) if isinstance(data, dict) else type(data).__name__
+            raise ValueError(f"a calibration needs the keys {sorted(fields)}, got {got}")
+        kw = dict(data)
+        kw["car"] = HalfCar(**kw["car"])
+        for k in ("offsets_m", "speeds", "r2", "band_hz", "on_bound"):
+            kw[k] = tuple(kw.get(k, ()))
+        kw["trusted_hz"] = tuple(tuple(float(x) for x in b) for b in kw["trusted_hz"])
+        return cls(**kw)
+
+    def to_yaml(self, path: str) -> None:
+        """Write to ``path`` atomically (a temporary name in the same directory, then
+        :func:`os.replace`)."""
+        import yaml
+
+        directory = os.path.dirname(os.path.abspath(path))
+        fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", dir=directory)
+        try:
+            with os.fdopen(fd, "w") as fh:
+                yaml.safe_dump(self.to_dict(), fh, sort_keys=False)
+            os.replace(tmp, path)
+        finally:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+
+    @classmethod
+    def from_yaml(cls, path: str) -> Calibration:
+        """Read a file written by :meth:`to_yaml`."""
+        import yaml
+
+        with open(path) as fh:
+            return cls.from_dict(yaml.safe_load(fh))
+
+
+def _fit_names(nominal: HalfCar) -> list[str]:
+    names = list(FIT_FIELDS)
+    if nominal.holder_hz is None:
+        names = [n for n in names if not n.startswith("holder")]
+    return names + ["gain"]
+
+
+def _unpack(p, names, scales, nominal: HalfCar):
+    vals = dict(zip(names, p[: len(names)] * scales[: len(names)]))
+    gain = vals.pop("gain")
+    vals["b"] = nominal.wheelbase - vals["a"]
+    return nominal.replace(**vals), gain, p[len(names) :] * scales[len(names) :]
+
+
+def _trusted_band(pred, rec, dt, band) -> tuple[float, float]:
+    """Contiguous band around the coherence's peak within ``band`` where it is >= the
+    threshold, Hz (Welch segments of ~10 s)."""
+    f, coh = scipy.signal.coherence(pred, rec, fs=1.0 / dt, nperseg=min(pred.size, int(10 / dt)))
+    inb = (f >= band[0]) & (f <= band[1])
+    ok = inb & (coh >= COHERENCE_MIN)
+    if not np.any(ok):
+        return (math.nan, math.nan)
+    k = int(np.argmax(np.where(inb, coh, -1.0)))
+    lo = hi = k
+    while lo > 0 and ok[lo - 1]:
+        lo -= 1
+    while hi < f.size - 1 and ok[hi + 1]:
+        hi += 1
+    return (float(f[lo]), float(f[hi]))
+
+
+def calibrate(
+    drives: list[Drive],
+    profile,
+    dx: float,
+    nominal: HalfCar = halfcar.SEDAN,
+    *,
+    offsets_m: list[float | None] | None = None,
+    band_hz: tuple[float, float] | None = None,
+) -> Calibration:
+    """Fit a half-car to drives over a reference profile (module docstring).
+
+    Parameters
+    ----------
+    drives : list of Drive
+        Recordings over the reference road (see :func:`drive`), at one or more speeds; two
+        speeds at least 1.3 times apart tell the wheelbase delay from the car's own phase.
+    profile : ndarray
+        Reference elevation at ``x = j * dx``, m (e.g. from a profiler).
+    dx : float
+        Spacing, m.
+    nominal : HalfCar
+        Starting point and the fixed masses, tyres and wheelbase (measure the wheelbase).
+    offsets_m : list, optional
+        Known position of the front axle on the profile at each drive's first sample, m
+        (None entries, or None: found by :func:`align`).
+    band_hz : (float, float), optional
+        Fit band, Hz (default :data:`BAND_HZ`).
+
+    Returns
+    -------
+    Calibration
+    """
+    if not drives or not all(isinstance(d, Drive) for d in drives):
+        raise ValueError("drives must be a non-empty list of calibration.Drive (see drive())")
+    profile = _checks.finite_signal("profile", profile, ndim=(1,))
+    dx = _checks.positive("dx", dx)
+    given = [None] * len(drives) if offsets_m is None else list(offsets_m)
+    if len(given) != len(drives):
+        raise ValueError(
+            f"offsets_m must have one entry per drive ({len(drives)}), got {len(given)}"
+        )
+    offs = [
+        align(nominal, profile, dx, d)[0] if o is None else float(o) for d, o in zip(drives, given)
+    ]
+    band = _fit_band(min(d.dt for d in drives), band_hz)
+    preds = [_Predictor(d, profile, dx, o, nominal.wheelbase, band) for d, o in zip(drives, offs)]
+    names = _fit_names(nominal)
+    lims = bounds(nominal)
+    x0 = np.array([getattr(nominal, n) for n in names[:-1]] + [1.0] + [0.0] * len(drives))
+    scales = np.array([max(abs(getattr(nominal, n)), 0.1) for n in names[:-1]] + [1.0])
+    scales = np.r_[scales, [0.1] * len(drives)]
+    lo = np.array([lims[n][0] for n in names] + [-MAX_OFFSET_FIX_M] * len(drives))
+    hi = np.array([lims[n][1] for n in names] + [MAX_OFFSET_FIX_M] * len(drives))
+    x0 = np.clip(x0, lo, hi)
+
+    def residual(p):
+        car, gain, shifts = _unpack(p, names, scales, nominal)
+        return np.concatenate([q.residual(car, gain, s) for q, s in zip(preds, shifts)])
+
+    sol = scipy.optimize.least_squares(
+        residual, x0 / scales, bounds=(lo / scales, hi / scales), x_scale="jac", method="trf"
+    )
+    car, gain, shifts = _unpack(sol.x, names, scales, nominal)
+    width = (hi - lo) / scales
+    edge = np.minimum(sol.x - lo / scales, hi / scales - sol.x) < 1e-3 * width
+    labels = names + [f"offset_fix_{i}" for i in range(len(drives))]
+    r2, trusted = [], []
+    for q, d, s in zip(preds, drives, shifts):
+        res = q.residual(car, gain, s)
+        r2.append(float(1.0 - np.sum(res**2)))  # residual is scaled by the recording's norm
+        trusted.append(_trusted_band(q.predict(car, gain, s), d.accel, d.dt, band))
+    return Calibration(
+        car=car,
+        gain=float(gain),
+        offsets_m=tuple(float(o + s) for o, s in zip(offs, shifts)),
+        speeds=tuple(d.speed for d in drives),
+        r2=tuple(r2),
+        band_hz=tuple(band),
+        trusted_hz=tuple(trusted),
+        on_bound=tuple(n for n, e in zip(labels, edge) if e),
+    )
+
+
+def _constant_speed(n: int, dt: float, speed, distance) -> tuple[float, np.ndarray]:
+    """The drive's mean speed and the front axle's distance at each sample (m)."""
+    if (speed is None) == (distance is None):
+        raise ValueError("give exactly one of speed (m/s) or distance (m at each sample)")
+    d = drive(np.zeros(n) if n >= 64 else np.zeros(64), dt, speed=speed, distance=distance)
+    v = np.gradient(d.distance, dt)
+    mean = d.speed
+    spread = (np.max(v) - np.min(v)) / mean
+    if spread > MAX_SPEED_SPREAD:
+        raise ValueError(
+            f"the speed varies by {100 * spread:.0f} % of its mean over the recording; "
+            f"estimate_profile inverts at one speed (at most {100 * MAX_SPEED_SPREAD:.0f} %): "
+            "split the recording into stretches of steady speed"
+        )
+    return mean, d.distance
+
+
+def estimate_profile(
+    calibration: Calibration,
+    accel,
+    dt: float,
+    *,
+    speed: float | None = None,
+    distance=None,
+    dx: float = 0.05,
+    noise_band_hz: tuple[float, float] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The road under the front wheel from the phone's acceleration and a calibrated car.
+
+    Wiener inversion of ``gain (H_f + H_r exp(-2 pi i f L / V))`` (module docstring).
+
+    Parameters
+    ----------
+    calibration : Calibration
+        From :func:`calibrate` (its :attr:`Calibration.iri_gain` scales the profile too).
+    accel : ndarray
+        Phone's vertical acceleration, m/s^2, shape ``(n,)`` (mean removed here).
+    dt : float
+        Time step, s.
+    speed : float, optional
+        Constant speed, m/s; or
+    distance : ndarray, optional
+        Distance travelled at each sample, m (the speed may vary by
+        :data:`MAX_SPEED_SPREAD` of its mean; the inversion uses the mean).
+    dx : float
+        Spacing of the returned profile, m.
+    noise_band_hz : (float, float), optional
+        Band of the noise-floor estimate, Hz (default 50 % to 95 % of Nyquist).
+
+    Returns
+    -------
+    x : ndarray
+        Distance of the front axle from its position at the first sample, m, ``x = j dx``.
+    road : ndarray
+        Elevation, m (zero mean; wavelengths beyond ~20 m are not recovered).
+    """
+    a = _checks.finite_signal("accel", accel, ndim=(1,), min_length=64)
+    dt = _checks.positive("dt", dt)
+    dx = _checks.positive("dx", dx)
+    v, dist = _constant_speed(a.size, dt, speed, distance)
+    xe, nfft = _spectral.extend(a[None, :], "reflect")
+    f = _spectral.frequencies(nfft, dt)
+    X, P = _spectral.periodogram(xe, dt, nfft)
+    H = calibration.gain * halfcar.frequency_response(calibration.car, f, v)["phone"]
+    gain2 = np.abs(H) ** 2
+    noise = _spectral.noise_floor(P, f, dt, noise_band_hz)
+    gd = _spectral.road_level(P, f, gain2, noise, v)
+    S = gd[:, None] * _spectral.road_shape(f, v)
+    noise = np.maximum(noise, _spectral.MIN_NOISE_REL * np.max(gain2 * S))
+    w = np.conj(H) * S / (gain2 * S + noise[:, None])
+    w[:, 0] = 0.0
+    road_t = scipy.fft.irfft(w * X, n=nfft, axis=-1)[0, : a.size] * calibration.iri_gain
+    x = np.arange(int(np.floor(dist[-1] / dx)) + 1) * dx
+    return x, np.interp(x, dist, road_t)
+
+
+def calibrate_iri_gain(estimated, reference) -> float:
+    """Gain on the IRI of uncalibrated estimates from a reference IRI per section.
+
+    ``g = sum(ref est) / sum(est^2)``: least squares through the origin (IRI scales with the
+    profile's amplitude, so a gain is the one parameter a list of section IRIs identifies;
+    see the module docstring).
+
+    Parameters
+    ----------
+    estimated, reference : array_like
+        IRI of the same sections (m/km), the estimate's and the reference's, shape ``(k,)``.
+
+    Returns
+    -------
+    float
+        The gain (multiply estimated IRIs, or the estimated profile, by it).
+    """
+    est = _checks.finite_signal("estimated", estimated, ndim=(1,), min_length=1)
+    ref = _checks.finite_signal("reference", reference, ndim=(1,), min_length=1)
+    if est.shape != ref.shape:
+        raise ValueError(
+            f"estimated and reference must have one IRI per section, got {est.shape} and {ref.shape}"
+        )
+    if np.any(est < 0) or np.any(ref < 0) or not np.any(est > 0):
+        raise ValueError("IRI values must be >= 0 m/km, and some estimated IRI > 0")
+    return float(np.dot(ref, est) / np.dot(est, est))
+
+
+def section_iri(x: np.ndarray, road: np.ndarray, sections) -> np.ndarray:
+    """IRI (m/km) of a profile on ``x = j dx`` over sections ``(start_m, end_m)``: the golden
+    car run over the whole profile once (:func:`roadest.iri.rectified_slope`), its rectified
+    slope averaged within each section."""
+    dx = float(x[1] - x[0])
+    rs = iri.rectified_slope(road, dx)
+    xs = x[: rs.size]
+    out = []
+    for start, end in sections:
+        sel = (xs >= start) & (xs < end)
+        if not np.any(sel):
+            raise ValueError(
+                f"section [{start}, {end}) m lies outside the profile [0, {xs[-1]:.1f}] m"
+            )
+        out.append(1000.0 * rs[sel].mean())
+    return np.array(out)
