@@ -53,8 +53,9 @@ def _hand_state_space(c):
 def test_simulate_matches_lsim_of_hand_written_equations():
     car = CAR.replace(x_phone=0.7, holder_hz=14.0, holder_zeta=0.08)
     road, dt, v = _road(), 5e-4, 15.0
-    t = np.arange(int(100.0 / v / dt)) * dt
-    s = 5.0 + v * t  # the rear axle starts on the flat road before the profile
+    t = np.arange(int(90.0 / v / dt)) * dt
+    # speeding up from 15 to 21 m/s at 1 m/s^2; the rear axle starts on the flat road before the profile
+    s = 5.0 + v * t + 0.5 * 1.0 * t**2
     res = halfcar.simulate(car, road, DX, s, dt)
     x = np.arange(road.size) * DX
     u = np.stack([np.interp(s, x, road), np.interp(s - car.wheelbase, x, road)], axis=-1)

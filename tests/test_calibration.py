@@ -1,0 +1,217 @@
+"""Calibration of a car with a phone on a reference road, and surveys with it.
+
+The recordings are made by the half-car (simulated at 500 Hz, through the 100 Hz logger of
+roadest.recorder with its anti-alias filter, plus 0.02 m/s^2 white noise) with parameters
+that differ from the nominal car the calibration starts from (masses, tyres and wheel masses
+too, which the calibration keeps nominal), so the fit never sees its own model's data. The
+truth the surveys are scored against is roadest.iri on the true profile."""
+
+import time
+
+import numpy as np
+import pytest
+
+from roadest import calibration as cal
+from roadest import estimators, halfcar, iso8608, recorder, vehicle
+
+DX = 0.05
+DT_SIM = 2e-3
+RATE_HZ = 100.0
+NOISE = 0.02  # m/s^2
+OFFSET = 37.3  # front axle's position on the reference profile at the first sample, m
+CAL_SPEEDS = (12.0, 18.0)
+SURVEY_SPEEDS = (10.0, 15.0, 20.0)
+SECTIONS = [(50.0 + 100.0 * i, 150.0 + 100.0 * i) for i in range(4)]  # 400 m, margins 50 m
+
+# A sedan other than the default: stiffer front, softer rear, CG further forward, heavier body
+# and front wheels, a stiffer tyre, the phone further back on a stiffer, better damped holder.
+SEDAN_TRUE = halfcar.SEDAN.replace(
+    m_body=800.0, i_pitch=1000.0, a=1.1, b=1.6, k_front=30e3, c_front=2300.0, k_rear=22e3,
+    c_rear=1500.0, k_tyre_front=230e3, m_wheel_front=45.0, x_phone=0.7, holder_hz=15.0,
+    holder_zeta=0.15,
+)  # fmt: skip
+# A quite different car: one side of a mid-size SUV (heavier, longer, stiffer), the phone on
+# a soft vent holder at 9 Hz with little damping, tyres with some damping.
+SUV_TRUE = halfcar.HalfCar(
+    m_body=1000.0, i_pitch=2300.0, a=1.35, b=1.55, k_front=42e3, c_front=3200.0,
+    k_rear=46e3, c_rear=3000.0, k_tyre_front=280e3, k_tyre_rear=280e3, m_wheel_front=55.0,
+    m_wheel_rear=50.0, c_tyre_front=100.0, c_tyre_rear=100.0, x_phone=1.0, holder_hz=9.0,
+    holder_zeta=0.06,
+)  # fmt: skip
+
+
+def _record(car, prof, x0, speed, length, rng):
+    t = np.arange(int(length / speed / DT_SIM)) * DT_SIM
+    res = halfcar.simulate(car, prof, DX, x0 + speed * t, DT_SIM)
+    rec, dt = recorder.record({"a1": res.phone}, DT_SIM, rate_hz=RATE_HZ)
+    return rec["a1"] + NOISE * rng.standard_normal(rec["a1"].size), dt
+
+
+def _reference_road():
+    prof = iso8608.profile("C", 760.0, DX, np.random.default_rng(2024))
+    return iso8608.taper(prof, DX, 5.0)
+
+
+def _calibration_drives(car, seed):
+    prof, rng = _reference_road(), np.random.default_rng(seed)
+    return prof, [
+        cal.drive(*_record(car, prof, OFFSET, v, 700.0, rng), speed=v) for v in CAL_SPEEDS
+    ]
+
+
+def _nominal_for(car):
+    """What a user knows before calibrating: the default car with the measured wheelbase."""
+    return halfcar.SEDAN.replace(a=0.45 * car.wheelbase, b=0.55 * car.wheelbase)
+
+
+@pytest.fixture(scope="module")
+def sedan_calibration():
+    prof, drives = _calibration_drives(SEDAN_TRUE, seed=1)
+    t0 = time.perf_counter()
+    c = cal.calibrate(drives, prof, DX, _nominal_for(SEDAN_TRUE))
+    elapsed = time.perf_counter() - t0
+    print(f"\ncalibration on two 700 m drives: {elapsed:.1f} s (target < 10 s)")
+    return c, elapsed, prof, drives
+
+
+def _survey_errors(c, car, seed):
+    """Relative IRI errors per 100 m section, calibrated and uncalibrated, per survey speed,
+    over classes B, C and D (new seeds)."""
+    rng = np.random.default_rng(seed)
+    out = {}
+    for v in SURVEY_SPEEDS:
+        errs, uncal = [], []
+        for k, road_class in enumerate("BCD"):
+            prof = iso8608.taper(iso8608.profile(road_class, 500.0, DX, rng), DX, 5.0)
+            x0 = 20.0
+            acc, dt = _record(car, prof, x0, v, 460.0, rng)
+            xt = np.arange(prof.size) * DX - x0
+            ref = cal.section_iri(xt[xt >= 0], prof[xt >= 0], SECTIONS)
+            x, est = cal.estimate_profile(c, acc, dt, speed=v)
+            errs.append(cal.section_iri(x, est, SECTIONS) / ref - 1.0)
+            road_u = estimators.estimate("wiener", {"a1": acc}, dt, v, vehicle.PAPER_CAR)
+            xu = np.arange(acc.size) * dt * v
+            uncal.append(cal.section_iri(xu, road_u, SECTIONS) / ref - 1.0)
+        out[v] = (np.abs(np.concatenate(errs)), np.abs(np.concatenate(uncal)))
+    return out
+
+
+def test_calibration_recovers_known_parameters():
+    # Masses, tyres and wheel masses as the nominal car's (the set the fit keeps fixed): the
+    # fitted parameters must be the true ones.
+    nominal = _nominal_for(SEDAN_TRUE)
+    true = SEDAN_TRUE.replace(m_body=nominal.m_body, k_tyre_front=nominal.k_tyre_front,
+                              m_wheel_front=nominal.m_wheel_front)  # fmt: skip
+    prof, drives = _calibration_drives(true, seed=3)
+    c = cal.calibrate(drives, prof, DX, nominal)
+    for name in cal.FIT_FIELDS:
+        got, want = getattr(c.car, name), getattr(true, name)
+        assert got == pytest.approx(want, rel=0.03), name  # measured <= 0.6 % (k_rear)
+    assert c.gain == pytest.approx(1.0, abs=0.01)  # measured 3e-3
+    assert np.allclose(c.offsets_m, OFFSET, atol=0.01)  # measured 1e-4 m
+    assert min(c.r2) > 0.999 and c.on_bound == ()  # measured 0.9999
+    assert all(lo <= 0.6 and hi >= 15.0 for lo, hi in c.trusted_hz)  # measured 0.5 to 20 Hz
+
+
+def test_alignment_finds_a_known_offset(sedan_calibration):
+    _, _, prof, drives = sedan_calibration
+    for d in drives:
+        exact, corr = cal.align(SEDAN_TRUE, prof, DX, d)
+        assert exact == pytest.approx(OFFSET, abs=0.01) and corr > 0.95  # measured 3e-3 m, 0.99
+        nominal, _ = cal.align(_nominal_for(SEDAN_TRUE), prof, DX, d)
+        assert nominal == pytest.approx(OFFSET, abs=0.5)  # measured 0.13, 0.21 m: the model's phase
+    # a recording searched for on another road finds no good match
+    other = iso8608.taper(iso8608.profile("C", 760.0, DX, np.random.default_rng(99)), DX, 5.0)
+    assert cal.align(SEDAN_TRUE, other, DX, drives[0])[1] < 0.3  # measured 0.08
+
+
+def test_iri_target_other_roads_and_speeds(sedan_calibration):
+    c, elapsed, _, _ = sedan_calibration
+    assert c.on_bound == () and min(c.r2) > 0.99  # measured 0.9999
+    assert elapsed < 20.0  # target 10 s; measured ~6-8 s on a shared 2-core machine
+    errors = _survey_errors(c, SEDAN_TRUE, seed=11)
+    for v, (e, u) in errors.items():
+        print(f"sedan {v:4.0f} m/s: calibrated mean {100 * e.mean():.1f} % max "
+              f"{100 * e.max():.1f} % | uncalibrated wiener(PAPER_CAR) mean "
+              f"{100 * u.mean():.1f} % max {100 * u.max():.1f} %")  # fmt: skip
+        assert e.mean() < 0.10 and e.max() < 0.20, v  # measured mean <= 2.7 %, max <= 3.1 %
+
+
+def test_iri_target_holds_for_an_suv():
+    prof, drives = _calibration_drives(SUV_TRUE, seed=5)
+    c = cal.calibrate(drives, prof, DX, _nominal_for(SUV_TRUE))
+    print(f"\nSUV fit: R^2 {np.round(c.r2, 4)}, on bound {c.on_bound}")
+    assert c.on_bound == () and min(c.r2) > 0.99
+    for v, (e, u) in _survey_errors(c, SUV_TRUE, seed=12).items():
+        print(f"SUV {v:4.0f} m/s: calibrated mean {100 * e.mean():.1f} % max "
+              f"{100 * e.max():.1f} % | uncalibrated mean {100 * u.mean():.1f} % max "
+              f"{100 * u.max():.1f} %")  # fmt: skip
+        assert e.mean() < 0.10 and e.max() < 0.20, v  # measured mean <= 2.4 %, max <= 2.6 %
+
+
+def test_iri_gain_from_reference_sections(sedan_calibration):
+    # A reference IRI per section only: one gain on the uncalibrated IRI, fitted at 15 m/s on
+    # the reference road, then applied on other roads at 10, 15 and 20 m/s.
+    _, _, prof, _ = sedan_calibration
+    rng = np.random.default_rng(21)
+    v_ref = 15.0
+    acc, dt = _record(SEDAN_TRUE, prof, OFFSET, v_ref, 700.0, rng)
+    sections = [(50.0 + 100.0 * i, 150.0 + 100.0 * i) for i in range(6)]
+    xt = np.arange(prof.size) * DX - OFFSET
+    ref = cal.section_iri(xt[xt >= 0], prof[xt >= 0], sections)
+    road_u = estimators.estimate("wiener", {"a1": acc}, dt, v_ref, vehicle.PAPER_CAR)
+    est = cal.section_iri(np.arange(acc.size) * dt * v_ref, road_u, sections)
+    g = cal.calibrate_iri_gain(est, ref)
+    assert g == pytest.approx(np.linalg.lstsq(est[:, None], ref, rcond=None)[0][0], rel=1e-12)
+    physical = _survey_errors(sedan_calibration[0], SEDAN_TRUE, seed=11)
+    rng = np.random.default_rng(11)
+    worst_gain = {}
+    for v in SURVEY_SPEEDS:
+        before, after = [], []
+        for road_class in "BCD":
+            p = iso8608.taper(iso8608.profile(road_class, 500.0, DX, rng), DX, 5.0)
+            a, dtl = _record(SEDAN_TRUE, p, 20.0, v, 460.0, rng)
+            xr = np.arange(p.size) * DX - 20.0
+            r = cal.section_iri(xr[xr >= 0], p[xr >= 0], SECTIONS)
+            u = estimators.estimate("wiener", {"a1": a}, dtl, v, vehicle.PAPER_CAR)
+            e = cal.section_iri(np.arange(a.size) * dtl * v, u, SECTIONS)
+            before.append(e / r - 1.0)
+            after.append(g * e / r - 1.0)
+        b, a_ = np.abs(np.concatenate(before)), np.abs(np.concatenate(after))
+        worst_gain[v] = a_.max()
+        print(f"IRI gain {g:.3f} (fitted at {v_ref:.0f} m/s) at {v:4.0f} m/s: mean "
+              f"{100 * b.mean():.1f} -> {100 * a_.mean():.1f} %, max {100 * b.max():.1f} -> "
+              f"{100 * a_.max():.1f} % (physical calibration: max "
+              f"{100 * physical[v][0].max():.1f} %)")  # fmt: skip
+        if v == v_ref:  # at its own speed the gain removes most of the bias
+            assert a_.mean() < 0.5 * b.mean()  # measured 19.3 -> 2.5 %
+    # away from its speed a gain does not carry over as the physical model does
+    worst_physical = max(e.max() for e, _ in physical.values())
+    assert max(worst_gain.values()) > 2 * worst_physical  # measured 45 % against 3.1 %
+
+
+def test_calibration_yaml_round_trip(tmp_path, sedan_calibration):
+    c = sedan_calibration[0]
+    path = tmp_path / "car.yaml"
+    c.to_yaml(str(path))
+    back = cal.Calibration.from_yaml(str(path))
+    assert back == c
+    assert [p.name for p in tmp_path.iterdir()] == ["car.yaml"]  # no temporary file left
+    with pytest.raises(ValueError, match="a calibration needs the keys"):
+        cal.Calibration.from_dict({"car": c.car.as_dict()})
+
+
+def test_bad_inputs_raise_one_clear_line(sedan_calibration):
+    c = sedan_calibration[0]
+    a = np.zeros(1000)
+    with pytest.raises(ValueError, match="exactly one of speed"):
+        cal.drive(a, 0.01, speed=10.0, distance=np.arange(1000.0))
+    with pytest.raises(ValueError, match="non-decreasing"):
+        cal.drive(a, 0.01, distance=-np.arange(1000.0))
+    ramp = np.cumsum(np.linspace(10.0, 15.0, 1000)) * 0.01
+    with pytest.raises(ValueError, match=r"the speed varies by 40 % of its mean"):
+        cal.estimate_profile(c, a, 0.01, distance=ramp)
+    with pytest.raises(ValueError, match="one IRI per section"):
+        cal.calibrate_iri_gain([1.0, 2.0], [1.0])
+    with pytest.raises(ValueError, match="longer than the profile"):
+        cal.align(halfcar.SEDAN, np.zeros(100), DX, cal.drive(a, 0.01, speed=10.0))
