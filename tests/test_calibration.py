@@ -74,6 +74,11 @@ def sedan_calibration():
     return c, elapsed, prof, drives
 
 
+@pytest.fixture(scope="module")
+def sedan_survey(sedan_calibration):
+    return _survey_errors(sedan_calibration[0], SEDAN_TRUE, seed=11)
+
+
 def _survey_errors(c, car, seed):
     """Relative IRI errors per 100 m section, calibrated and uncalibrated, per survey speed,
     over classes B, C and D (new seeds)."""
@@ -81,7 +86,7 @@ def _survey_errors(c, car, seed):
     out = {}
     for v in SURVEY_SPEEDS:
         errs, uncal = [], []
-        for k, road_class in enumerate("BCD"):
+        for road_class in "BCD":
             prof = iso8608.taper(iso8608.profile(road_class, 500.0, DX, rng), DX, 5.0)
             x0 = 20.0
             acc, dt = _record(car, prof, x0, v, 460.0, rng)
@@ -125,12 +130,11 @@ def test_alignment_finds_a_known_offset(sedan_calibration):
     assert cal.align(SEDAN_TRUE, other, DX, drives[0])[1] < 0.3  # measured 0.08
 
 
-def test_iri_target_other_roads_and_speeds(sedan_calibration):
+def test_iri_target_other_roads_and_speeds(sedan_calibration, sedan_survey):
     c, elapsed, _, _ = sedan_calibration
     assert c.on_bound == () and min(c.r2) > 0.99  # measured 0.9999
     assert elapsed < 20.0  # target 10 s; measured ~6-8 s on a shared 2-core machine
-    errors = _survey_errors(c, SEDAN_TRUE, seed=11)
-    for v, (e, u) in errors.items():
+    for v, (e, u) in sedan_survey.items():
         print(f"sedan {v:4.0f} m/s: calibrated mean {100 * e.mean():.1f} % max "
               f"{100 * e.max():.1f} % | uncalibrated wiener(PAPER_CAR) mean "
               f"{100 * u.mean():.1f} % max {100 * u.max():.1f} %")  # fmt: skip
@@ -149,7 +153,7 @@ def test_iri_target_holds_for_an_suv():
         assert e.mean() < 0.10 and e.max() < 0.20, v  # measured mean <= 2.4 %, max <= 2.6 %
 
 
-def test_iri_gain_from_reference_sections(sedan_calibration):
+def test_iri_gain_from_reference_sections(sedan_calibration, sedan_survey):
     # A reference IRI per section only: one gain on the uncalibrated IRI, fitted at 15 m/s on
     # the reference road, then applied on other roads at 10, 15 and 20 m/s.
     _, _, prof, _ = sedan_calibration
@@ -163,7 +167,7 @@ def test_iri_gain_from_reference_sections(sedan_calibration):
     est = cal.section_iri(np.arange(acc.size) * dt * v_ref, road_u, sections)
     g = cal.calibrate_iri_gain(est, ref)
     assert g == pytest.approx(np.linalg.lstsq(est[:, None], ref, rcond=None)[0][0], rel=1e-12)
-    physical = _survey_errors(sedan_calibration[0], SEDAN_TRUE, seed=11)
+    physical = sedan_survey
     rng = np.random.default_rng(11)
     worst_gain = {}
     for v in SURVEY_SPEEDS:
@@ -215,3 +219,23 @@ def test_bad_inputs_raise_one_clear_line(sedan_calibration):
         cal.calibrate_iri_gain([1.0, 2.0], [1.0])
     with pytest.raises(ValueError, match="longer than the profile"):
         cal.align(halfcar.SEDAN, np.zeros(100), DX, cal.drive(a, 0.01, speed=10.0))
+
+
+def test_notches_are_regularised_not_amplified():
+    # Phone at the centre of gravity of a symmetric car on a rigid mount: the heave it records
+    # is notched at f = v (2 k + 1) / (2 L). The inverse must not blow up there.
+    car = halfcar.SEDAN.replace(a=1.35, b=1.35, k_rear=halfcar.SEDAN.k_front,
+                                c_rear=halfcar.SEDAN.c_front, m_wheel_rear=40.0,
+                                x_phone=0.0, holder_hz=None)  # fmt: skip
+    c = cal.Calibration(car=car, gain=1.0, offsets_m=(), speeds=(), r2=(), band_hz=(0.5, 20.0),
+                        trusted_hz=())  # fmt: skip
+    rng, v = np.random.default_rng(4), 15.0
+    prof = iso8608.taper(iso8608.profile("C", 400.0, DX, rng), DX, 5.0)
+    acc, dt = _record(car, prof, 10.0, v, 380.0, rng)
+    x, est = cal.estimate_profile(c, acc, dt, speed=v)
+    true = np.interp(x + 10.0, np.arange(prof.size) * DX, prof)
+    n, p_true = iso8608.psd(true, DX)
+    _, p_est = iso8608.psd(est, DX)
+    notch = np.abs(n - 1.0 / (2 * car.wheelbase)) < 0.01  # cycles/m around the first notch
+    ratio = p_est[notch] / p_true[notch]
+    assert np.all(ratio < 0.8), ratio  # measured 0.06 to 0.37: shrunk towards zero, not amplified
