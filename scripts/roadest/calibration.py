@@ -491,7 +491,7 @@ def _constant_speed(n: int, dt: float, speed, distance) -> tuple[float, np.ndarr
     """The drive's mean speed and the front axle's distance at each sample (m)."""
     if (speed is None) == (distance is None):
         raise ValueError("give exactly one of speed (m/s) or distance (m at each sample)")
-    d = drive(np.zeros(n) if n >= 64 else np.zeros(64), dt, speed=speed, distance=distance)
+    d = drive(np.zeros(n), dt, speed=speed, distance=distance)
     v = np.gradient(d.distance, dt)
     mean = d.speed
     spread = (np.max(v) - np.min(v)) / mean
