@@ -234,6 +234,30 @@ class QuarterCar:
 PAPER_CAR = QuarterCar(m1=372.0, m2=59.0, k1=36540.0, k2=242000.0, c1=3300.0)
 """The quarter-car of the paper's Table 1 (from Fauriat et al., 2016)."""
 
+PHYSICAL_RANGES = {
+    "body_frequency_hz": (0.5, 3.5),
+    "damping_ratio": (0.1, 2.0),
+    "m1_over_nominal": (1.0 / 3.0, 2.0),
+}
+"""Where an identified car must lie to be a car, each ``(low, high)``; units in the keys.
+
+- ``body_frequency_hz``: ``sqrt(k1 / m1) / (2 pi)``, Hz. Passenger cars ride at 1 to 1.5 Hz
+  (Gillespie, *Fundamentals of Vehicle Dynamics*, SAE 1992, ch. 5), down to about 0.5 Hz for
+  soft luxury cars; sedan racing cars 1.5 to 2 Hz and high-downforce racing cars 3 to 5 Hz
+  (Milliken and Milliken, *Race Car Vehicle Dynamics*, SAE 1995). 0.5 to 3.5 Hz holds every
+  road vehicle a profile is estimated with, and the paper's study (+-60 % on m1 and k1
+  around 1.58 Hz: 0.79 to 3.15 Hz).
+- ``damping_ratio``: ``c1 / (2 sqrt(k1 m1))``. Passenger cars 0.2 to 0.4 (Gillespie), racing
+  cars about 0.65 to 0.7 (Milliken); above 1 the body is overdamped, which no car is built
+  for. The upper end 2 is set by the paper's study, not by cars: its +-60 % on m1, k1 and c1
+  around 0.45 draws 0.11 to 1.77 (1 in 8 of the corner cars of +-60 % is above 1.5), and a
+  bound inside the study's cars would take the road-free fit of those cars for a failure.
+- ``m1_over_nominal``: the identified sprung mass over the nominal (the user's) car's. A
+  quarter of a passenger car's body weighs about 180 kg (a 900 kg city car) to 650 kg (a
+  2.7 t SUV), 0.5 to 1.75 times the paper's 372 kg; the paper's study draws 0.4 to 1.6 times
+  it, and the identification scatters m1 by 5 to 10 % rms around the truth: 1/3 to 2.
+"""
+
 
 @dataclasses.dataclass(frozen=True)
 class Response:

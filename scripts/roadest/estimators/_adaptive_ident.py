@@ -272,6 +272,57 @@ def _solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
+THETA_FROM_U = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.5, 1.0]])
+"""``theta = u @ THETA_FROM_U.T``: the physical coordinates ``u = (log m1, log p,
+log(q / sqrt(p)))`` (``p = k1/m1 = (2 pi f_body)^2``, ``q / sqrt(p) = 2 zeta``) in which the
+physical ranges are a box."""
+
+
+def to_physical(theta: np.ndarray) -> np.ndarray:
+    """``(log m1, log p, log q)`` -> ``(log m1, log p, log(q / sqrt(p)))``, ``(samples, 3)``."""
+    u = np.array(theta, dtype=float, copy=True)
+    u[..., 2] = theta[..., 2] - 0.5 * theta[..., 1]
+    return u
+
+
+def from_physical(u: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`to_physical`."""
+    return np.asarray(u, dtype=float) @ THETA_FROM_U.T
+
+
+class CarPrior:
+    """Gaussian prior on ``log(m1, k1, c1)``: what the user knows of the car.
+
+    Parameters
+    ----------
+    centre : ndarray
+        ``log`` of the prior's m1 (kg), k1 (N/m) and c1 (N s/m), ``(3,)``.
+    sigma : ndarray
+        Standard deviations of the three logs, ``(3,)``; ``inf`` for no prior on one.
+
+    The negative log-density (constants dropped) of ``theta = (log m1, log p, log q)`` is
+    ``0.5 sum(((A theta - centre) / sigma)^2)`` with ``A theta = log(m1, k1, c1)``.
+    """
+
+    A = np.array([[1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [1.0, 0.0, 1.0]])
+
+    def __init__(self, centre, sigma):
+        self.centre = np.asarray(centre, dtype=float)
+        sigma = np.asarray(sigma, dtype=float)
+        self.precision = np.where(np.isfinite(sigma), 1.0 / sigma**2, 0.0)
+
+    def value(self, theta: np.ndarray) -> np.ndarray:
+        r = theta[:, :3] @ self.A.T - self.centre
+        return 0.5 * np.sum(self.precision * r * r, axis=-1)
+
+    def gradient(self, theta: np.ndarray) -> np.ndarray:
+        r = theta[:, :3] @ self.A.T - self.centre
+        return (self.precision * r) @ self.A
+
+    def hessian(self) -> np.ndarray:
+        return self.A.T @ (self.precision[:, None] * self.A)
+
+
 BLOCK_REL = 0.04
 """Relative width of the likelihood's frequency blocks: neighbouring bins are pooled into
 blocks at most this fraction of their frequency wide (single bins below about 5 Hz for a 9 s
@@ -314,10 +365,13 @@ class Whittle:
         Unsprung mass (kg), tyre stiffness (N/m) and damping (N s/m).
     blocks : ndarray of int, optional
         Block index of every bin (non-decreasing); default: every bin its own block.
+    car_prior : CarPrior, optional
+        Added to the value (``__call__``) and to :func:`polish`'s score and information.
     """
 
-    def __init__(self, Z, N, s, L, speed, m2, k2, c2, blocks=None):
+    def __init__(self, Z, N, s, L, speed, m2, k2, c2, blocks=None, car_prior=None):
         self.sensors = list(Z)
+        self.car_prior = car_prior
         self.Z, self.N = Z, N
         self.speed, self.m2, self.k2, self.c2 = speed, m2, k2, c2
         self.blocks = np.arange(len(s)) if blocks is None else np.asarray(blocks)
@@ -375,8 +429,14 @@ class Whittle:
         a = 1.0 + t * g
         return np.sum(self.K * np.log(a) - t * u2 / a, axis=-1)
 
+    def penalty(self, theta: np.ndarray) -> np.ndarray:
+        """The car prior's negative log-density at ``theta``, per sample (0 without one)."""
+        if self.car_prior is None:
+            return np.zeros(theta.shape[0])
+        return self.car_prior.value(theta)
+
     def __call__(self, theta, beta, kind):
-        return self.value(*self.stats(theta), beta, kind)
+        return self.value(*self.stats(theta), beta, kind) + self.penalty(theta)
 
     def profile_prior(self, g, u2, beta, kind, steps=8):
         """Minimise over the prior parameters for fixed vehicle statistics (Fisher scoring).
@@ -414,7 +474,8 @@ def search_m1(
     n_grid: int,
     refine: int = 3,
 ):
-    """1-D search of ``log m1`` (``p``, ``q`` fixed; prior parameters profiled out).
+    """1-D search of ``log m1`` (``p``, ``q`` fixed; prior parameters profiled out; the car
+    prior added).
 
     A grid of ``n_grid`` points over ``[lo, hi]`` (log m1; scalars or per sample), then
     ``refine`` steps of safeguarded parabolic interpolation inside the bracket around the best
@@ -430,7 +491,8 @@ def search_m1(
 
     def evaluate(lm1, beta0, steps=5):
         theta = np.column_stack([lm1, lp, lq])
-        return like.profile_prior(*like.stats(theta), beta0.copy(), kind, steps)
+        be, val = like.profile_prior(*like.stats(theta), beta0.copy(), kind, steps)
+        return be, val + like.penalty(theta)
 
     lo, hi = np.broadcast_to(lo, (b,)), np.broadcast_to(hi, (b,))
     grid = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, n_grid)
@@ -527,6 +589,7 @@ def polish(
     iters: int = 6,
     tol: float = 1e-3,
     fixed: tuple[int, ...] = (),
+    physical: bool = False,
 ):
     """Joint Fisher scoring (Levenberg-damped) of ``theta = log(m1, p, q)`` and ``beta``.
 
@@ -538,7 +601,10 @@ def polish(
     the vehicle-prior block ``2 t^2 g Re(alpha_i) / a^2 X_j`` and the prior block
     ``(t g / a)^2 X_i X_j``; ``dh`` exact (``_adaptive_model.transfer_and_derivatives``). A step is
     kept where it lowers the likelihood (else the damping grows), per sample; ``theta`` stays
-    in ``[lower, upper]``; the columns ``fixed`` of ``theta`` are held.
+    in ``[lower, upper]``; the columns ``fixed`` of ``theta`` are held. With ``physical``,
+    the steps, the bounds and ``fixed`` are in the coordinates of :func:`to_physical`
+    (``log m1``, ``log p``, ``log(2 zeta)``), where the physical ranges are a box. The car
+    prior of ``like`` (if any) adds its gradient and Hessian.
 
     Returns
     -------
@@ -557,24 +623,35 @@ def polish(
             break
         sub = like if act.size == b else like.take(act)
         grad, F = _score_and_information(sub, theta[act], beta[act], X, off)
+        if like.car_prior is not None:
+            grad[:, :kv] += like.car_prior.gradient(theta[act])
+            F[:, :kv, :kv] += like.car_prior.hessian()
+        if physical:  # theta = M u: grad_u = M^T grad, F_u = M^T F M
+            M = np.eye(F.shape[1])
+            M[:kv, :kv] = THETA_FROM_U
+            grad = grad @ M
+            F = M.T @ F @ M
         for i in fixed:
             F[:, i, :], F[:, :, i], grad[:, i] = 0.0, 0.0, 0.0
             F[:, i, i] = 1.0
         k = F.shape[1]
         diag = np.maximum(np.diagonal(F, 0, 1, 2), 1e-12)
         th, be, fa, la = theta[act], beta[act], f0[act], lam[act]
+        x0 = to_physical(th) if physical else th
         accepted = np.zeros(act.size, bool)
         size = np.zeros(act.size)
         for _ in range(4):
             todo = ~accepted
             A = F + (la[:, None] * diag)[:, :, None] * np.eye(k)
             step = np.clip(np.nan_to_num(_solve(A, -grad)), -0.3, 0.3)
-            th_t = np.clip(th + step[:, :kv], lower, upper)
+            x_t = np.clip(x0 + step[:, :kv], lower, upper)
+            th_t = from_physical(x_t) if physical else x_t
             be_t = model.clip_prior(be + step[:, kv:])
             ft = sub(th_t, be_t, kind)
             ok = todo & (ft <= fa)
             size = np.where(ok, np.max(np.abs(step), axis=1), size)
             th = np.where(ok[:, None], th_t, th)
+            x0 = np.where(ok[:, None], x_t, x0)
             be = np.where(ok[:, None], be_t, be)
             fa = np.where(ok, ft, fa)
             la = np.where(ok, la * 0.3, np.where(todo, la * 10.0, la))

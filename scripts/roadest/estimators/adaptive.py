@@ -36,9 +36,12 @@ where it fails.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
+
 import numpy as np
 
-from .. import iso8608
+from .. import iso8608, vehicle
 from . import _adaptive_filter as filt
 from . import _adaptive_ident as ident
 from . import _adaptive_model as model
@@ -56,8 +59,18 @@ RATIO_BAND_HZ = (0.5, 20.0)
 """Band of the suspension-ratio least squares, Hz."""
 PLAUSIBLE = (1.0 / 3.0, 3.0)
 """Identified m1, k1, c1 outside this factor range of the nominal car are flagged."""
-SEARCH = (0.1, 10.0)
-"""The search is confined to this factor range of the nominal car."""
+RANGE_KEYS = ("m1_over_nominal", "body_frequency_hz", "damping_ratio")
+"""The physical ranges (:data:`roadest.vehicle.PHYSICAL_RANGES`) in the order of the search's
+physical coordinates ``(log m1, log k1/m1, log(c1 / sqrt(k1 m1)))``."""
+HELD_NAMES = ("m1", "body_frequency", "damping_ratio")
+"""Names of those coordinates in ``info["bound"]`` and ``info["fallback"]``."""
+BOUND_TOL = 1e-3
+"""A coordinate within this (in its log) of its range's end has ended on the bound."""
+CAR_PRIOR_KEYS = ("m1", "k1", "c1")
+DEFAULT_CAR_PRIOR = {"m1": 1.0, "k1": 1.0, "c1": 1.0}
+"""The default prior: each of m1, k1, c1 known to within a factor 2 (one standard deviation
+of its log is ln 2). Weak beside the likelihood where the data say something (m1 rms 4 to 9 %
+on in-model runs), it decides where they say nothing (a1 alone on a real road)."""
 M1_GRID = (0.3, 3.0, 9)
 """Grid of m1 / m1_nominal of step 3: from, to, points (geometric)."""
 CONVEX_GRID = (0.5, 2.0, 5)
@@ -89,10 +102,102 @@ def _kind_code(kind: str) -> int:
     return model.PRIOR_KINDS.index(kind)
 
 
+def prior_from_car_fields(fields: Mapping) -> dict[str, float]:
+    """The car prior (``adaptive``'s ``car_prior`` option) from a car mapping's uncertainty
+    keys.
+
+    Parameters
+    ----------
+    fields : mapping
+        A car file's keys; ``m1_uncertainty_pct``, ``k1_uncertainty_pct`` and
+        ``c1_uncertainty_pct`` (each a number > 0, %: one standard deviation of what the user
+        knows, e.g. 10 for a weighed car's m1) are read, every other key is ignored.
+
+    Returns
+    -------
+    dict
+        ``{"m1": 0.10, ...}``: relative uncertainties as fractions, only for the keys given
+        (the others keep :data:`DEFAULT_CAR_PRIOR`'s).
+    """
+    out = {}
+    for name in CAR_PRIOR_KEYS:
+        key = f"{name}_uncertainty_pct"
+        if key not in fields:
+            continue
+        v = fields[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (v > 0):
+            raise ValueError(f"{key} must be a number > 0 (%), got {v!r}")
+        out[name] = float(v) / 100.0
+    return out
+
+
+def _car_prior(car, car_prior: Mapping | None) -> ident.CarPrior:
+    """The Gaussian prior on log(m1, k1, c1) around the nominal car; the standard deviation
+    of each log is ln(1 + u) for a relative uncertainty u (inf: no prior on it)."""
+    given = {} if car_prior is None else dict(car_prior)
+    unknown = sorted(set(given) - set(CAR_PRIOR_KEYS))
+    if unknown:
+        raise ValueError(f"car_prior keys must be among {CAR_PRIOR_KEYS}, got {unknown}")
+    rel = {**DEFAULT_CAR_PRIOR, **given}
+    for k, v in rel.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (v > 0):
+            raise ValueError(
+                f"car_prior[{k!r}] must be a relative uncertainty > 0 (0.15 = 15 %, inf for none), got {v!r}"
+            )
+    centre = np.log([float(getattr(car, k)) for k in CAR_PRIOR_KEYS])
+    return ident.CarPrior(centre, [math.log1p(rel[k]) for k in CAR_PRIOR_KEYS])
+
+
+def physical_bounds(car, ranges: Mapping | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds of the search in its physical coordinates ``(log m1, log p, log(2 zeta))``.
+
+    Parameters
+    ----------
+    car : QuarterCar
+        The nominal car (scalar fields); it must lie inside the ranges.
+    ranges : mapping, optional
+        Overrides of :data:`roadest.vehicle.PHYSICAL_RANGES` (same keys, ``(low, high)``).
+
+    Returns
+    -------
+    lower, upper : ndarray
+        ``(3,)`` each.
+    """
+    r = {**vehicle.PHYSICAL_RANGES, **({} if ranges is None else dict(ranges))}
+    unknown = sorted(set(r) - set(RANGE_KEYS))
+    if unknown:
+        raise ValueError(f"ranges keys must be among {RANGE_KEYS}, got {unknown}")
+    for k in RANGE_KEYS:
+        lo, hi = r[k]
+        if not (0 < lo < hi < math.inf):
+            raise ValueError(f"ranges[{k!r}] must be (low, high) with 0 < low < high, got {r[k]!r}")
+    m1, k1, c1 = (float(getattr(car, k)) for k in ("m1", "k1", "c1"))
+    nominal = {
+        "m1_over_nominal": 1.0,
+        "body_frequency_hz": math.sqrt(k1 / m1) / (2 * math.pi),
+        "damping_ratio": c1 / (2 * math.sqrt(k1 * m1)),
+    }
+    for k in RANGE_KEYS:
+        if not r[k][0] <= nominal[k] <= r[k][1]:
+            raise ValueError(
+                f"the nominal car's {k} = {nominal[k]:.3g} is outside its physical range "
+                f"{r[k][0]:g} to {r[k][1]:g} (roadest.vehicle.PHYSICAL_RANGES; pass ranges=)"
+            )
+
+    def coords(i):
+        m, f, z = (r[k][i] for k in RANGE_KEYS)
+        return np.log([m * m1, (2 * math.pi * f) ** 2, 2 * z])
+
+    return coords(0), coords(1)
+
+
 class _Identification:
     """Steps 2-4 on one set of spectra (all samples of a batch, or a subset)."""
 
-    def __init__(self, Z, f, dt, speed, car, warp, iters, prior, m1_known=False):
+    def __init__(
+        self, Z, f, dt, speed, car, warp, iters, prior, m1_known=False, bounds=None,
+        car_prior=None,
+    ):  # fmt: skip
         self.sensors = [s for s in ORDER if s in Z]
         self.f, self.dt, self.speed, self.iters, self.prior = f, dt, speed, iters, prior
         self.m1_known = m1_known
@@ -114,14 +219,35 @@ class _Identification:
         self.ratio = self.fit & (f >= RATIO_BAND_HZ[0]) & (f <= RATIO_BAND_HZ[1])
         self.L = model.log_n(f[self.fit], speed)
         self.blocks = ident.block_ids(f[self.fit])
-        self.lower = self.nominal + np.log(SEARCH[0])
-        self.upper = self.nominal + np.log(SEARCH[1])
+        self.lower, self.upper = physical_bounds(car) if bounds is None else bounds
+        self.car_prior = _car_prior(car, None) if car_prior is None else car_prior
 
     def whittle(self, Z, N):
         Zf = {k: np.compress(self.fit, Z[k], axis=-1) for k in self.sensors}
         return ident.Whittle(
-            Zf, N, self.s[self.fit], self.L, self.speed, self.m2, self.k2, self.c2, self.blocks
+            Zf, N, self.s[self.fit], self.L, self.speed, self.m2, self.k2, self.c2, self.blocks,
+            self.car_prior,
+        )  # fmt: skip
+
+    def clip(self, theta):
+        """``theta`` moved into the physical ranges (in their coordinates)."""
+        return ident.from_physical(np.clip(ident.to_physical(theta), self.lower, self.upper))
+
+    def at_bound(self, theta):
+        """Per sample and physical coordinate: -1 on the lower bound, 1 on the upper, else 0
+        (a held coordinate, m1 with ``m1_known``, never)."""
+        u = ident.to_physical(theta)
+        side = np.where(
+            u <= self.lower + BOUND_TOL, -1, np.where(u >= self.upper - BOUND_TOL, 1, 0)
         )
+        side[:, list(self.fixed)] = 0
+        return side
+
+    def polish(self, like, theta, beta, kind, fixed=()):
+        return ident.polish(
+            like, theta, beta, kind, self.lower, self.upper, self.iters,
+            fixed=tuple(sorted(set(fixed) | set(self.fixed))), physical=True,
+        )  # fmt: skip
 
     def start_level(self, like, theta):
         """log Gd(n0) that explains a1's power in the fit band with the car ``theta``."""
@@ -135,10 +261,7 @@ class _Identification:
         """Polish ``rows`` only; the others get an infinite value (never chosen)."""
         th, be, val, conv = _unused(b)
         if rows.size:
-            t, e, v, c = ident.polish(
-                like.take(rows), theta[rows], beta[rows], kind, self.lower, self.upper,
-                self.iters, fixed=self.fixed,
-            )  # fmt: skip
+            t, e, v, c = self.polish(like.take(rows), theta[rows], beta[rows], kind)
             th[rows], be[rows], val[rows], conv[rows] = t, model.extend_prior(e, "convex"), v, c
         return th, be, val, conv
 
@@ -154,6 +277,7 @@ class _Identification:
             p, q = ident.ratio_fit(Z, N, self.s, self.ratio, *np.exp(self.nominal[1:]), leak=leak)[
                 :2
             ]
+            p, q = self._clip_ratios(p, q)
             lo, hi, k = M1_GRID
             beta = model.extend_prior(beta, first)
             if self.m1_known:
@@ -167,8 +291,8 @@ class _Identification:
                     q,
                     beta,
                     first,
-                    self.nominal[0] + np.log(lo),
-                    self.nominal[0] + np.log(hi),
+                    max(self.nominal[0] + np.log(lo), self.lower[0]),
+                    min(self.nominal[0] + np.log(hi), self.upper[0]),
                     k,
                 )
             theta = np.column_stack([lm1, np.log(p), np.log(q)])
@@ -179,16 +303,15 @@ class _Identification:
             for a in [0.0] if self.m1_known else g:
                 for c in g:
                     for d in g:
-                        cand = nominal + [a, c, d]
+                        cand = self.clip(nominal + [a, c, d])
                         bi, val = like.profile_prior(*like.stats(cand), beta.copy(), "iso")
+                        val = val + like.penalty(cand)
                         better = val < best
                         best = np.where(better, val, best)
                         theta = np.where(better[:, None], cand, theta)
                         beta = np.where(better[:, None], bi, beta)
             beta = model.extend_prior(beta, first)
-        th, be, val, conv = ident.polish(
-            like, theta, beta, first, self.lower, self.upper, self.iters, fixed=self.fixed
-        )
+        th, be, val, conv = self.polish(like, theta, beta, first)
         cands = {}
         if self.prior in ("auto", first):
             cands[first] = (th, model.extend_prior(be, "convex"), val, conv)
@@ -197,6 +320,7 @@ class _Identification:
             # w = 2 is polished only where it can win: its value with the slope fit's car (an
             # upper bound of its optimum) within reach of the slope's score.
             _, near = like.profile_prior(*like.stats(th), be[:, :1].copy(), "iso")
+            near = near + like.penalty(th)
             rows = np.flatnonzero(near <= val + penalty * PENALTY_SCALE[1] + REACH)
             cands["iso"] = self._polish_rows(like, rows, th, be[:, :1], "iso", b)
         if self.prior in ("auto", "convex"):
@@ -212,8 +336,8 @@ class _Identification:
                     np.exp(th[:, 2]),
                     start,
                     "convex",
-                    th[:, 0] + np.log(lo),
-                    th[:, 0] + np.log(hi),
+                    np.maximum(th[:, 0] + np.log(lo), self.lower[0]),
+                    np.minimum(th[:, 0] + np.log(hi), self.upper[0]),
                     k,
                 )
                 th_c = np.column_stack([lm1, th[:, 1:]])
@@ -239,7 +363,44 @@ class _Identification:
         r = np.arange(b)
         fit = _Fit(thetas[r, pick], betas[r, pick], pick, vals[r, pick], convs[r, pick])
         fit.weights, fit.thetas, fit.betas = weights, thetas, betas
+        self.fall_back(like, fit)
         return fit, like
+
+    def _clip_ratios(self, p, q):
+        th = self.clip(np.column_stack([np.full(p.size, self.nominal[0]), np.log(p), np.log(q)]))
+        return np.exp(th[:, 1]), np.exp(th[:, 2])
+
+    def fall_back(self, like, fit):
+        """Where the search ended on a physical bound: hold that coordinate at the nominal
+        car's value and polish the rest again (the chosen prior family only), until no free
+        coordinate is on a bound (all three held: the nominal car). Sets ``fit.bound`` (the
+        side per coordinate of the first search) and ``fit.held``."""
+        b = fit.theta.shape[0]
+        fit.bound = self.at_bound(fit.theta)
+        fit.held = np.zeros((b, 3), bool)
+        new = fit.bound != 0
+        nominal_u = ident.to_physical(self.nominal[None])[0]
+        for _ in range(3):
+            rows = np.flatnonzero(new.any(axis=1))
+            if not rows.size:
+                break
+            fit.held[rows] |= new[rows]
+            u = ident.to_physical(fit.theta[rows])
+            u = np.where(fit.held[rows], nominal_u, u)
+            theta = ident.from_physical(u)
+            pattern = fit.codes[rows] * 8 + fit.held[rows] @ np.array([1, 2, 4])
+            for key in np.unique(pattern):
+                sub = np.flatnonzero(pattern == key)
+                r = rows[sub]
+                code = int(fit.codes[r[0]])
+                k = code + 1
+                held = tuple(np.flatnonzero(fit.held[r[0]]))
+                th, be, va, cv = self.polish(
+                    like.take(r), theta[sub], fit.beta[r, :k], model.PRIOR_KINDS[code], held
+                )
+                fit.theta[r], fit.beta[r, :k], fit.value[r], fit.converged[r] = th, be, va, cv
+            fit.only_chosen(rows)
+            new = (self.at_bound(fit.theta) != 0) & ~fit.held
 
 
 class _Fit:
@@ -255,10 +416,27 @@ class _Fit:
         self.weights[np.arange(b), codes] = 1.0
         self.thetas = np.repeat(theta[:, None], 3, 1)
         self.betas = np.repeat(beta[:, None], 3, 1)
+        self.bound = np.zeros((b, 3), int)  # side of a physical bound the search ended on
+        self.held = np.zeros((b, 3), bool)  # coordinates held at the nominal car's
+
+    _FIELDS = (
+        "theta", "beta", "codes", "value", "converged", "weights", "thetas", "betas", "bound",
+        "held",
+    )  # fmt: skip
+
+    def copy(self) -> _Fit:
+        return self.subset(slice(None))
+
+    def subset(self, rows) -> _Fit:
+        """The fit of the samples ``rows`` only (a copy)."""
+        out = object.__new__(_Fit)
+        for k in self._FIELDS:
+            setattr(out, k, getattr(self, k)[rows].copy())
+        return out
 
     def assign(self, rows, other):
         """Overwrite the samples ``rows`` with another fit of those samples."""
-        for k in ("theta", "beta", "codes", "value", "converged", "weights", "thetas", "betas"):
+        for k in self._FIELDS:
             getattr(self, k)[rows] = getattr(other, k)
 
     def only_chosen(self, rows=None):
@@ -291,6 +469,18 @@ def _average_posterior(grid, N, idn, fit, phi=None):
     return R, D
 
 
+def _describe(per_coordinate: np.ndarray, text) -> np.ndarray:
+    """Per sample, the coordinates that are non-zero in ``per_coordinate`` ``(samples, 3)``
+    named (:data:`HELD_NAMES`) by ``text(name, value)`` and joined by commas ("" for none)."""
+    return np.array(
+        [
+            ", ".join(text(n, v) for n, v in zip(HELD_NAMES, row) if v)
+            for row in per_coordinate.tolist()
+        ],
+        dtype=object,
+    )
+
+
 def _unused(b):
     return (np.zeros((b, 3)), np.zeros((b, 3)), np.full(b, np.inf), np.zeros(b, bool))
 
@@ -306,13 +496,13 @@ def _take(d: dict, rows) -> dict:
     return {k: v[rows] for k, v in d.items()}
 
 
-def _batch(obs, dt, speed, car, iters, prior, warp, events, asymmetry, m1_known):
+def _batch(obs, dt, speed, car, iters, prior, warp, events, asymmetry, m1_known, bounds, cprior):
     """Steps 1-7 of the module docstring on one batch ``{sensor: (samples, n)}``."""
     sensors = [s for s in ORDER if s in obs]
     obs = {s: obs[s] for s in sensors}
     b = obs["a1"].shape[0]
     Z, f = ident.spectra(obs, dt)
-    idn = _Identification(Z, f, dt, speed, car, warp, iters, prior, m1_known)
+    idn = _Identification(Z, f, dt, speed, car, warp, iters, prior, m1_known, bounds, cprior)
     N = ident.noise_psds(obs, Z, f, dt, speed, idn.fit)
     dead = np.any([np.all(Z[s] == 0, axis=-1) for s in sensors], axis=0)
     leak = ident.window_leak(obs["deflection"], dt) if "deflection" in obs else None
@@ -339,6 +529,7 @@ def _batch(obs, dt, speed, car, iters, prior, warp, events, asymmetry, m1_known)
             R[rows], D[rows] = _average_posterior(grid.take(rows), Nm, idn, sub)
 
     delta = np.zeros(b)
+    before = fit.copy()
     if asymmetry and "deflection" in sensors:
         from scipy import signal as sps
 
@@ -368,6 +559,7 @@ def _batch(obs, dt, speed, car, iters, prior, warp, events, asymmetry, m1_known)
             Zc = {k: Z[k][rows] - G[k] * (delta[rows, None] * Phi[rows]) for k in sensors}
             th0 = fit.theta[rows].copy()
             th0[:, 1], th0[:, 2] = np.log(p[rows]), np.log(q[rows])
+            th0 = idn.clip(th0)
             like_c = idn.whittle(Zc, _take(N, rows))
             kinds = fit.codes[rows]
             for code in np.unique(kinds):
@@ -376,13 +568,19 @@ def _batch(obs, dt, speed, car, iters, prior, warp, events, asymmetry, m1_known)
                 k = code + 1
                 # p and q stay those of the road-free fit with the |d'| regressor: the
                 # likelihood would trade a softer spring for what is left of the force.
-                th, be, va, cv = ident.polish(
-                    like_c.take(sub), th0[sub], fit.beta[rows[sub], :k], kind, idn.lower,
-                    idn.upper, iters, fixed=(1,) + idn.fixed,
-                )  # fmt: skip
+                held = tuple(np.flatnonzero(fit.held[rows[sub]].any(axis=0)))
+                th, be, va, cv = idn.polish(
+                    like_c.take(sub), th0[sub], fit.beta[rows[sub], :k], kind, (1,) + held
+                )
                 r = rows[sub]
                 fit.theta[r], fit.beta[r, :k], fit.value[r], fit.converged[r] = th, be, va, cv
             fit.only_chosen(rows)
+            # A correction that ends on a physical bound is not kept: that sample keeps its
+            # linear identification (no asymmetry).
+            lost = np.flatnonzero(np.any((idn.at_bound(fit.theta) != 0) & ~fit.held, axis=1))
+            if lost.size:
+                fit.assign(lost, before.subset(lost))
+                delta[lost] = 0.0
             phi = grid.spectrum(delta[:, None] * rate)
             R, D = _average_posterior(grid, N, idn, fit, phi)
 
@@ -401,6 +599,12 @@ def _batch(obs, dt, speed, car, iters, prior, warp, events, asymmetry, m1_known)
         "m1": m1,
         "k1": k1,
         "c1": c1,
+        "body_frequency_hz": np.sqrt(k1 / m1) / (2 * np.pi),
+        "damping_ratio": c1 / (2 * np.sqrt(k1 * m1)),
+        "at_bound": np.any(fit.bound != 0, axis=1),
+        "bound": _describe(fit.bound, lambda n, side: f"{n} {'low' if side < 0 else 'high'}"),
+        "fallback": _describe(fit.held, lambda n, held: n),
+        "held": fit.held @ np.array([1, 2, 4]),
         "c2": np.full(b, idn.c2),
         "damper_ratio": ratio,
         "gd_n0": np.exp(beta[:, 0]),
@@ -436,6 +640,8 @@ def adaptive(
     events: bool = True,
     asymmetry: bool = True,
     m1_known: bool = False,
+    car_prior: Mapping | None = None,
+    ranges: Mapping | None = None,
 ):
     """Identify the vehicle (m1, k1, c1), the road's spectrum and the damper's asymmetry from
     the data, then rebuild the road.
@@ -472,6 +678,20 @@ def adaptive(
         The nominal car's sprung mass is the true one (a weighed vehicle): m1 is not
         identified (it is the one parameter that only the road prior can give), k1/m1,
         c1/m1 and the road prior still are.
+    car_prior : mapping, optional
+        What the user knows of the car: ``{"m1": 0.15, "k1": 0.3, "c1": 0.3}``, each the
+        relative uncertainty (one standard deviation, 0.15 = 15 %; ``inf`` for none) of the
+        nominal car's value; a Gaussian prior on ``log m1``, ``log k1``, ``log c1`` (standard
+        deviation ``ln(1 + u)``) centred on the nominal car is added to the likelihood.
+        Keys left out keep :data:`DEFAULT_CAR_PRIOR` (1.0: a factor 2). A car file's
+        ``*_uncertainty_pct`` keys give it through :func:`prior_from_car_fields`.
+    ranges : mapping, optional
+        Overrides of :data:`roadest.vehicle.PHYSICAL_RANGES` (keys ``m1_over_nominal``,
+        ``body_frequency_hz``, ``damping_ratio``; ``(low, high)``). The search never leaves
+        them, and a search that ends on one of their bounds is not taken for a car: that
+        coordinate (m1, the body frequency or the damping ratio) is held at the nominal
+        car's value and the rest identified again, until none is on a bound (all three held:
+        the nominal car's inversion, its road prior still fitted). ``info`` says where.
 
     Returns
     -------
@@ -484,7 +704,13 @@ def adaptive(
         ``curvature``, ``prior`` (0 iso, 1 slope, 2 convex), ``events`` (discrete events left
         out), ``neg_log_likelihood``, ``converged``, ``implausible`` (a parameter off
         nominal by more than a factor 3) and ``flag`` (not converged, implausible, or a
-        sensor that recorded a constant).
+        sensor that recorded a constant); the car's ``body_frequency_hz`` (Hz) and
+        ``damping_ratio``; ``at_bound`` (bool: the search ended on a physical bound),
+        ``bound`` (str, e.g. ``"m1 high"``; "" if none), ``fallback`` (str: the coordinates
+        held at the nominal car's value, e.g. ``"m1"`` or ``"m1, body_frequency,
+        damping_ratio"`` for the nominal car; "" if none) and ``held`` (the same as bits: 1
+        m1, 2 body frequency, 4 damping ratio). The reported m1, k1, c1 are the car the road
+        was rebuilt with (after any fallback).
     """
     if truth is not None:
         raise ValueError("adaptive is blind: truth must be None")
@@ -494,6 +720,8 @@ def adaptive(
         raise ValueError(f"iters must be an integer >= 1, got {iters!r}")
     if prior not in PRIORS:
         raise ValueError(f"prior must be one of {PRIORS}, got {prior!r}")
+    bounds = physical_bounds(car, ranges)
+    cprior = _car_prior(car, car_prior)
     n_samples = observed["a1"].shape[0]
     roads, infos = [], []
     for start in range(0, n_samples, int(batch)):
@@ -509,6 +737,8 @@ def adaptive(
             bool(events),
             bool(asymmetry),
             bool(m1_known),
+            bounds,
+            cprior,
         )
         roads.append(r)
         infos.append(i)

@@ -1,0 +1,221 @@
+"""Measure what ``adaptive`` identifies where the road or the recording misleads it.
+
+Three measurements (docs/adaptive.md, "Physical ranges and the car's prior"):
+
+``real DIR``
+    Real phone recordings (phyphox exports: ``Accelerometer.csv`` with "Time (s)", "Z
+    (m/s^2)", and ``Location.csv`` with "Velocity (m/s)", -1 meaning no value), a1 = Z minus
+    its mean on a uniform grid; each run cut into 30 s windows driven above 5 m/s throughout,
+    each window estimated at its median GPS speed with a1 only. Per window: the identified
+    m1, k1, c1, body frequency and damping ratio, whether the search ended on a bound and
+    the fallback taken, and the IRI of ``adaptive``'s and ``wiener``'s estimates. This reader
+    is for measuring only (the project's reader is ``roadest.recording``).
+``bent``
+    An independent simulation (docs/adaptive_study.py's road synthesis and RK4 quarter car)
+    of a road whose spectrum bends: ISO class C level, waviness 1.3 below 0.3 cycles/m and
+    5.6 above (no measured profile is shipped; this mimics the one described in
+    docs/adaptive.md), 140 m at 15 m/s, 9.5 dB on a1, a2 and the deflection; the nominal car
+    and the car +-60 % off on m1, k1, c1; ``adaptive`` with its default prior and with a
+    user's prior, ``wiener``, and the ORACLE true-vehicle filter.
+``paper``
+    The paper's cell (class C, m1, k1, c1 +-60 %, 54 km/h, 9.5 dB, a1 + a2 + deflection), by
+    docs/adaptive_study.py's ``recordings``: mean and max band-limited error.
+
+Usage::
+
+    PYTHONPATH=scripts .venv/bin/python experiments/real_identification.py real PATH/phyphox-gyor
+    PYTHONPATH=scripts .venv/bin/python experiments/real_identification.py bent --samples 48
+    PYTHONPATH=scripts .venv/bin/python experiments/real_identification.py paper --samples 200
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+
+from roadest import estimators, iri, iso8608, metrics, vehicle
+
+ROOT = Path(__file__).resolve().parents[1]
+WINDOW_S = 30.0
+MIN_SPEED = 5.0
+
+
+def _bench():
+    """docs/adaptive_study.py as a module (its independent simulator and oracle)."""
+    spec = importlib.util.spec_from_file_location("adaptive_study", ROOT / "docs/adaptive_study.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def read_phyphox(folder: Path) -> tuple[np.ndarray, float, np.ndarray]:
+    """a1 (m/s^2, mean removed) on a uniform grid, its step (s) and the speed there (m/s, NaN
+    where no GPS velocity is near)."""
+    import pandas as pd
+
+    acc = pd.read_csv(folder / "Accelerometer.csv")
+    t, z = acc["Time (s)"].to_numpy(), acc["Z (m/s^2)"].to_numpy()
+    keep = np.r_[True, np.diff(t) > 0]  # phyphox repeats a row's time now and then
+    t, z = t[keep], z[keep]
+    dt = float(np.median(np.diff(t)))
+    grid = np.arange(t[0], t[-1], dt)
+    a1 = np.interp(grid, t, z)
+    loc = pd.read_csv(folder / "Location.csv")
+    tl, v = loc["Time (s)"].to_numpy(), loc["Velocity (m/s)"].to_numpy()
+    ok = v >= 0
+    speed = np.interp(grid, tl[ok], v[ok], left=np.nan, right=np.nan)
+    return a1 - a1.mean(), dt, speed
+
+
+def windows(a1, dt, speed):
+    """30 s windows whose speed stays above MIN_SPEED: (rows (k, n), median speeds)."""
+    n = int(round(WINDOW_S / dt))
+    rows, speeds = [], []
+    for start in range(0, a1.size - n + 1, n):
+        v = speed[start : start + n]
+        if np.all(np.isfinite(v)) and v.min() > MIN_SPEED:
+            rows.append(a1[start : start + n] - a1[start : start + n].mean())
+            speeds.append(float(np.median(v)))
+    return rows, speeds
+
+
+def run_real(root: Path, options: dict) -> list[dict]:
+    car = vehicle.PAPER_CAR
+    out = []
+    for folder in sorted(p for p in root.iterdir() if (p / "Accelerometer.csv").is_file()):
+        a1, dt, speed = read_phyphox(folder)
+        for i, (x, v) in enumerate(zip(*windows(a1, dt, speed))):
+            obs = {"a1": x[None]}
+            est, info = estimators.estimate_with_info("adaptive", obs, dt, v, car, **options)
+            wie = estimators.estimate("wiener", obs, dt, v, car)
+            dx = v * dt
+            rec = {"run": folder.name, "window": i, "speed": v}
+            for k in ("m1", "k1", "c1"):
+                rec[k] = float(info[k][0])
+            rec["f_body_hz"] = float(np.sqrt(rec["k1"] / rec["m1"]) / (2 * np.pi))
+            rec["zeta"] = float(rec["c1"] / (2 * np.sqrt(rec["k1"] * rec["m1"])))
+            for k in ("at_bound", "fallback", "bound"):
+                if k in info:
+                    v0 = info[k][0]
+                    rec[k] = v0.item() if hasattr(v0, "item") else v0
+            for name, r in (("adaptive", est[0]), ("wiener", wie[0])):
+                rec[f"iri_{name}"] = float(iri.iri(r - r.mean(), dx))
+            out.append(rec)
+    return out
+
+
+def bent_psd(gd=256e-6, w_low=1.3, w_high=5.6, n_break=0.3):
+    """Two-slope PSD (m^3) continuous at ``n_break``, level ``gd`` at n0, over the bench band."""
+    lo, hi = 0.011, 8.0
+
+    def psd(n):
+        s = np.where(
+            n < n_break,
+            gd * (n / iso8608.N0) ** -w_low,
+            gd * (n_break / iso8608.N0) ** -w_low * (n / n_break) ** -w_high,
+        )
+        return np.where((n >= lo) & (n <= hi), s, 0.0)
+
+    return psd
+
+
+def bent_recordings(n: int, seed: int, var: float):
+    """The bench's recordings on the bent road: truth, observed, dt, true cars."""
+    b = _bench()
+    rr, rc, rn = (np.random.default_rng(s) for s in np.random.SeedSequence([seed, 41]).spawn(3))
+    h = b.DT / b.SUB
+    dx = b.SIM_SPEED * h / 2
+    n_out = int(np.floor(b.LENGTH_M / b.SIM_SPEED / b.DT)) + 1
+    x = np.arange(2 * b.SUB * (n_out - 1) + 1) * dx
+    road = b._spectral(x.size, dx, bent_psd(), rr, True, n)
+    k = int(round(b.TAPER_M / dx))
+    road[:, :k] *= 0.5 * (1 - np.cos(np.pi * np.arange(k) / k))
+    roadd = np.gradient(road, h / 2, axis=-1)
+    u = rc.uniform(-1, 1, (3, n))
+    nom = vehicle.PAPER_CAR
+    car = {f: getattr(nom, f) * (1 + var * u[i]) for i, f in enumerate(("m1", "k1", "c1"))}
+    car.update(m2=np.full(n, nom.m2), k2=np.full(n, nom.k2), c2=np.zeros(n))
+    car.update(ratio=np.ones(n), liftoff=False)
+    clean, _ = b._simulate(car, road, roadd, h)
+    obs = {s: b._noise(clean[s], 9.5, rn) for s in b.ALL}
+    return road[:, :: 2 * b.SUB], obs, b.DT, car
+
+
+def run_bent(n: int, seed: int, option_sets: dict) -> list[dict]:
+    b = _bench()
+    nom = vehicle.PAPER_CAR
+    out = []
+    for var in (0.0, 0.6):
+        truth, obs, dt, car = bent_recordings(n, seed, var)
+        v = b.SIM_SPEED
+
+        def score(x, truth=truth, dt=dt, v=v):
+            e = metrics.relative_error(truth, x, dt, v, margin_m=b.MARGIN_M)
+            return float(e.mean()), float(e.max())
+
+        w = score(estimators.estimate("wiener", obs, dt, v, nom))
+        for label, opts in option_sets.items():
+            est, info = estimators.estimate_with_info("adaptive", obs, dt, v, nom, **opts)
+            bound = b.true_vehicle_bound(
+                obs, dt, v, info, car["m1"], car["k1"], car["c1"], nom.m2, nom.k2, car["c2"]
+            )
+            rec = {"var %": 100 * var, "adaptive options": label}
+            rec["adaptive mean / max %"] = score(est)
+            rec["wiener mean / max %"] = w
+            rec["oracle true car mean / max %"] = score(bound)
+            rec["m1 / true median"] = float(np.median(info["m1"] / car["m1"]))
+            rec["m1 rms log"] = float(np.sqrt(np.mean(np.log(info["m1"] / car["m1"]) ** 2)))
+            if "at_bound" in info:
+                rec["at bound"] = int(np.sum(info["at_bound"]))
+            out.append(rec)
+    return out
+
+
+def run_paper(n: int, seed: int, options: dict) -> dict:
+    b = _bench()
+    road, car, obs, speed = b.recordings(b.Cell("goal"), n, seed)
+    est, info = estimators.estimate_with_info(
+        "adaptive", obs, b.DT, speed, vehicle.PAPER_CAR, **options
+    )
+    e = metrics.relative_error(road, est, b.DT, speed, margin_m=b.MARGIN_M)
+    rec = {
+        "samples": n,
+        "mean %": float(e.mean()),
+        "se of mean %": float(e.std(ddof=1) / np.sqrt(n)),
+        "max %": float(e.max()),
+        "m1 rms %": float(100 * np.sqrt(np.mean((info["m1"] / car.m1 - 1) ** 2))),
+    }
+    if "at_bound" in info:
+        rec["at bound"] = int(np.sum(info["at_bound"]))
+    return rec
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("what", choices=("real", "bent", "paper"))
+    ap.add_argument("folder", nargs="?", type=Path)
+    ap.add_argument("--samples", type=int, default=48)
+    ap.add_argument("--seed", type=int, default=5)
+    ap.add_argument("--options", default="{}", help="adaptive options, JSON")
+    ap.add_argument("--user-prior", default=None, help="bent: also a car_prior, JSON")
+    a = ap.parse_args()
+    options = json.loads(a.options)
+    if a.what == "real":
+        rows = run_real(a.folder, options)
+    elif a.what == "bent":
+        sets = {"default": options}
+        if a.user_prior:
+            sets["car_prior " + a.user_prior] = {**options, "car_prior": json.loads(a.user_prior)}
+        rows = run_bent(a.samples, a.seed, sets)
+    else:
+        rows = [run_paper(a.samples, a.seed, options)]
+    for r in rows:
+        print(json.dumps(r))
+
+
+if __name__ == "__main__":
+    main()
