@@ -31,8 +31,10 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib.util
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -44,10 +46,12 @@ WINDOW_S = 30.0
 MIN_SPEED = 5.0
 
 
+@functools.cache
 def _bench():
     """docs/adaptive_study.py as a module (its independent simulator and oracle)."""
     spec = importlib.util.spec_from_file_location("adaptive_study", ROOT / "docs/adaptive_study.py")
     mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod  # its dataclasses look their module up
     spec.loader.exec_module(mod)
     return mod
 

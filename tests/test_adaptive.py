@@ -15,6 +15,7 @@ from roadest import estimators, iso8608, metrics, noise, vehicle
 from roadest.estimators import _adaptive_filter as filt
 from roadest.estimators import _adaptive_ident as ident
 from roadest.estimators import _adaptive_model as model
+from roadest.estimators import adaptive as adaptive_mod
 
 DT = 1e-3
 SPEED = 15.0
@@ -652,3 +653,133 @@ def test_a_1_to_3_damper_sinks_the_body_and_its_noise_hides_the_road():
     assert grid_err[1.0, 60.0] < 2.0 and grid_err[3.0, 60.0] < 3.0  # measured 0.9, 2.3
     assert dc_share[1.0] < 0.01 and dc_share[3.0] > 0.5  # the body sinks: measured 0.88
     assert grid_err[3.0, 9.5] > 2.0 * grid_err[1.0, 9.5]  # measured 11.3 against 4.0
+
+
+# ----------------------------------------------------------------------------- physical ranges
+
+
+def _bent_road(n, length, rng, w_low=1.3, w_high=5.6, n_break=0.3, gd=256e-6):
+    """A road whose spectrum bends (not ISO 8608's): class C's level at 0.1 cycles/m, waviness
+    1.3 below ``n_break`` cycles/m and 5.6 above (like a measured profile's); white noise
+    shaped in the frequency domain, on the time grid at SPEED."""
+    m = int(round(length / DX))
+    nu = np.fft.rfftfreq(2 * m, DX)
+    S = np.zeros_like(nu)
+    k = nu > 0.011
+    low = gd * (nu[k] / 0.1) ** -w_low
+    high = gd * (n_break / 0.1) ** -w_low * (nu[k] / n_break) ** -w_high
+    S[k] = np.where(nu[k] < n_break, low, high)
+    c = rng.standard_normal((n, nu.size)) + 1j * rng.standard_normal((n, nu.size))
+    prof = np.fft.irfft(c * np.sqrt(S / (2 * m * DX) / 2) * 2 * m, n=2 * m, axis=-1)[:, :m]
+    return vehicle.road_to_time(iso8608.taper(prof, DX, 5.0), DX, SPEED, DT)
+
+
+def _drive(road, car, snr_db, rng, sensors=("a1", "a2", "deflection")):
+    n = road.shape[0]
+    cars = car.replace(m1=np.full(n, car.m1), m2=np.full(n, car.m2))
+    clean = vehicle.simulate(cars, road, DT).sensors()
+    return {s: noise.add_noise(clean[s], snr_db, rng) for s in sensors}
+
+
+@pytest.fixture(scope="module")
+def bent():
+    """The nominal car (the truth) on 8 bent-spectrum roads of 140 m, 9.5 dB, three sensors."""
+    rng = np.random.default_rng(1)
+    road = _bent_road(8, 140.0, rng)
+    return road, _drive(road, NOMINAL, 9.5, rng)
+
+
+def test_a_search_that_ends_on_a_physical_bound_falls_back_to_the_nominal_car(bent):
+    """a1 alone on a bent road: the spectrum's bend reads as a light car (m1 0.38 to 0.5 of
+    the truth, measured), so with m1 confined to 0.6-2 times nominal the search ends on the
+    bound; that is reported and, a1 being the only sensor, the whole nominal car (here the
+    true one) is used. References: the closed-form body frequency and damping ratio inside
+    roadest.vehicle.PHYSICAL_RANGES for every car, and the Wiener inversion of a1 with the
+    true car for the fallback's road."""
+    road, obs = bent
+    a1 = {"a1": obs["a1"]}
+    ranges = {"m1_over_nominal": (0.6, 2.0)}
+    est, info = estimators.estimate_with_info("adaptive", a1, DT, SPEED, NOMINAL, ranges=ranges)
+    _, info_free = estimators.estimate_with_info("adaptive", a1, DT, SPEED, NOMINAL)
+    for i in (info, info_free):
+        m1, k1, c1 = i["m1"], i["k1"], i["c1"]
+        f_body = np.sqrt(k1 / m1) / (2 * np.pi)
+        zeta = c1 / (2 * np.sqrt(k1 * m1))
+        np.testing.assert_allclose(i["body_frequency_hz"], f_body, rtol=1e-12)
+        np.testing.assert_allclose(i["damping_ratio"], zeta, rtol=1e-12)
+        for name, x in (("body_frequency_hz", f_body), ("damping_ratio", zeta)):
+            lo, hi = vehicle.PHYSICAL_RANGES[name]
+            assert np.all((x >= lo * (1 - 1e-9)) & (x <= hi * (1 + 1e-9))), name
+        lo, hi = vehicle.PHYSICAL_RANGES["m1_over_nominal"]
+        assert np.all((m1 >= lo * NOMINAL.m1 * (1 - 1e-9)) & (m1 <= hi * NOMINAL.m1 * (1 + 1e-9)))
+        assert not np.any(i["at_bound"] & (i["fallback"] == ""))
+    hit = info["at_bound"]
+    assert hit.sum() >= 6  # measured: 8 of 8
+    for b, fb in zip(info["bound"][hit], info["fallback"][hit]):
+        assert "m1 low" in b and fb == "m1, body_frequency, damping_ratio"
+    for name in ("m1", "k1", "c1"):
+        np.testing.assert_allclose(info[name][hit], getattr(NOMINAL, name), rtol=1e-9)
+    assert np.all(info["held"][hit] == 7)
+    err = metrics.relative_error(road, est, DT, SPEED, margin_m=MARGIN)
+    ref = metrics.relative_error(
+        road, estimators.estimate("wiener", a1, DT, SPEED, NOMINAL), DT, SPEED, margin_m=MARGIN
+    )
+    assert err[hit].mean() < ref[hit].mean() + 1.0  # measured: 5.57 against 5.56 %
+
+
+def test_the_car_prior_keeps_a_known_car_where_a_bent_road_misleads(bent):
+    """Three sensors, the nominal car being the true one, on the bent road: the default
+    (weak) prior lets the bend pull m1 to 0.52-0.71 of the truth (13.9 % mean error, measured);
+    the user's m1 known to 5 % keeps it at 0.89-0.94 and the road within a point of the Wiener
+    inversion with the true car (4.2 against 5.6 %, measured)."""
+    road, obs = bent
+    ref = metrics.relative_error(
+        road, estimators.estimate("wiener", obs, DT, SPEED, NOMINAL), DT, SPEED, margin_m=MARGIN
+    )
+    weak, info_weak = estimators.estimate_with_info("adaptive", obs, DT, SPEED, NOMINAL)
+    known, info = estimators.estimate_with_info(
+        "adaptive", obs, DT, SPEED, NOMINAL, car_prior={"m1": 0.05}
+    )
+    err_weak = metrics.relative_error(road, weak, DT, SPEED, margin_m=MARGIN)
+    err = metrics.relative_error(road, known, DT, SPEED, margin_m=MARGIN)
+    assert np.median(info_weak["m1"]) < 0.8 * NOMINAL.m1  # the failure the prior mends
+    np.testing.assert_allclose(info["m1"], NOMINAL.m1, rtol=0.15)  # measured: 6 to 11 % low
+    assert err.mean() < ref.mean() + 1.0 < err_weak.mean()
+
+
+def test_a_wrong_prior_pulls_only_as_far_as_its_uncertainty_allows():
+    """An ISO road (the model's), the true m1 1.5 times the nominal, k1 and c1 nominal: with a
+    wrong prior (the nominal m1) of large uncertainty, the default factor 2 or none at all,
+    m1 is the truth's within 15 % (measured: 3 to 9 % low, the scatter of 140 m runs of a
+    Gaussian road) and the default moves it by 0.6 % at most; with the same wrong value
+    claimed to 3 %, the prior wins and m1 stays within 15 % of the nominal (measured 3 %)."""
+    rng = np.random.default_rng(4)
+    prof = iso8608.profile("C", 140.0, DX, rng, n_profiles=6)
+    road = vehicle.road_to_time(iso8608.taper(prof, DX, 5.0), DX, SPEED, DT)
+    true = NOMINAL.replace(m1=1.5 * NOMINAL.m1)
+    obs = _drive(road, true, 20.0, rng)
+    m1 = {}
+    for label, prior in (("none", {"m1": np.inf}), ("default", None), ("tight", {"m1": 0.03})):
+        _, info = estimators.estimate_with_info(
+            "adaptive", obs, DT, SPEED, NOMINAL, car_prior=prior
+        )
+        m1[label] = info["m1"]
+    np.testing.assert_allclose(m1["none"], true.m1, rtol=0.15)
+    np.testing.assert_allclose(m1["default"], true.m1, rtol=0.15)
+    np.testing.assert_allclose(m1["default"], m1["none"], rtol=0.02)
+    assert np.all(m1["tight"] < 1.15 * NOMINAL.m1)
+
+
+def test_prior_from_car_fields_reads_the_uncertainty_keys_and_rejects_bad_ones():
+    fields = {"m1": 372, "k1": 36540, "m1_uncertainty_pct": 15, "k1_uncertainty_pct": 30}
+    assert adaptive_mod.prior_from_car_fields(fields) == {"m1": 0.15, "k1": 0.30}
+    assert adaptive_mod.prior_from_car_fields({"m1": 372}) == {}
+    with pytest.raises(ValueError, match="c1_uncertainty_pct must be a number > 0"):
+        adaptive_mod.prior_from_car_fields({"c1_uncertainty_pct": -5})
+    obs = {"a1": np.random.default_rng(0).standard_normal((1, 4000))}
+    with pytest.raises(ValueError, match="car_prior keys must be among"):
+        estimators.estimate("adaptive", obs, DT, SPEED, NOMINAL, car_prior={"m2": 0.1})
+    with pytest.raises(ValueError, match="damping_ratio = 0.448 is outside"):
+        estimators.estimate(
+            "adaptive", obs, DT, SPEED, NOMINAL, ranges={"damping_ratio": (0.1, 0.4)}
+        )

@@ -373,12 +373,15 @@ class _Identification:
     def fall_back(self, like, fit):
         """Where the search ended on a physical bound: hold that coordinate at the nominal
         car's value and polish the rest again (the chosen prior family only), until no free
-        coordinate is on a bound (all three held: the nominal car). Sets ``fit.bound`` (the
+        coordinate is on a bound (all three held: the nominal car). With a1 alone, where
+        every coordinate comes from the shape of one spectrum, all three are held at once. Sets ``fit.bound`` (the
         side per coordinate of the first search) and ``fit.held``."""
         b = fit.theta.shape[0]
         fit.bound = self.at_bound(fit.theta)
         fit.held = np.zeros((b, 3), bool)
         new = fit.bound != 0
+        if len(self.sensors) == 1:  # a1 alone: nothing is road-free, one failure fails all
+            new = np.repeat(new.any(axis=1, keepdims=True), 3, axis=1)
         nominal_u = ident.to_physical(self.nominal[None])[0]
         for _ in range(3):
             rows = np.flatnonzero(new.any(axis=1))
@@ -691,7 +694,8 @@ def adaptive(
         them, and a search that ends on one of their bounds is not taken for a car: that
         coordinate (m1, the body frequency or the damping ratio) is held at the nominal
         car's value and the rest identified again, until none is on a bound (all three held:
-        the nominal car's inversion, its road prior still fitted). ``info`` says where.
+        the nominal car's inversion, its road prior still fitted); with a1 alone all three
+        are held at once. ``info`` says where.
 
     Returns
     -------
