@@ -286,8 +286,16 @@ def to_physical(theta: np.ndarray) -> np.ndarray:
 
 
 def from_physical(u: np.ndarray) -> np.ndarray:
-    """Inverse of :func:`to_physical`."""
-    return np.asarray(u, dtype=float) @ THETA_FROM_U.T
+    """Inverse of :func:`to_physical` (elementwise, so a sample's result never depends on the
+    batch it is in, as a matrix product's kernel may)."""
+    theta = np.array(u, dtype=float, copy=True)
+    theta[..., 2] = u[..., 2] + 0.5 * u[..., 1]
+    return theta
+
+
+def _log_mkc(theta: np.ndarray) -> np.ndarray:
+    """``log(m1, k1, c1)`` of ``theta = log(m1, p, q)`` (elementwise)."""
+    return np.stack([theta[:, 0], theta[:, 0] + theta[:, 1], theta[:, 0] + theta[:, 2]], -1)
 
 
 class CarPrior:
@@ -312,12 +320,12 @@ class CarPrior:
         self.precision = np.where(np.isfinite(sigma), 1.0 / sigma**2, 0.0)
 
     def value(self, theta: np.ndarray) -> np.ndarray:
-        r = theta[:, :3] @ self.A.T - self.centre
+        r = _log_mkc(theta) - self.centre
         return 0.5 * np.sum(self.precision * r * r, axis=-1)
 
     def gradient(self, theta: np.ndarray) -> np.ndarray:
-        r = theta[:, :3] @ self.A.T - self.centre
-        return (self.precision * r) @ self.A
+        w = self.precision * (_log_mkc(theta) - self.centre)  # A^T w, elementwise
+        return np.stack([w[:, 0] + w[:, 1] + w[:, 2], w[:, 1], w[:, 2]], -1)
 
     def hessian(self) -> np.ndarray:
         return self.A.T @ (self.precision[:, None] * self.A)
@@ -626,11 +634,10 @@ def polish(
         if like.car_prior is not None:
             grad[:, :kv] += like.car_prior.gradient(theta[act])
             F[:, :kv, :kv] += like.car_prior.hessian()
-        if physical:  # theta = M u: grad_u = M^T grad, F_u = M^T F M
-            M = np.eye(F.shape[1])
-            M[:kv, :kv] = THETA_FROM_U
-            grad = grad @ M
-            F = M.T @ F @ M
+        if physical:  # theta = M u (THETA_FROM_U): grad_u = M^T grad, F_u = M^T F M
+            grad[:, 1] += 0.5 * grad[:, 2]
+            F[:, :, 1] += 0.5 * F[:, :, 2]
+            F[:, 1, :] += 0.5 * F[:, 2, :]
         for i in fixed:
             F[:, i, :], F[:, :, i], grad[:, i] = 0.0, 0.0, 0.0
             F[:, i, i] = 1.0

@@ -28,6 +28,13 @@ nominal car, and per sample
    is the wheel equation ``m1 a1 + m2 a2 = (k2 + c2 s)(r - x2)``, which holds whatever the
    suspension does, weighted by the sensors' noise.
 
+The search stays within :data:`roadest.vehicle.PHYSICAL_RANGES` (body frequency, damping
+ratio, m1 over the nominal's), with a Gaussian prior on ``log(m1, k1, c1)`` around the nominal
+car (option ``car_prior``; default a factor 2 on each). A search that ends on a range's bound
+is not a car: that coordinate is held at the nominal car's value and the rest identified
+again (with a1 alone, the whole nominal car is used); ``info["at_bound"]``, ``info["bound"]``
+and ``info["fallback"]`` say so per sample.
+
 ``m2``, ``k2`` and ``c2`` are taken from the nominal car: with the road unknown, only ratios of
 the vehicle's parameters reach the sensors, and m1 only through the road prior. See
 docs/adaptive.md for the method, its assumptions, what is identifiable from which sensors, and
