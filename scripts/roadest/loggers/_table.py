@@ -182,7 +182,9 @@ class TimeUnit:
 
 def _unit_from_step(step: float, name: str) -> str:
     lo, hi = RATE_RANGE_HZ
-    fits = [u for u, f in TIME_UNITS.items() if u != "µs" and lo <= 1.0 / (step * f) <= hi]
+    tol = 1e-6  # a step rounded in the file may put the rate a hair outside
+    rates = {u: 1.0 / (step * f) for u, f in TIME_UNITS.items() if u != "µs"}
+    fits = [u for u, r in rates.items() if lo * (1 - tol) <= r <= hi * (1 + tol)]
     if len(fits) != 1:
         raise RecordingError(
             f"{name}: cannot tell the time unit: the median step {step:g} gives no rate of "
