@@ -169,3 +169,84 @@ def test_segments_average_to_the_whole_iri():
 def test_bad_input_raises(profile, dx, match):
     with pytest.raises(ValueError, match=match):
         iri.iri(profile, dx)
+
+
+# ----------------------------------------------------------------------------- irregular spacing
+
+
+def irregular_profile(rng, length=120.0, n=700, roughness=2e-5):
+    """Points at random distances (0 to ``length``, both ends included) of a random road."""
+    base = np.arange(0.0, length + 1e-9, 0.005)
+    yb = np.cumsum(rng.normal(0.0, 1.0, base.size)) * roughness
+    yb -= np.polyval(np.polyfit(base, yb, 1), base)
+    x = np.unique(np.r_[0.0, rng.uniform(0.0, length, n), length])
+    return x, np.interp(x, base, yb)
+
+
+def test_irregular_converges_to_the_uniform_method_on_finer_grids():
+    x, y = irregular_profile(np.random.default_rng(11))
+    exact = iri.iri_irregular(x, y)
+    errors = []
+    for dx in (0.05, 0.01, 0.005):  # steps that divide the 250 mm base
+        grid = np.arange(x[0], x[-1] + 1e-9, dx)
+        errors.append(abs(iri.iri(np.interp(grid, x, y), dx) / exact - 1))
+    # measured 2.6e-4, 3.2e-5, 2.2e-5 (the last two near the 0.02 m evaluation step's floor)
+    assert errors[0] < 1e-3 and errors[1] < 1e-4 and errors[2] < 1e-4
+
+
+def test_irregular_equals_solve_ivp_on_the_piecewise_linear_input():
+    from scipy.integrate import solve_ivp
+
+    x, y = irregular_profile(np.random.default_rng(12), length=40.0, n=250)
+    A, B, c = iri.golden_car()
+    s0 = (np.interp(x[0] + iri.INIT_M, x, y) - y[0]) / iri.INIT_M
+    end = x[-1] - iri.BASE_M
+
+    def u(p):  # the 250 mm moving average of the slope of the linear interpolant
+        return (np.interp(p + iri.BASE_M, x, y) - np.interp(p, x, y)) / iri.BASE_M - s0
+
+    def rhs(p, z):
+        dz = (A @ z[:4] + B * u(p)) / iri.SPEED
+        return np.r_[dz, abs(c @ z[:4])]
+
+    sol = solve_ivp(rhs, (x[0], end), np.zeros(5), method="DOP853", rtol=1e-10, atol=1e-13, max_step=0.01)
+    reference = 1000.0 * sol.y[4, -1] / (end - x[0])
+    # measured 8.5e-6 relative
+    assert iri.iri_irregular(x, y) == pytest.approx(reference, rel=1e-4)
+
+
+def test_irregular_on_uniform_grids_matches_the_uniform_method():
+    rng = np.random.default_rng(13)
+    x, y = irregular_profile(rng)
+    exact = iri.iri_irregular(x, y)
+    diffs = {}
+    for dx in (0.05, 0.01):
+        grid = np.arange(0.0, x[-1] + 1e-9, dx)
+        yy = np.interp(grid, x, y)
+        diffs[dx] = abs(iri.iri_irregular(grid, yy) / iri.iri(yy, dx) - 1)
+    # the uniform method holds the smoothed slope over each step: measured 1.3e-3 and 1.7e-4
+    assert diffs[0.05] < 3e-3 and diffs[0.01] < 3e-4 and diffs[0.01] < diffs[0.05] / 5
+    assert exact > 0
+
+
+def test_irregular_segments_add_up_and_follow_the_whole():
+    x, y = irregular_profile(np.random.default_rng(14), length=250.0, n=1500)
+    edges, values = iri.iri_segments_irregular(x, y, 100.0)
+    assert np.allclose(edges, [0.0, 100.0, 200.0, 250.0 - iri.BASE_M])
+    whole = iri.iri_irregular(x, y)
+    # the segment ends add evaluation points: measured 2.5e-8 relative
+    assert np.sum(values * np.diff(edges)) / (edges[-1] - edges[0]) == pytest.approx(whole, rel=1e-6)
+    # against the uniform method per segment on a 0.01 m grid (measured 1.0e-4 worst)
+    grid = np.arange(0.0, x[-1] + 1e-9, 0.01)
+    _, uniform = iri.iri_segments(np.interp(grid, x, y), 0.01, 100.0)
+    assert np.allclose(values, uniform, rtol=1e-3)
+
+
+def test_irregular_zero_for_a_line_and_linear_in_amplitude():
+    x, y = irregular_profile(np.random.default_rng(15), length=30.0, n=200)
+    assert iri.iri_irregular(x, 0.02 * x + 1.0) == pytest.approx(0.0, abs=1e-9)
+    assert iri.iri_irregular(x, 3 * y + 0.01 * x) == pytest.approx(3 * iri.iri_irregular(x, y), rel=1e-9)
+    with pytest.raises(ValueError, match="at least 11.25 m"):
+        iri.iri_irregular(x[:5], y[:5])
+    with pytest.raises(ValueError, match="strictly increasing"):
+        iri.iri_irregular(x[::-1], y)

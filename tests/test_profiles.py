@@ -297,3 +297,23 @@ def test_roadest_iri_reads_the_profile_estimate_writes(tmp_path, capsys):
     assert cli.main(["iri", str(central), "--json"]) == 0
     res = json.loads(capsys.readouterr().out)
     assert res["iri_m_per_km"] == pytest.approx(est["iri_m_per_km"], rel=1e-6)
+
+
+def test_segment_iri_keeps_uniform_profiles_and_takes_irregular_ones_exactly():
+    rng = np.random.default_rng(21)
+    x = np.arange(0.0, 150.0 + 1e-9, 0.05)
+    y = np.cumsum(rng.normal(0.0, 2e-5, x.size))
+    edges, values, method = profiles.segment_iri(x, y, 50.0)
+    ref_edges, ref = iri.iri_segments(y, 0.05, 50.0)
+    # the same function on the same points (the median step of the grid is 0.05 to 6e-14)
+    assert method == "uniform" and np.allclose(values, ref, rtol=1e-12)
+    assert np.allclose(edges, ref_edges, rtol=1e-12)
+    keep = np.sort(rng.choice(x.size, 1200, replace=False))
+    keep = np.unique(np.r_[0, keep, x.size - 1])
+    edges, values, method = profiles.segment_iri(x[keep], y[keep], 50.0)
+    assert method.startswith("exact") and profiles.is_uniform(x) and not profiles.is_uniform(x[keep])
+    # the exact method on the irregular points against the uniform method on a 0.01 m grid of
+    # the same (linearly interpolated) points
+    grid = np.arange(0.0, 150.0 + 1e-9, 0.01)
+    _, fine = iri.iri_segments(np.interp(grid, x[keep], y[keep]), 0.01, 50.0)
+    assert np.allclose(values, fine, rtol=1e-3)

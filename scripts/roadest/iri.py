@@ -247,4 +247,183 @@ def iri_segments(profile, dx: float, segment_m: float = 100.0, *, partial: bool 
     return edges, values
 
 
-__all__ = ["iri", "iri_segments", "rectified_slope", "golden_car", "transition", "base_intervals"]
+# ----------------------------------------------------------------------------- irregular spacing
+
+SUB_STEP_M = 0.02
+"""Largest spacing of the points where :func:`irregular_response` evaluates the exact state
+(the rectified slope's average is a trapezoid sum over them; the state itself is exact)."""
+
+
+def _modes_per_metre():
+    """Golden car in modal form per metre of travel: eigenvalues, input and output weights."""
+    A, B, c = golden_car()
+    lam, V = np.linalg.eig(A / SPEED)
+    return lam, np.linalg.solve(V, B / SPEED), c @ V
+
+
+def _phi(z: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``phi1 = (e^z - 1) / lam`` and ``phi2 = (e^z - 1 - z) / (lam^2 h)`` with ``z = lam h``
+    (responses over ``h`` to a unit constant and a unit ramp input), series for small z."""
+    small = np.abs(z) < 1e-3
+    zs = np.where(small, 1.0, z)
+    em1 = np.expm1(zs)
+    p1 = np.where(small, 1 + z / 2 + z**2 / 6 + z**3 / 24, em1 / zs)
+    p2 = np.where(small, 0.5 + z / 6 + z**2 / 24 + z**3 / 120, (em1 - zs) / zs**2)
+    return p1 * h, p2 * h
+
+
+def _linear_recurrence(decay: np.ndarray, drive: np.ndarray, x: np.ndarray, lam: np.ndarray):
+    """Solve ``w[j+1] = decay[j] w[j] + drive[j]`` from ``w[0] = 0`` for every mode, exactly,
+    in blocks short enough that ``exp(-lam (x - x_block))`` stays well inside float range."""
+    span = 30.0 / float(np.max(np.abs(lam.real)))
+    w = np.zeros((x.size, lam.size), dtype=complex)
+    block = np.floor((x - x[0]) / span).astype(int)
+    starts = np.flatnonzero(np.r_[True, np.diff(block) > 0])
+    ends = np.r_[starts[1:], x.size - 1]
+    for b, e in zip(starts, ends):
+        if e <= b:
+            continue
+        rel = x[b + 1 : e + 1] - x[b]
+        grow = np.exp(-np.outer(rel, lam))
+        acc = np.cumsum(grow * drive[b:e], axis=0)
+        w[b + 1 : e + 1] = np.exp(np.outer(rel, lam)) * (w[b] + acc)
+    return w
+
+
+def _check_irregular(distance, elevation) -> tuple[np.ndarray, np.ndarray]:
+    x = np.asarray(distance, dtype=float)
+    y = np.asarray(elevation, dtype=float)
+    if x.ndim != 1 or y.shape != x.shape:
+        raise ValueError(f"distance and elevation must be 1-D of one length, got {x.shape} and {y.shape}")
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        raise ValueError("distance and elevation must be finite (no NaN)")
+    if x.size < 2 or np.any(np.diff(x) <= 0):
+        raise ValueError("distance must hold at least 2 points, strictly increasing")
+    if x[-1] - x[0] < INIT_M + BASE_M:
+        raise ValueError(
+            f"the profile covers {x[-1] - x[0]:.2f} m; the IRI needs at least {INIT_M + BASE_M:g} m"
+        )
+    return x, y
+
+
+def irregular_response(distance, elevation, extra=()) -> tuple[np.ndarray, np.ndarray]:
+    """Exact golden-car response to a piecewise-linear profile at any spacing.
+
+    The profile is the linear interpolant of the points; the tyre's 250 mm moving average of
+    its slope is ``u(x) = (y(x + 0.25) - y(x)) / 0.25``, linear between the breakpoints
+    ``x_i`` and ``x_i - 0.25``; the car starts at rest in the steady state of the first
+    11 m's slope (as :func:`iri`); over each piece the ODE is solved in closed form (modal
+    matrix exponential, a linear input on each piece), so the state is exact at every point.
+    Points are added so that none is more than :data:`SUB_STEP_M` from the next (where the
+    rectified slope is evaluated) and at ``extra`` distances (segment ends).
+
+    Parameters
+    ----------
+    distance : array_like
+        Distance, m, strictly increasing, at least 11.25 m.
+    elevation : array_like
+        Elevation, m.
+    extra : array_like
+        Distances to include among the points, m.
+
+    Returns
+    -------
+    x : ndarray
+        Points from ``distance[0]`` to ``distance[-1] - 0.25``, m.
+    rs : ndarray
+        Rectified slope ``|z_s - z_u|`` there, m/m.
+    """
+    x, y = _check_irregular(distance, elevation)
+    end = x[-1] - BASE_M
+    cand = np.concatenate([x, x - BASE_M, np.asarray(extra, dtype=float), [end]])
+    bp = np.unique(cand[(cand >= x[0]) & (cand <= end)])
+    bp = bp[np.r_[True, np.diff(bp) > 1e-9]]
+    parts = np.maximum(1, np.ceil(np.diff(bp) / SUB_STEP_M - 1e-9).astype(int))
+    piece = np.repeat(np.arange(parts.size), parts)
+    frac = (np.arange(piece.size) - np.repeat(np.cumsum(parts) - parts, parts)) / parts[piece]
+    pts = np.r_[bp[piece] + frac * np.diff(bp)[piece], bp[-1]]
+    s0 = (np.interp(x[0] + INIT_M, x, y) - y[0]) / INIT_M
+    e = (np.interp(pts + BASE_M, x, y) - np.interp(pts, x, y)) / BASE_M - s0
+    lam, beta, gamma = _modes_per_metre()
+    h = np.diff(pts)
+    z = np.outer(h, lam)
+    p1, p2 = _phi(z, h[:, None])
+    drive = beta * (e[:-1, None] * p1 + (e[1:] - e[:-1])[:, None] * p2)
+    w = _linear_recurrence(np.exp(z), drive, pts, lam)
+    return pts, np.abs((w @ gamma).real)
+
+
+def iri_irregular(distance, elevation) -> float:
+    """IRI of a profile sampled at any spacing, m/km: the exact piecewise-linear method.
+
+    Sroubek, Sorel and Zak (2021) solve the golden car exactly for a profile that is linear
+    between its samples, so irregular spacing needs no resampling; here the 250 mm moving
+    average is taken exactly on that piecewise-linear profile (:func:`irregular_response`).
+    The IRI is ``1000 / L`` times the integral of the rectified slope over the output range
+    ``[x0, x_end - 0.25]``. It is the limit of :func:`iri` on ever finer uniform grids of
+    the same piecewise-linear profile; on a uniform grid whose step divides 0.25 m, :func:`iri`
+    differs from it by its holding of the smoothed slope over each step (measured on a
+    random profile: 1.3e-3 to 1.4e-3 relative at 0.05 m, 1.4e-4 to 1.7e-4 at 0.01 m, 2 % at
+    0.25 m, where the
+    slope of each 0.25 m piece is held; see tests/test_iri.py), which is why uniform
+    profiles keep :func:`iri` (:func:`roadest.profiles.segment_iri`).
+
+    Parameters
+    ----------
+    distance, elevation : array_like
+        Points of the profile, m (distance strictly increasing, at least 11.25 m).
+
+    Returns
+    -------
+    float
+        IRI, m/km.
+
+    References
+    ----------
+    F. Sroubek, M. Sorel, J. Zak (2021), Precise International Roughness Index calculation,
+    International Journal of Pavement Research and Technology 15, 1413-1419.
+    """
+    x, rs = irregular_response(distance, elevation)
+    return 1000.0 * float(np.trapezoid(rs, x) / (x[-1] - x[0]))
+
+
+def iri_segments_irregular(distance, elevation, segment_m: float = 100.0, *, partial: bool = True):
+    """IRI per consecutive segment of a profile at any spacing, m/km (one continuous run).
+
+    As :func:`iri_segments` (segments laid from the first point, the last one ending where
+    the output ends, ``x_end - 0.25``), with :func:`irregular_response`; segment ends are
+    points of the integration, so each segment's integral is exact to the trapezoid sum.
+
+    Returns
+    -------
+    edges : ndarray
+        Segment boundaries, m from the first point.
+    values : ndarray
+        IRI of each segment, m/km.
+    """
+    segment_m = _checks.positive("segment_m", segment_m)
+    x0 = float(np.asarray(distance, dtype=float)[0])
+    end = float(np.asarray(distance, dtype=float)[-1]) - BASE_M
+    inner = x0 + segment_m * np.arange(1, int(np.floor((end - x0) / segment_m + 1e-9)) + 1)
+    x, rs = irregular_response(distance, elevation, extra=inner)
+    edges = np.unique(np.concatenate([[x0], inner[inner < end - 1e-9], [end]]))
+    if not partial and (edges[-1] - edges[-2]) < segment_m * (1 - 1e-9):
+        edges = edges[:-1]
+    if edges.size < 2:
+        raise ValueError(f"segment_m = {segment_m} m is longer than the profile and partial=False")
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (rs[1:] + rs[:-1]) * np.diff(x))])
+    at = np.interp(edges, x, cum)
+    return edges - x0, 1000.0 * np.diff(at) / np.diff(edges)
+
+
+__all__ = [
+    "iri",
+    "iri_segments",
+    "iri_irregular",
+    "iri_segments_irregular",
+    "irregular_response",
+    "rectified_slope",
+    "golden_car",
+    "transition",
+    "base_intervals",
+]

@@ -373,6 +373,56 @@ def resample(distance, elevation, dx: float) -> tuple[np.ndarray, np.ndarray]:
     return grid, np.interp(grid, x, y)
 
 
+UNIFORM_RTOL = 1e-6
+"""Steps within this fraction of the median step make a uniform profile."""
+
+
+def is_uniform(distance, rtol: float = UNIFORM_RTOL) -> bool:
+    """True when every step of ``distance`` is within ``rtol`` of the median step."""
+    step = np.diff(np.asarray(distance, dtype=float))
+    med = float(np.median(step))
+    return bool(np.all(np.abs(step - med) <= rtol * med))
+
+
+def segment_iri(distance, elevation, segment_m: float = 100.0) -> tuple[np.ndarray, np.ndarray, str]:
+    """IRI per segment of a measured profile, whatever its spacing, m/km.
+
+    A uniform profile (:func:`is_uniform`) whose step is within the IRI's limit goes to
+    :func:`roadest.iri.iri_segments` on its own points (ASTM E1926 as profilers compute it;
+    unchanged); a uniform one with a longer step is resampled by :func:`resample` onto
+    :func:`spacing` first, as before. Any other profile goes to the exact piecewise-linear
+    method, :func:`roadest.iri.iri_segments_irregular`, on its points as measured (no
+    resampling).
+
+    Parameters
+    ----------
+    distance, elevation : array_like
+        The profile, m (see :func:`check_profile`).
+    segment_m : float
+        Segment length, m.
+
+    Returns
+    -------
+    edges : ndarray
+        Segment boundaries, m from the first point.
+    values : ndarray
+        IRI per segment, m/km.
+    method : str
+        ``"uniform"`` (on the points), ``"uniform, resampled to <dx> m"`` or
+        ``"exact piecewise-linear (irregular spacing)"``.
+    """
+    x, y = check_profile(distance, elevation)
+    if is_uniform(x):
+        dx = spacing(x)
+        gx, gy = resample(x, y, dx)
+        edges, values = iri.iri_segments(gy, dx, segment_m)
+        step = float(np.median(np.diff(x)))
+        method = "uniform" if math.isclose(dx, step, rel_tol=1e-9) else f"uniform, resampled to {dx:.4g} m"
+        return edges, values, method
+    edges, values = iri.iri_segments_irregular(x, y, segment_m)
+    return edges, values, "exact piecewise-linear (irregular spacing)"
+
+
 def remove_grade(
     elevation, dx: float, cutoff_cycles_per_m: float = GRADE_CUTOFF, order: int = 2
 ) -> np.ndarray:
@@ -419,7 +469,9 @@ __all__ = [
     "DISTANCE_UNITS",
     "ELEVATION_UNITS",
     "check_profile",
+    "is_uniform",
     "read_profile",
+    "segment_iri",
     "remove_grade",
     "resample",
     "spacing",
