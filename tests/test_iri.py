@@ -209,7 +209,9 @@ def test_irregular_equals_solve_ivp_on_the_piecewise_linear_input():
         dz = (A @ z[:4] + B * u(p)) / iri.SPEED
         return np.r_[dz, abs(c @ z[:4])]
 
-    sol = solve_ivp(rhs, (x[0], end), np.zeros(5), method="DOP853", rtol=1e-10, atol=1e-13, max_step=0.01)
+    sol = solve_ivp(
+        rhs, (x[0], end), np.zeros(5), method="DOP853", rtol=1e-10, atol=1e-13, max_step=0.01
+    )
     reference = 1000.0 * sol.y[4, -1] / (end - x[0])
     # measured 8.5e-6 relative
     assert iri.iri_irregular(x, y) == pytest.approx(reference, rel=1e-4)
@@ -235,7 +237,9 @@ def test_irregular_segments_add_up_and_follow_the_whole():
     assert np.allclose(edges, [0.0, 100.0, 200.0, 250.0 - iri.BASE_M])
     whole = iri.iri_irregular(x, y)
     # the segment ends add evaluation points: measured 2.5e-8 relative
-    assert np.sum(values * np.diff(edges)) / (edges[-1] - edges[0]) == pytest.approx(whole, rel=1e-6)
+    assert np.sum(values * np.diff(edges)) / (edges[-1] - edges[0]) == pytest.approx(
+        whole, rel=1e-6
+    )
     # against the uniform method per segment on a 0.01 m grid (measured 1.0e-4 worst)
     grid = np.arange(0.0, x[-1] + 1e-9, 0.01)
     _, uniform = iri.iri_segments(np.interp(grid, x, y), 0.01, 100.0)
@@ -245,7 +249,9 @@ def test_irregular_segments_add_up_and_follow_the_whole():
 def test_irregular_zero_for_a_line_and_linear_in_amplitude():
     x, y = irregular_profile(np.random.default_rng(15), length=30.0, n=200)
     assert iri.iri_irregular(x, 0.02 * x + 1.0) == pytest.approx(0.0, abs=1e-9)
-    assert iri.iri_irregular(x, 3 * y + 0.01 * x) == pytest.approx(3 * iri.iri_irregular(x, y), rel=1e-9)
+    assert iri.iri_irregular(x, 3 * y + 0.01 * x) == pytest.approx(
+        3 * iri.iri_irregular(x, y), rel=1e-9
+    )
     with pytest.raises(ValueError, match="at least 11.25 m"):
         iri.iri_irregular(x[:5], y[:5])
     with pytest.raises(ValueError, match="strictly increasing"):

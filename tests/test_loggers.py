@@ -123,9 +123,9 @@ def test_tilted_phone_vertical_is_gravity_direction(tmp_path):
     t, vert, horiz = drive()
     R = rotation([1, 1, 0], 30.0)  # the phone's z axis 30 degrees from the vertical
     xyz = phone_axes(vert, horiz, R)
-    pd.DataFrame({"time": t, "ax": xyz[:, 0], "ay": xyz[:, 1], "az": xyz[:, 2], "speed": 15.0}).to_csv(
-        tmp_path / "d.csv", index=False
-    )
+    pd.DataFrame(
+        {"time": t, "ax": xyz[:, 0], "ay": xyz[:, 1], "az": xyz[:, 2], "speed": 15.0}
+    ).to_csv(tmp_path / "d.csv", index=False)
     df, report = loggers.read_recording(tmp_path / "d.csv")
     assert report.format == "plain 3-axis" and not report.vertical.followed
     assert abs(report.vertical.tilt_deg - 30.0) < 0.2  # measured 0.01 deg off
@@ -137,10 +137,14 @@ def test_tilted_phone_vertical_is_gravity_direction(tmp_path):
 def test_phone_that_turns_in_its_holder_is_followed(tmp_path):
     t, vert, horiz = drive(n=60000)
     angle = np.clip((t - 250) / 50, 0, 1) * 50.0  # turns 50 degrees between 250 s and 300 s
-    xyz = np.stack([phone_axes(vert[i : i + 1], horiz[i : i + 1], rotation([0, 1, 0], a))[0] for i, a in enumerate(angle)])
-    pd.DataFrame({"time": t, "ax": xyz[:, 0], "ay": xyz[:, 1], "az": xyz[:, 2], "speed": 15.0}).to_csv(
-        tmp_path / "d.csv", index=False
-    )
+    R = np.stack([rotation([0, 1, 0], a) for a in np.unique(angle)])[
+        np.unique(angle, return_inverse=True)[1]
+    ]
+    world = np.stack([horiz, np.zeros_like(vert), recording_g() + vert], axis=1)
+    xyz = np.einsum("ni,nij->nj", world, R)  # R^T f for each sample
+    pd.DataFrame(
+        {"time": t, "ax": xyz[:, 0], "ay": xyz[:, 1], "az": xyz[:, 2], "speed": 15.0}
+    ).to_csv(tmp_path / "d.csv", index=False)
     df, report = loggers.read_recording(tmp_path / "d.csv")
     fixed, fixed_report = loggers.read_recording(tmp_path / "d.csv", follow_tilt=False)
     assert report.vertical.followed and report.vertical.drift_deg > 20
@@ -260,9 +264,15 @@ def test_phyphox_linear_acceleration_needs_a_stated_vertical(tmp_path):
     t, vert, _ = drive(n=3000)
     folder = tmp_path / "lin"
     folder.mkdir()
-    lin = pd.DataFrame({"Time (s)": t, "Linear Acceleration x (m/s^2)": 0.0,
-                        "Linear Acceleration y (m/s^2)": 0.0, "Linear Acceleration z (m/s^2)": vert,
-                        "Absolute acceleration (m/s^2)": np.abs(vert)})
+    lin = pd.DataFrame(
+        {
+            "Time (s)": t,
+            "Linear Acceleration x (m/s^2)": 0.0,
+            "Linear Acceleration y (m/s^2)": 0.0,
+            "Linear Acceleration z (m/s^2)": vert,
+            "Absolute acceleration (m/s^2)": np.abs(vert),
+        }
+    )
     lin.to_csv(folder / "Linear Acceleration.csv", index=False)
     with pytest.raises(RecordingError, match="vertical='z'"):
         loggers.read_recording(folder)
@@ -286,21 +296,39 @@ def write_sensor_logger(folder: Path, *, ios: bool, with_total: bool, seed=3):
     total = phone_axes(vert, horiz, R)
     grav = phone_axes(np.zeros_like(vert), np.zeros_like(vert), R)
     sign = -1.0 if ios else 1.0  # iOS: inertial force, every axis (and gravity) negated
+
     def frame(v):
-        return pd.DataFrame({"time": ns, "seconds_elapsed": t, "z": sign * v[:, 2],
-                             "y": sign * v[:, 1], "x": sign * v[:, 0]})
+        return pd.DataFrame(
+            {
+                "time": ns,
+                "seconds_elapsed": t,
+                "z": sign * v[:, 2],
+                "y": sign * v[:, 1],
+                "x": sign * v[:, 0],
+            }
+        )
+
     if with_total:
         frame(total).to_csv(folder / "TotalAcceleration.csv", index=False)
     frame(total - grav).to_csv(folder / "Accelerometer.csv", index=False)
     frame(grav).to_csv(folder / "Gravity.csv", index=False)
     tf = np.arange(0.5, 60, 1.0)
     lat = 47.69 + 1e-4 * tf
-    loc = pd.DataFrame({
-        "time": start + np.round(tf * 1e9).astype(np.int64), "seconds_elapsed": tf,
-        "bearingAccuracy": 10.0, "speedAccuracy": 0.5, "verticalAccuracy": 4.0,
-        "horizontalAccuracy": np.where(tf < 3, 150.0, 5.0), "speed": np.where(tf < 4, -1.0, 11.1),
-        "bearing": 0.0, "altitude": 120.0, "longitude": 17.6, "latitude": lat,
-    })
+    loc = pd.DataFrame(
+        {
+            "time": start + np.round(tf * 1e9).astype(np.int64),
+            "seconds_elapsed": tf,
+            "bearingAccuracy": 10.0,
+            "speedAccuracy": 0.5,
+            "verticalAccuracy": 4.0,
+            "horizontalAccuracy": np.where(tf < 3, 150.0, 5.0),
+            "speed": np.where(tf < 4, -1.0, 11.1),
+            "bearing": 0.0,
+            "altitude": 120.0,
+            "longitude": 17.6,
+            "latitude": lat,
+        }
+    )
     loc.to_csv(folder / "Location.csv", index=False)
     return t, vert
 
@@ -341,7 +369,9 @@ def test_parser_reads_back_what_was_written(tmp_path_factory, rate, unit, delimi
     t = np.arange(n) / rate
     a1 = rng.normal(9.8, 1.0, n)
     name = "TIME" if upper else "time"
-    frame = pd.DataFrame({name: np.round(t * factor, 6), "A1" if upper else "a1": a1, "speed": 10.0})
+    frame = pd.DataFrame(
+        {name: np.round(t * factor, 6), "A1" if upper else "a1": a1, "speed": 10.0}
+    )
     path = tmp_path_factory.mktemp("p") / "d.csv"
     frame.to_csv(path, sep=delimiter, decimal=decimal, index=False, float_format="%.12g")
     df, report = loggers.read_recording(path)

@@ -311,7 +311,9 @@ def test_segment_iri_keeps_uniform_profiles_and_takes_irregular_ones_exactly():
     keep = np.sort(rng.choice(x.size, 1200, replace=False))
     keep = np.unique(np.r_[0, keep, x.size - 1])
     edges, values, method = profiles.segment_iri(x[keep], y[keep], 50.0)
-    assert method.startswith("exact") and profiles.is_uniform(x) and not profiles.is_uniform(x[keep])
+    assert (
+        method.startswith("exact") and profiles.is_uniform(x) and not profiles.is_uniform(x[keep])
+    )
     # the exact method on the irregular points against the uniform method on a 0.01 m grid of
     # the same (linearly interpolated) points
     grid = np.arange(0.0, 150.0 + 1e-9, 0.01)

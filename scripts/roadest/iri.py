@@ -294,7 +294,9 @@ def _check_irregular(distance, elevation) -> tuple[np.ndarray, np.ndarray]:
     x = np.asarray(distance, dtype=float)
     y = np.asarray(elevation, dtype=float)
     if x.ndim != 1 or y.shape != x.shape:
-        raise ValueError(f"distance and elevation must be 1-D of one length, got {x.shape} and {y.shape}")
+        raise ValueError(
+            f"distance and elevation must be 1-D of one length, got {x.shape} and {y.shape}"
+        )
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
         raise ValueError("distance and elevation must be finite (no NaN)")
     if x.size < 2 or np.any(np.diff(x) <= 0):
@@ -364,9 +366,8 @@ def iri_irregular(distance, elevation) -> float:
     the same piecewise-linear profile; on a uniform grid whose step divides 0.25 m, :func:`iri`
     differs from it by its holding of the smoothed slope over each step (measured on a
     random profile: 1.3e-3 to 1.4e-3 relative at 0.05 m, 1.4e-4 to 1.7e-4 at 0.01 m, 2 % at
-    0.25 m, where the
-    slope of each 0.25 m piece is held; see tests/test_iri.py), which is why uniform
-    profiles keep :func:`iri` (:func:`roadest.profiles.segment_iri`).
+    0.25 m, where the slope of each 0.25 m piece is held; see tests/test_iri.py), which is
+    why uniform profiles keep :func:`iri` (:func:`roadest.profiles.segment_iri`).
 
     Parameters
     ----------

@@ -384,7 +384,9 @@ def is_uniform(distance, rtol: float = UNIFORM_RTOL) -> bool:
     return bool(np.all(np.abs(step - med) <= rtol * med))
 
 
-def segment_iri(distance, elevation, segment_m: float = 100.0) -> tuple[np.ndarray, np.ndarray, str]:
+def segment_iri(
+    distance, elevation, segment_m: float = 100.0
+) -> tuple[np.ndarray, np.ndarray, str]:
     """IRI per segment of a measured profile, whatever its spacing, m/km.
 
     A uniform profile (:func:`is_uniform`) whose step is within the IRI's limit goes to
@@ -417,7 +419,11 @@ def segment_iri(distance, elevation, segment_m: float = 100.0) -> tuple[np.ndarr
         gx, gy = resample(x, y, dx)
         edges, values = iri.iri_segments(gy, dx, segment_m)
         step = float(np.median(np.diff(x)))
-        method = "uniform" if math.isclose(dx, step, rel_tol=1e-9) else f"uniform, resampled to {dx:.4g} m"
+        method = (
+            "uniform"
+            if math.isclose(dx, step, rel_tol=1e-9)
+            else f"uniform, resampled to {dx:.4g} m"
+        )
         return edges, values, method
     edges, values = iri.iri_segments_irregular(x, y, segment_m)
     return edges, values, "exact piecewise-linear (irregular spacing)"

@@ -60,7 +60,6 @@ half-read is returned.
 from __future__ import annotations
 
 import dataclasses
-import io
 import math
 import zipfile
 from pathlib import Path
@@ -210,7 +209,9 @@ def _members(path: Path) -> dict[str, tuple[str, object]]:
     try:
         zf = zipfile.ZipFile(path)
     except (zipfile.BadZipFile, OSError) as exc:
-        raise RecordingError(f"{path} is not a readable zip file ({exc}); export it again") from None
+        raise RecordingError(
+            f"{path} is not a readable zip file ({exc}); export it again"
+        ) from None
     for info in sorted(zf.infolist(), key=lambda i: (i.filename.count("/"), i.filename)):
         name = info.filename.rsplit("/", 1)[-1]
         if info.is_dir() or not name or info.filename.startswith("__MACOSX"):
@@ -410,7 +411,9 @@ def _read_phyphox(path, members, opts):
     t, tu, tcol = _time(table, opts["time_unit"])
     axes = _axes(table)
     if axes is None:
-        raise RecordingError(f"{shown} has no X, Y, Z acceleration columns; columns: {list(table.df.columns)}")
+        raise RecordingError(
+            f"{shown} has no X, Y, Z acceleration columns; columns: {list(table.df.columns)}"
+        )
     xyz, unit, cols = axes
     t, merged_cols, merged = merge_repeated(t, {a: xyz[:, i] for i, a in enumerate("xyz")})
     xyz = np.stack([merged_cols[a] for a in "xyz"], axis=1)
@@ -419,10 +422,19 @@ def _read_phyphox(path, members, opts):
     fixes, fix_report, loc_name = _location(members, _PHYPHOX_LOCATION, tu, opts)
     df, source = _with_positions(df, fixes)
     report = _report(
-        path, "phyphox", [shown] + ([loc_name] if loc_name else []), table, tu, df, merged,
+        path,
+        "phyphox",
+        [shown] + ([loc_name] if loc_name else []),
+        table,
+        tu,
+        df,
+        merged,
         acceleration="with gravity" if key == "accelerometer.csv" else "without gravity",
-        accel_unit=unit, columns=tuple([(tcol, "time")] + cols), vertical=vertical,
-        fixes=fix_report, speed_source=source,
+        accel_unit=unit,
+        columns=tuple([(tcol, "time")] + cols),
+        vertical=vertical,
+        fixes=fix_report,
+        speed_source=source,
     )
     return df, report
 
@@ -457,11 +469,20 @@ def _read_sensor_logger(path, members, opts):
     fixes, fix_report, loc_name = _location(members, _SENSOR_LOGGER_LOCATION, tu, opts, ("time",))
     df, source = _with_positions(df, fixes)
     report = _report(
-        path, "sensor logger", files + ([loc_name] if loc_name else []), table, tu, df, merged,
+        path,
+        "sensor logger",
+        files + ([loc_name] if loc_name else []),
+        table,
+        tu,
+        df,
+        merged,
         time_unit_how="stated" if opts["time_unit"] else "format (epoch ns, as documented)",
         acceleration="with gravity" if key == "totalacceleration.csv" else "without gravity",
-        accel_unit=unit, columns=tuple([(tcol, "time")] + cols), vertical=vertical,
-        fixes=fix_report, speed_source=source,
+        accel_unit=unit,
+        columns=tuple([(tcol, "time")] + cols),
+        vertical=vertical,
+        fixes=fix_report,
+        speed_source=source,
     )
     return df, report
 
@@ -513,12 +534,20 @@ def _read_plain(path, table: _Table, opts):
         columns["a1"] = a1
         fmt, acceleration = "plain 3-axis", "from three axes"
     df, merged = _merged_frame(t, columns) if vertical is None else _frame_of(t, columns, table)
-    source = (
-        "column speed" if "speed" in df else "positions" if "lat" in df else "none in the file"
-    )
+    source = "column speed" if "speed" in df else "positions" if "lat" in df else "none in the file"
     report = _report(
-        path, fmt, [table.name], table, tu, df, merged, acceleration=acceleration,
-        accel_unit=unit, columns=tuple([(tcol, "time")] + cols), vertical=vertical, fixes=None,
+        path,
+        fmt,
+        [table.name],
+        table,
+        tu,
+        df,
+        merged,
+        acceleration=acceleration,
+        accel_unit=unit,
+        columns=tuple([(tcol, "time")] + cols),
+        vertical=vertical,
+        fixes=None,
         speed_source=source,
     )
     return df, report
@@ -540,7 +569,9 @@ def _parquet_table(path: Path) -> _Table:
         raise RecordingError(f"cannot read {path} as Parquet: {first}") from None
     if df.empty:
         raise RecordingError(f"{path} has no rows: export the recording again")
-    return _Table(df, {c: split_header(c) for c in df.columns}, Dialect("", "", "parquet"), path.name)
+    return _Table(
+        df, {c: split_header(c) for c in df.columns}, Dialect("", "", "parquet"), path.name
+    )
 
 
 def _container_format(path: Path, members: dict) -> str:
@@ -609,8 +640,12 @@ def read_recording(
     if not p.exists():
         raise RecordingError(f"{path} does not exist")
     opts = dict(
-        time_unit=time_unit, delimiter=delimiter, decimal=decimal, vertical=vertical,
-        follow_tilt=follow_tilt, tilt_window_s=float(tilt_window_s),
+        time_unit=time_unit,
+        delimiter=delimiter,
+        decimal=decimal,
+        vertical=vertical,
+        follow_tilt=follow_tilt,
+        tilt_window_s=float(tilt_window_s),
         max_accuracy_m=float(max_accuracy_m),
     )
     if p.is_dir() or p.suffix.lower() == ".zip":

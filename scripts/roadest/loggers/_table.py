@@ -74,7 +74,9 @@ def _split(line: str, delimiter: str) -> list[str]:
     return next(iter(csv.reader([line], delimiter=delimiter)), [])
 
 
-def sniff(text: str, name: str, delimiter: str | None = None, decimal: str | None = None) -> Dialect:
+def sniff(
+    text: str, name: str, delimiter: str | None = None, decimal: str | None = None
+) -> Dialect:
     """Find the delimiter and decimal mark of a table from its first :data:`SNIFF_LINES` lines.
 
     The delimiter is the candidate (``,``, ``;``, tab) that splits the header and every data
@@ -96,7 +98,10 @@ def sniff(text: str, name: str, delimiter: str | None = None, decimal: str | Non
     Dialect
     """
     lines = [ln for ln in text.splitlines()[:SNIFF_LINES] if ln.strip()]
-    for value, allowed, what in ((delimiter, DELIMITERS, "delimiter"), (decimal, DECIMALS, "decimal")):
+    for value, allowed, what in (
+        (delimiter, DELIMITERS, "delimiter"),
+        (decimal, DECIMALS, "decimal"),
+    ):
         if value is not None and value not in allowed:
             shown = ", ".join(repr(a) for a in allowed)
             raise RecordingError(f"{what} must be one of {shown}, got {value!r}")
@@ -118,7 +123,9 @@ def sniff(text: str, name: str, delimiter: str | None = None, decimal: str | Non
         fields = [f for ln in lines[1:] for f in _split(ln, delimiter)]
         decimal = "," if delimiter != "," and any(comma_number.match(f) for f in fields) else "."
     elif decimal == delimiter:
-        raise RecordingError(f"{name}: the decimal mark and the delimiter cannot both be {decimal!r}")
+        raise RecordingError(
+            f"{name}: the decimal mark and the delimiter cannot both be {decimal!r}"
+        )
     return Dialect(delimiter, decimal, "stated" if stated else "detected")
 
 
@@ -245,7 +252,9 @@ def time_seconds(
         )
     positive = step[step > 0]
     if positive.size == 0:
-        raise RecordingError(f"{name}: the time never increases ({raw.size} rows); check the time column")
+        raise RecordingError(
+            f"{name}: the time never increases ({raw.size} rows); check the time column"
+        )
     if stated is not None:
         if stated not in TIME_UNITS:
             raise RecordingError(
