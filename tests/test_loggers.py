@@ -1,13 +1,14 @@
 """Tests of roadest.loggers: phone loggers' exports read as written.
 
-References: the real phyphox exports (tests/data/phyphox-gyor, and the whole drives in the
-shared folder when present) counted independently with pandas (rows repeating a time,
+References: the real phyphox exports (tests/data/phyphox-gyor, and the whole drives when
+ROADEST_PHYPHOX_GYOR names a folder of them) counted independently with pandas (rows repeating a time,
 fixes with a stated accuracy above the threshold); gravity's direction against the rotation
 that made a synthetic tilted phone; Sensor Logger exports written here in the documented
 format (github.com/tszheichoi/awesome-sensor-logger, UNITS.md: ``time`` epoch ns, x/y/z
 m/s^2, iOS signs opposite to Android's), labelled as written by this test.
 """
 
+import os
 import shutil
 import zipfile
 from pathlib import Path
@@ -22,7 +23,8 @@ from roadest import loggers, recording
 from roadest.loggers import RecordingError
 
 DATA = Path(__file__).parent / "data" / "phyphox-gyor"
-SHARED = Path("/work/shared/real/phyphox-gyor")
+# the whole drives (the source of tests/data/phyphox-gyor), when a copy is named here
+SHARED = Path(os.environ.get("ROADEST_PHYPHOX_GYOR", "/nonexistent"))
 RUNS = ("q1_00", "q2_00", "q2_01", "q3_01", "test_00")
 
 
@@ -57,7 +59,10 @@ def check_phyphox(df, report, acc, loc):
     assert rec.speed_source == "column speed" and rec.distance[-1] > 100
 
 
-@pytest.mark.skipif(not SHARED.is_dir(), reason="the shared real recordings are not here")
+@pytest.mark.skipif(
+    not SHARED.is_dir(),
+    reason="set ROADEST_PHYPHOX_GYOR to a folder of the whole phyphox-gyor drives",
+)
 @pytest.mark.parametrize("run", RUNS)
 def test_shared_exports_read_as_written(run):
     df, report = loggers.read_recording(SHARED / run)

@@ -10,8 +10,8 @@ from ._table import merge_repeated
 
 MAX_ACCURACY_M = 20.0
 """Fixes whose stated horizontal accuracy is worse (larger) than this are left out, m. The
-first fixes of a drive are often hundreds of metres off (the phyphox drives of tests/data
-start at 65 to 2767 m); once locked, a phone states 3 to 8 m."""
+first fixes of a drive are often hundreds of metres off (the five phyphox drives that
+tests/data/phyphox-gyor is cut from state 65 to 2767 m at first); once locked, a phone states 3 to 8 m."""
 MAX_SPEED_GAP_S = 5.0
 """The GPS speed becomes the ``speed`` column only if no two successive fixes with a speed
 are further apart than this, nor the first or last one from the recording's ends, s."""
