@@ -156,3 +156,34 @@ def test_only_reads_the_requested_series(tmp_path):
     assert art.table.column_names == ["sample", "shard", "m1", "k1", "c1", "bounded", "road"]
     np.testing.assert_array_equal(art.series("road"), road.astype(np.float32))
     assert "a1" in io.read_artifact(str(path)).table.column_names
+
+
+def test_atomic_path_renames_on_success_and_keeps_the_old_file_on_failure(tmp_path):
+    path = tmp_path / "out.csv"
+    with io.atomic_path(path) as tmp:
+        assert os.path.dirname(tmp) == str(tmp_path) and tmp.endswith(".csv")
+        assert os.path.basename(tmp).startswith(".out.csv.")
+        assert not path.exists()  # nothing at the target until the block ends
+        with open(tmp, "w") as fh:
+            fh.write("first\n")
+    assert path.read_text() == "first\n"
+    with pytest.raises(RuntimeError, match="boom"), io.atomic_path(path) as tmp:
+        with open(tmp, "w") as fh:
+            fh.write("half")
+        raise RuntimeError("boom")
+    assert path.read_text() == "first\n"
+    assert os.listdir(tmp_path) == ["out.csv"]  # the temporary file is gone
+
+
+def test_write_columns_csv_and_parquet_with_metadata(tmp_path):
+    cols = {"distance_m": np.arange(3) * 0.05, "reported": [False, True, True]}
+    io.write_columns(tmp_path / "p.csv", cols)
+    back = pd.read_csv(tmp_path / "p.csv")
+    np.testing.assert_array_equal(back["distance_m"], cols["distance_m"])
+    io.write_columns(tmp_path / "p.parquet", cols, {"units": "m"})
+    table = pq.read_table(tmp_path / "p.parquet")
+    assert table.schema.metadata[b"units"] == b"m"
+    assert table.column("reported").to_pylist() == [False, True, True]
+    with pytest.raises(ValueError, match=r"\.csv or \.parquet"):
+        io.write_columns(tmp_path / "p.xlsx", cols)
+    assert sorted(os.listdir(tmp_path)) == ["p.csv", "p.parquet"]

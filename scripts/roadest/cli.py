@@ -46,7 +46,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import secrets
 import sys
 from pathlib import Path
@@ -54,6 +53,7 @@ from pathlib import Path
 import numpy as np
 
 from . import conditions, config, estimators, iso8608, noise, profiles, recording, vehicle
+from . import io as rio
 
 MARGIN_M = recording.MARGIN_M
 """Distance dropped at each end of every stretch before Gd(n0) and IRI are computed, m (as the study's margin_m)."""
@@ -171,36 +171,15 @@ def read_table(path: str):
 def write_table(
     path: str, columns: dict[str, np.ndarray], metadata: dict[str, str] | None = None
 ) -> None:
-    """Write columns to CSV or Parquet (by extension), via a temporary name and a rename."""
-    import pandas as pd
-
+    """Write columns to CSV or Parquet (by extension), atomically (:func:`roadest.io.write_columns`)."""
     p = Path(path)
-    suffix = p.suffix.lower()
-    if suffix not in (".csv", ".parquet"):
+    if p.suffix.lower() not in (".csv", ".parquet"):
         raise CLIError(f"output {path} must end in .csv or .parquet")
     if not p.absolute().parent.is_dir():
         raise CLIError(f"output directory {p.parent} does not exist")
-    df = pd.DataFrame(columns)
-    tmp = p.with_name(f".{p.name}.tmp{os.getpid()}")
     try:
-        if suffix == ".csv":
-            df.to_csv(tmp, index=False, float_format="%.9g")
-        else:
-            import pyarrow as pa
-            import pyarrow.parquet as pq
-
-            table = pa.Table.from_pandas(df, preserve_index=False)
-            if metadata:
-                table = table.replace_schema_metadata(
-                    {
-                        **(table.schema.metadata or {}),
-                        **{k.encode(): v.encode() for k, v in metadata.items()},
-                    }
-                )
-            pq.write_table(table, tmp)
-        os.replace(tmp, p)
+        rio.write_columns(path, columns, metadata)
     except OSError as exc:
-        tmp.unlink(missing_ok=True)
         raise CLIError(f"cannot write {path}: {exc.strerror or exc}") from None
 
 
@@ -250,13 +229,10 @@ def _json_ready(value):
 
 
 def _write_text(path: str, text: str) -> None:
-    p = Path(path)
-    tmp = p.with_name(f".{p.name}.tmp{os.getpid()}")
     try:
-        tmp.write_text(text)
-        os.replace(tmp, p)
+        with rio.atomic_path(path) as tmp:
+            Path(tmp).write_text(text)
     except OSError as exc:
-        tmp.unlink(missing_ok=True)
         raise CLIError(f"cannot write {path}: {exc.strerror or exc}") from None
 
 
@@ -568,7 +544,8 @@ def _save(fig, path: str) -> None:
     import matplotlib.pyplot as plt
 
     try:
-        fig.savefig(path, dpi=150)
+        with rio.atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=150, format=Path(path).suffix[1:].lower())
     except OSError as exc:
         raise CLIError(f"cannot write {path}: {exc.strerror or exc}") from None
     finally:

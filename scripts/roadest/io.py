@@ -1,5 +1,8 @@
 """Parquet artifacts of the workflow: atomic writes, and reads that check what they get.
 
+Every file the project writes (artifacts, tables, figures, the command's outputs) goes
+through :func:`atomic_path`; :func:`write_columns` writes plain CSV or Parquet tables with it.
+
 Every artifact holds one row per Monte Carlo sample. Scalar columns are plain Parquet
 columns; time series and profiles are ``list<float32>`` columns (one list per row, all of one
 length within a file). Units, grids (``dt`` s, ``dx_m`` m, ``speed_kmh``), cell keys, the
@@ -13,12 +16,14 @@ leaves a file that looks complete.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import math
 import os
-import tempfile
-from collections.abc import Mapping
+import secrets
+from collections.abc import Iterator, Mapping
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -187,6 +192,86 @@ def series_column(values) -> pa.Array:
     return pa.ListArray.from_arrays(offsets, pa.array(arr.ravel(), type=pa.float32()))
 
 
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike) -> Iterator[str]:
+    """Write a file atomically: yield a temporary name beside ``path``, rename it on success.
+
+    The caller writes the whole file to the yielded name (a hidden file in ``path``'s
+    directory, ending in ``path``'s suffix so writers that infer the format from the name
+    still work). When the ``with`` block ends without an exception the file is renamed over
+    ``path`` (:func:`os.replace`, atomic on POSIX), so a reader never sees a half-written
+    file; on any exception the temporary file is removed and ``path`` is left as it was.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The target file; its directory must exist.
+
+    Yields
+    ------
+    str
+        The temporary file name to write to.
+
+    Examples
+    --------
+    >>> with atomic_path("table.csv") as tmp:  # doctest: +SKIP
+    ...     frame.to_csv(tmp, index=False)
+    """
+    target = os.fspath(path)
+    name = os.path.basename(target)
+    tmp = os.path.join(
+        os.path.dirname(os.path.abspath(target)),
+        f".{name}.{os.getpid()}-{secrets.token_hex(4)}.tmp{Path(name).suffix}",
+    )
+    try:
+        yield tmp
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def write_columns(
+    path: str | os.PathLike,
+    columns: Mapping[str, object],
+    metadata: Mapping[str, str] | None = None,
+) -> None:
+    """Write columns as a CSV or Parquet table (by the name's suffix), atomically.
+
+    Parameters
+    ----------
+    path : str or path-like
+        ``.csv`` (floats with 9 significant digits) or ``.parquet``.
+    columns : mapping
+        Column name -> 1-D values, all of one length.
+    metadata : mapping of str to str, optional
+        Key-value metadata stored in a Parquet file's schema (ignored for CSV).
+
+    Raises
+    ------
+    ValueError
+        Another suffix.
+    OSError
+        The file cannot be written (nothing is left behind).
+    """
+    import pandas as pd
+
+    suffix = Path(path).suffix.lower()
+    if suffix not in (".csv", ".parquet"):
+        raise ValueError(f"output {os.fspath(path)} must end in .csv or .parquet")
+    df = pd.DataFrame(dict(columns))
+    with atomic_path(path) as tmp:
+        if suffix == ".csv":
+            df.to_csv(tmp, index=False, float_format="%.9g")
+        else:
+            table = pa.Table.from_pandas(df, preserve_index=False)
+            if metadata:
+                extra = {k.encode(): v.encode() for k, v in metadata.items()}
+                table = table.replace_schema_metadata({**(table.schema.metadata or {}), **extra})
+            pq.write_table(table, tmp)
+
+
 def _encode(meta: dict) -> dict[bytes, bytes]:
     out = {}
     for k, v in meta.items():
@@ -234,31 +319,21 @@ def write_artifact(
     meta.pop(b"pandas", None)
     meta.update(_encode({**metadata, "format": FORMAT, "rows": table.num_rows}))
     table = table.replace_schema_metadata(meta)
-    directory = os.path.dirname(os.path.abspath(path))
-    os.makedirs(directory, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(
-        prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=directory
-    )
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            # Dictionaries help only the string columns; float series compress best split by byte.
-            strings = [f.name for f in table.schema if pa.types.is_string(f.type)]
-            floats = [f.name for f in table.schema if pa.types.is_floating(f.type)]
-            floats += [f"{f.name}.list.element" for f in table.schema if f.type.equals(SERIES_TYPE)]
-            pq.write_table(
-                table,
-                fh,
-                compression="zstd",
-                use_dictionary=strings or False,
-                use_byte_stream_split=floats or False,
-            )
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    # Dictionaries help only the string columns; float series compress best split by byte.
+    strings = [f.name for f in table.schema if pa.types.is_string(f.type)]
+    floats = [f.name for f in table.schema if pa.types.is_floating(f.type)]
+    floats += [f"{f.name}.list.element" for f in table.schema if f.type.equals(SERIES_TYPE)]
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        pq.write_table(
+            table,
+            fh,
+            compression="zstd",
+            use_dictionary=strings or False,
+            use_byte_stream_split=floats or False,
+        )
+        fh.flush()
+        os.fsync(fh.fileno())
 
 
 def read_meta(path: str) -> dict:

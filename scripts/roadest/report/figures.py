@@ -22,6 +22,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from .. import iso8608, metrics
+from ..io import atomic_path
 from .captions import (
     ORACLE_LABEL,
     PARAM_LABELS,
@@ -461,10 +462,8 @@ def save_figure(fig: Figure, stem: str) -> list[str]:
     paths = []
     for ext in ("png", "pdf"):
         path = f"{stem}.{ext}"
-        tmp = f"{stem}.tmp{os.getpid()}.{ext}"
-        with matplotlib.rc_context(STYLE):
+        with matplotlib.rc_context(STYLE), atomic_path(path) as tmp:
             fig.savefig(tmp, format=ext)
-        os.replace(tmp, path)
         paths.append(path)
     return paths
 

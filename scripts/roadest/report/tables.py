@@ -14,6 +14,7 @@ from collections.abc import Mapping, Sequence
 
 import pandas as pd
 
+from ..io import atomic_path
 from . import paper
 from .captions import (
     PARAM_LABELS,
@@ -299,7 +300,8 @@ def _write_table(
     """
     os.makedirs(os.path.dirname(stem) or ".", exist_ok=True)
     paths = [f"{stem}.csv", f"{stem}.md", f"{stem}.tex"]
-    table.to_csv(paths[0])
+    with atomic_path(paths[0]) as tmp:
+        table.to_csv(tmp)
     if disp is None:
         disp = _display(table, stat_axis)
     blocks = list(dict.fromkeys(disp["estimator"])) if len(disp) else []
@@ -328,10 +330,8 @@ def _write_table(
             latex = latex.replace("\\end{tabular}", "\\end{tabular}}", 1)
         tex.append(latex)
     for path, lines in ((paths[1], md), (paths[2], tex)):
-        tmp = f"{path}.tmp{os.getpid()}"
-        with open(tmp, "w", encoding="utf-8") as fh:
+        with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as fh:
             fh.write("\n".join(lines).rstrip() + "\n")
-        os.replace(tmp, path)
     return paths
 
 
