@@ -477,9 +477,10 @@ def cmd_estimate(args) -> int:
         write_report(args.report, records, lines)
         _say(quiet, f"wrote {len(records)} segment(s) to {args.report}")
     if args.plot:
-        plot_drive(
-            args.plot, done, records, summary, f"{est.name} from {Path(args.recording).name}"
-        )
+        from .report import plots
+
+        title = f"{est.name} from {Path(args.recording).name}"
+        _save_plot(plots.drive_figure(done, records, summary, title, dx), args.plot)
         _say(quiet, f"wrote the plot to {args.plot}")
     if args.json:
         print(json.dumps(_json_ready(result)))
@@ -499,89 +500,14 @@ def cmd_estimate(args) -> int:
     return 0
 
 
-_CLASS_COLOURS = dict(
-    zip(
-        iso8608.CLASSES,
-        ("#1a9850", "#66bd63", "#a6d96a", "#fee08b", "#fdae61", "#f46d43", "#d73027", "#a50026"),
-    )
-)
-
-
-def _iri_bars(ax, records: list[dict]) -> None:
-    """IRI per segment as bars coloured by ISO class; flagged segments hatched."""
-    import matplotlib.patches as mpatches
-
-    seen = set()
-    for r in records:
-        if r["iri_m_per_km"] is None:
-            continue
-        colour = _CLASS_COLOURS.get(r["iso_class"], "0.7")
-        ax.bar(
-            r["start_m"],
-            r["iri_m_per_km"],
-            width=r["end_m"] - r["start_m"],
-            align="edge",
-            color=colour,
-            edgecolor="0.3",
-            linewidth=0.5,
-            hatch="//" if r["flag"] else None,
-        )
-        seen.add(r["iso_class"])
-    handles = [
-        mpatches.Patch(color=_CLASS_COLOURS[c], label=f"class {c}")
-        for c in iso8608.CLASSES
-        if c in seen
-    ]
-    if any(r["flag"] for r in records):
-        handles.append(
-            mpatches.Patch(facecolor="white", edgecolor="0.3", hatch="//", label="flagged")
-        )
-    ax.legend(handles=handles, fontsize=7, loc="upper right", ncol=min(len(handles), 5))
-    ax.set_ylabel("IRI (m/km)")
-
-
-def _save(fig, path: str) -> None:
-    import matplotlib.pyplot as plt
+def _save_plot(fig, path: str) -> None:
+    """Save a figure of :mod:`roadest.report.plots` (CLIError if it cannot be written)."""
+    from .report import plots
 
     try:
-        with rio.atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=150, format=Path(path).suffix[1:].lower())
+        plots.save_plot(fig, path)
     except OSError as exc:
         raise CLIError(f"cannot write {path}: {exc.strerror or exc}") from None
-    finally:
-        plt.close(fig)
-
-
-def plot_drive(path: str, done, records: list[dict], summary: dict, title: str) -> None:
-    """Save the estimated profile (margins grey) over the IRI per segment coloured by class."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    dx = recording.DX_M
-    fig, (ax, bx) = plt.subplots(2, 1, figsize=(9, 5.2), sharex=True, layout="constrained")
-    for i, e in enumerate(done):
-        x = (e.k0 + np.arange(e.elevation.size)) * dx
-        ax.plot(x, 1e3 * e.elevation, lw=0.7, color="0.65", label="margins" if i == 0 else None)
-        ax.plot(
-            x[e.report],
-            1e3 * e.elevation[e.report],
-            lw=0.8,
-            color="C0",
-            label="reported" if i == 0 else None,
-        )
-    ax.set_ylabel("elevation (mm)")
-    gd = summary["gd_n0"]
-    ax.set_title(
-        f"{title}: class {summary['iso_class'] or '-'}, Gd(n0) = "
-        f"{'-' if gd is None else f'{gd * 1e6:.3g}e-6'} m$^3$, IRI = {summary['iri_m_per_km']:.2f} m/km",
-        fontsize=9,
-    )
-    ax.legend(fontsize=7, loc="upper left")
-    _iri_bars(bx, records)
-    bx.set_xlabel("distance (m)")
-    _save(fig, path)
 
 
 # ----------------------------------------------------------------------------- iri
@@ -633,7 +559,10 @@ def cmd_iri(args) -> int:
         write_report(args.report, records, None)
         _say(quiet, f"wrote {len(records)} segment(s) to {args.report}")
     if args.plot:
-        plot_profile_report(args.plot, x, y, dx, records, summary, Path(args.profile).name)
+        from .report import plots
+
+        fig = plots.profile_figure(x, y, dx, records, summary, Path(args.profile).name)
+        _save_plot(fig, args.plot)
         _say(quiet, f"wrote the plot to {args.plot}")
     if args.json:
         print(json.dumps(_json_ready(result)))
@@ -642,62 +571,6 @@ def cmd_iri(args) -> int:
     _print_summary(summary)
     _print_segments(records, f"per {_segment_text(args)} segment")
     return 0
-
-
-def plot_profile_report(path: str, x, y, dx: float, records, summary: dict, title: str) -> None:
-    """Save a measured profile, its IRI per segment by class, and its PSD against the ISO classes."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig = plt.figure(figsize=(9, 7.5), layout="constrained")
-    ax, bx, cx = fig.subplots(3, 1, height_ratios=(1, 1, 1.4))
-    ax.plot(x, 1e3 * (y - y.mean()), lw=0.7, color="C0")
-    ax.set_ylabel("elevation (mm)")
-    ax.set_xlabel("distance (m)")
-    gd = summary["gd_n0"]
-    ax.set_title(
-        f"{title}: class {summary['iso_class'] or '-'}, Gd(n0) = "
-        f"{'-' if gd is None else f'{gd * 1e6:.3g}e-6'} m$^3$, IRI = {summary['iri_m_per_km']:.2f} m/km",
-        fontsize=9,
-    )
-    _iri_bars(bx, records)
-    bx.set_xlim(ax.get_xlim())
-    bx.set_xlabel("distance (m)")
-    n, g = iso8608.psd(y, dx)
-    keep = (n >= iso8608.ISO_BAND[0]) & (n <= iso8608.ISO_BAND[1])
-    band = np.geomspace(*iso8608.ISO_BAND, 50)
-    for c in iso8608.CLASSES:
-        lo, hi = iso8608.LIMITS[c]
-        lo = max(lo, iso8608.GD_N0["A"] / 4)
-        hi = hi if math.isfinite(hi) else iso8608.GD_N0["H"] * 4
-        cx.fill_between(
-            band,
-            iso8608.psd_level(band, lo),
-            iso8608.psd_level(band, hi),
-            color=_CLASS_COLOURS[c],
-            alpha=0.25,
-            lw=0,
-        )
-        cx.text(
-            band[0] * 1.05, iso8608.psd_level(band[0], iso8608.GD_N0[c]), c, fontsize=7, va="center"
-        )
-    cx.loglog(n[keep], g[keep], lw=0.9, color="k", label="profile (Welch)")
-    if gd is not None:
-        cx.loglog(
-            band,
-            iso8608.psd_level(band, gd),
-            "--",
-            lw=0.9,
-            color="C3",
-            label="fitted Gd(n0) (n/n0)$^{-2}$",
-        )
-    cx.axvspan(*FIT_BAND, color="0.5", alpha=0.08, lw=0)
-    cx.set_xlabel("spatial frequency n (cycles/m)")
-    cx.set_ylabel("Gd(n) (m$^3$)")
-    cx.legend(fontsize=7, loc="lower left")
-    _save(fig, path)
 
 
 # ----------------------------------------------------------------------------- simulate

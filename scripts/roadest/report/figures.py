@@ -9,7 +9,6 @@ no global state), so it renders with the Agg canvas on any machine and never ope
 from __future__ import annotations
 
 import functools
-import math
 import os
 import textwrap
 from collections.abc import Mapping, Sequence
@@ -32,6 +31,7 @@ from .captions import (
     estimator_label,
     format_key,
 )
+from .plots import shade_iso_class
 from .summary import (
     CELL_KEYS,
     CONDITION,
@@ -188,8 +188,8 @@ def fig_road_psd(
     Returns
     -------
     matplotlib.figure.Figure
-        Shaded: each shown class's Gd(n0) limits (:data:`roadest.iso8608.LIMITS`) times
-        ``(n/n0)^-2`` over the ISO band; dashed: the class's geometric mean.
+        Shaded: each shown class's Gd(n0) limits (:func:`roadest.report.plots.class_limits`)
+        times ``(n/n0)^-2`` over the ISO band; dashed: the class's geometric mean.
     """
     if not roads:
         raise ValueError("roads must map at least one road class to (dx, profiles)")
@@ -201,19 +201,8 @@ def fig_road_psd(
         road_class = str(road).upper()
         if road_class not in iso8608.GD_N0:
             raise ValueError(f"roads keys must be ISO 8608 classes A to H, got {road!r}")
-        lo, hi = iso8608.LIMITS[road_class]
-        lo = lo if lo > 0 else iso8608.GD_N0[road_class] / 2.0
-        hi = hi if math.isfinite(hi) else iso8608.GD_N0[road_class] * 2.0
         c = colors[road]
-        ax.fill_between(
-            n_iso,
-            iso8608.psd_level(n_iso, lo),
-            iso8608.psd_level(n_iso, hi),
-            color=c,
-            alpha=0.18,
-            lw=0,
-            label=f"ISO 8608 class {road_class} band",
-        )
+        shade_iso_class(ax, n_iso, road_class, c, 0.18, label=f"ISO 8608 class {road_class} band")
         ax.plot(
             n_iso,
             iso8608.psd_level(n_iso, iso8608.GD_N0[road_class]),
