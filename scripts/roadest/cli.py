@@ -52,12 +52,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import conditions, config, estimators, iso8608, noise, profiles, recording, vehicle
+from . import conditions, config, estimators, iso8608, noise, profiles, recording, units, vehicle
 from . import io as rio
 
 MARGIN_M = recording.MARGIN_M
 """Distance dropped at each end of every stretch before Gd(n0) and IRI are computed, m (as the study's margin_m)."""
-FIT_BAND = recording.FIT_BAND
+FIT_BAND = units.BAND
 """Spatial band of the Gd(n0) fit, cycles/m."""
 SEGMENT_M = recording.SEGMENT_M
 """Default IRI reporting segment, m."""

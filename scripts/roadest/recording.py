@@ -88,7 +88,7 @@ Fixed-length segments (:data:`SEGMENT_M`, 100 m, or any length in m or mi, see
 stretch's start margin). Each record holds its start and end distance (m from the start of
 the recording), the IRI (ASTM E1926, the golden car run continuously over each estimated
 stretch, its rectified slope averaged over the part of the segment that was estimated), the
-Gd(n0) fitted with the ISO slope -2 over 0.05 to 1 cycles/m (:data:`FIT_BAND`; the
+Gd(n0) fitted with the ISO slope -2 over 0.05 to 1 cycles/m (:data:`roadest.units.BAND`; the
 length-weighted mean over the segment's estimated parts of at least 20 m) and its ISO 8608
 class, the mean speed (the segment's length over the time taken, stops included), the
 positions of its ends when positions were given, and a flag with its reason for segments
@@ -104,6 +104,7 @@ import math
 import numpy as np
 
 from . import _checks, iri, iso8608
+from .units import BAND, KMH, SENSORS
 
 RATE_RANGE_HZ = (50.0, 2000.0)
 """Accepted sample rates (1 / median time step), Hz."""
@@ -131,8 +132,6 @@ SEGMENT_M = 100.0
 """Default reporting segment, m."""
 SEGMENT_UNITS = {"m": 1.0, "mi": 1609.344}
 """Units accepted for the segment length, with their length in metres (international mile)."""
-FIT_BAND = (0.05, 1.0)
-"""Spatial band of the Gd(n0) fit, cycles/m."""
 SHORT_TOL = 0.01
 """A segment shorter than ``(1 - SHORT_TOL)`` times the segment length is flagged as short."""
 MIN_GD_M = 20.0
@@ -141,8 +140,7 @@ WGS84_A = 6378137.0
 """WGS84 semi-major axis, m."""
 WGS84_F = 1.0 / 298.257223563
 """WGS84 flattening."""
-SENSORS = ("a1", "a2", "deflection")
-SPEED_COLUMNS = {"speed": 1.0, "speed_kmh": 1.0 / 3.6}
+SPEED_COLUMNS = {"speed": 1.0, "speed_kmh": KMH}
 """Speed columns and the factor that turns them into m/s."""
 
 LineString = list
@@ -928,7 +926,7 @@ def _weighted_gd(parts: list[np.ndarray], dx: float) -> float | None:
     if not parts:
         return None
     w = np.array([p.size for p in parts], dtype=float)
-    g = np.array([float(iso8608.fit_gd_n0(p, dx, FIT_BAND)) for p in parts])
+    g = np.array([float(iso8608.fit_gd_n0(p, dx, BAND)) for p in parts])
     gd = float(np.sum(w * g) / np.sum(w))
     return gd if gd > 0 and math.isfinite(gd) else None
 
