@@ -759,3 +759,16 @@ def test_simulate_measured_profile(tmp_path, capsys):
         "--profile",
     )
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_module_entry_point_runs_the_command(tmp_path):
+    """``python -m roadest.cli`` is the command too (the package's __main__)."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "roadest.cli", "iri", str(tmp_path / "none.csv")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 1
+    assert proc.stderr.strip().splitlines()[-1].startswith("roadest: error:")
+    assert "does not exist" in proc.stderr and "Traceback" not in proc.stderr

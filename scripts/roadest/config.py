@@ -62,8 +62,9 @@ def merge(base: Mapping, overlay: Mapping) -> dict:
     return out
 
 
-def read_yaml(path: str | Path) -> dict:
-    """A YAML mapping from a file; :class:`ConfigError` if unreadable or not a mapping."""
+def read_yaml(path: str | Path, *, mapping: bool = True):
+    """A YAML mapping from a file (any YAML document with ``mapping=False``);
+    :class:`ConfigError` if unreadable or not a mapping."""
     import yaml
 
     p = Path(path)
@@ -76,7 +77,7 @@ def read_yaml(path: str | Path) -> dict:
         raise ConfigError(f"{path}: not valid YAML ({first})") from None
     if data is None:
         return {}
-    if not isinstance(data, dict):
+    if mapping and not isinstance(data, dict):
         raise ConfigError(
             f"{path}: a config file must be a YAML mapping, got {type(data).__name__}"
         )

@@ -505,6 +505,27 @@ def numeric_column(df, name: str, label: str) -> np.ndarray:
     return values
 
 
+def column_speed(df, name: str, time: np.ndarray, grid: TimeGrid, label: str) -> np.ndarray:
+    """The speed column ``name`` (a key of :data:`SPEED_COLUMNS`) in m/s on the time grid;
+    ``ValueError`` naming the row of a missing or negative value."""
+    values = column_values(df, name, label)
+    missing = np.flatnonzero(~np.isfinite(values))
+    if missing.size:
+        raise ValueError(
+            f"the speed is missing at row {missing[0]} (t = {time[missing[0]]:g} s) of "
+            f"column '{name}' in {label} ({missing.size} row(s) in all); fill it or cut the "
+            "recording"
+        )
+    negative = np.flatnonzero(values < 0)
+    if negative.size:
+        i = negative[0]
+        raise ValueError(
+            f"the speed must be >= 0; column '{name}' of {label} has {values[i]:g} at row {i} "
+            f"(t = {time[i]:g} s)"
+        )
+    return resample(time, values * SPEED_COLUMNS[name], grid)
+
+
 def condition(
     df,
     *,
@@ -582,24 +603,8 @@ def condition(
         v = np.full(grid.n, _checks.positive("speed", speed))
         source = "constant"
     elif speed_cols:
-        name = speed_cols[0]
-        values = column_values(df, name, label)
-        missing = np.flatnonzero(~np.isfinite(values))
-        if missing.size:
-            raise ValueError(
-                f"the speed is missing at row {missing[0]} (t = {time[missing[0]]:g} s) of "
-                f"column '{name}' in {label} ({missing.size} row(s) in all); fill it or cut the "
-                "recording"
-            )
-        negative = np.flatnonzero(values < 0)
-        if negative.size:
-            i = negative[0]
-            raise ValueError(
-                f"the speed must be >= 0; column '{name}' of {label} has {values[i]:g} at row {i} "
-                f"(t = {time[i]:g} s)"
-            )
-        v = resample(time, values * SPEED_COLUMNS[name], grid)
-        source = f"column {name}"
+        v = column_speed(df, speed_cols[0], time, grid, label)
+        source = f"column {speed_cols[0]}"
     else:
         v = speed_from_positions(grid, fixes, speed_window_s)
         source = "positions"
@@ -1097,6 +1102,7 @@ __all__ = [
     "TimeGrid",
     "add_drive",
     "band_speed",
+    "column_speed",
     "column_values",
     "condition",
     "distance_from_speed",

@@ -1,0 +1,254 @@
+"""``roadest estimate``: estimate the road from a recording and report it per segment.
+
+The recording is read by :func:`read_recording` (the one way in: a table reader chosen by
+the file's suffix from :data:`TABLE_READERS`, then :func:`roadest.recording.condition`), the
+road estimated and reported by :func:`roadest.drive.drive_report`; this module prints the
+report and writes its files.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from .. import drive, estimators, recording
+from ..units import SENSOR_UNITS
+from . import _common as c
+from ._common import CLIError
+
+DEFAULT_ESTIMATOR = "adaptive"
+"""The estimator ``estimate`` runs unless told otherwise: it identifies the vehicle (m1, k1, c1)."""
+
+
+def _read_csv(path: Path):
+    import pandas as pd
+
+    return pd.read_csv(path)
+
+
+def _read_parquet(path: Path):
+    import pandas as pd
+
+    return pd.read_parquet(path)
+
+
+TABLE_READERS = {
+    ".csv": _read_csv,
+    ".txt": _read_csv,
+    ".parquet": _read_parquet,
+    ".pq": _read_parquet,
+}
+"""File suffix -> reader of a recording table (a path to a pandas DataFrame of the columns
+:func:`roadest.recording.condition` reads)."""
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    """Add the ``estimate`` command to the subparsers ``sub``."""
+    e = sub.add_parser(
+        "estimate",
+        help="estimate the road from a recording",
+        description="Estimate the road profile from a recording (CSV or Parquet: time in s, a1 in m/s^2, optionally a2 "
+        "in m/s^2 and deflection in m; the speed as a speed (m/s) or speed_kmh column, as lat/lon positions, or as "
+        f"--speed/--speed-kmh), then report Gd(n0), the ISO 8608 class and the IRI per segment, leaving out {recording.MARGIN_M:.0f} m "
+        "at each end of every stretch between stops.",
+    )
+    e.add_argument("recording", metavar="RECORDING", help="recording file, .csv or .parquet")
+    c.add_speed_args(e, False, " (constant; only when the recording has no speed column)")
+    e.add_argument(
+        "--estimator",
+        default=DEFAULT_ESTIMATOR,
+        help="blind estimator (default: {}, which identifies the vehicle; known: {})".format(
+            DEFAULT_ESTIMATOR, ", ".join(n for n in estimators.NAMES if not estimators.is_oracle(n))
+        ),
+    )
+    e.add_argument(
+        "--car",
+        metavar="car.yaml",
+        help="YAML with m1, m2 (kg), k1, k2 (N/m), c1 (N s/m) of the vehicle, optionally c2 (N s/m), damper_ratio, k3 (N/m^3), bump_stop_m (m), k_bump (N/m), lift_off (default: the paper's car)",
+    )
+    c.add_segment_args(e)
+    e.add_argument(
+        "--out",
+        metavar="profile.csv",
+        help="write the estimated profile (distance_m, elevation_m, reported) to a .csv or .parquet file",
+    )
+    c.add_report_args(e, "save a plot of the profile and the IRI per segment (.png, .pdf or .svg)")
+    e.set_defaults(func=run)
+    return e
+
+
+def read_table(path: str):
+    """Read a recording table with the reader of its suffix (CLIError if it cannot be read)."""
+    p = Path(path)
+    if not p.exists():
+        raise CLIError(f"recording {path} does not exist")
+    if not p.is_file():
+        raise CLIError(f"recording {path} is not a file")
+    suffix = p.suffix.lower()
+    reader = TABLE_READERS.get(suffix)
+    if reader is None:
+        raise CLIError(f"recording {path} must be .csv or .parquet, got {suffix or 'no extension'}")
+    try:
+        return reader(p)
+    except Exception as exc:  # pandas / pyarrow raise many types for unreadable files
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise CLIError(f"cannot read recording {path}: {first}") from None
+
+
+def read_recording(
+    path: str, speed: float | None = None, flag: str = "--speed"
+) -> recording.Recording:
+    """Read and condition a recording file: the one way a recording comes in.
+
+    Parameters
+    ----------
+    path : str
+        The file (its suffix chooses the reader, :data:`TABLE_READERS`).
+    speed : float, optional
+        A constant speed, m/s, given on the command line as ``flag``.
+    flag : str
+        The option that gave ``speed`` (for the message when the file has a speed column).
+
+    Returns
+    -------
+    roadest.recording.Recording
+    """
+    df = read_table(path)
+    speed_cols = [col for col in recording.SPEED_COLUMNS if col in [str(n) for n in df.columns]]
+    if speed is not None and speed_cols:
+        raise CLIError(
+            f"{flag} was given, but {path} has a '{speed_cols[0]}' column: give "
+            f"the speed one way only (drop {flag} to use the column)"
+        )
+    try:
+        return recording.condition(df, speed=speed, label=path)
+    except ValueError as exc:
+        raise CLIError(str(exc)) from None
+
+
+def _say_recording(quiet: bool, rec: recording.Recording) -> None:
+    """What was read: rows, rate, duration, length, speed, sensors and offsets; notes."""
+    g = rec.grid
+    v_top = float(np.max(rec.speed))
+    if rec.speed_source == "constant":
+        speed_txt = f"speed {v_top:.4g} m/s (constant)"
+    else:
+        where = (
+            "lat/lon positions"
+            if rec.speed_source == "positions"
+            else f"'{rec.speed_source.split()[-1]}'"
+        )
+        speed_txt = f"speed {np.min(rec.speed):.3g} to {v_top:.3g} m/s (from {where})"
+    offsets = ", ".join(f"{s} {o:.4g} {SENSOR_UNITS[s]}" for s, o in rec.offsets.items())
+    c.say(
+        quiet,
+        f"  {rec.rows} rows, {g.rate_hz:.4g} Hz, {(g.n - 1) * g.dt:.1f} s, {rec.distance[-1]:.1f} m; {speed_txt}; "
+        f"sensors {', '.join(rec.sensors)} (offsets removed: {offsets})",
+    )
+    for note in drive.recording_notes(rec):
+        c.say(quiet, f"  note: {note}")
+
+
+def _say_stretches(quiet: bool, estimates, skipped, stops) -> None:
+    """Each stretch estimated (with what was identified), left out, and each stop."""
+    for e in estimates:
+        st, ident = e.stretch, drive.identified(e.info)
+        c.say(
+            quiet,
+            f"  {st.start_m:.1f} to {st.end_m:.1f} m (t = {st.start_s:.2f} to {st.end_s:.2f} s, mean "
+            f"{st.mean_speed:.3g} m/s, band speed {e.band_speed:.3g} m/s)"
+            + (f": identified {c.identified_text(ident)}" if ident else "")
+            + (
+                " -- flagged by the estimator (not converged or implausible)"
+                if drive.is_flagged(e)
+                else ""
+            ),
+        )
+    for st in skipped:
+        c.say(quiet, f"  left out {st.start_m:.1f} to {st.end_m:.1f} m: {st.reason}")
+    for stop in stops:
+        c.say(
+            quiet,
+            f"  left out a stop (below {recording.MIN_SPEED:g} m/s) at {stop['at_m']:.1f} m, t = "
+            f"{stop['start_s']:.2f} to {stop['end_s']:.2f} s",
+        )
+
+
+def _write_outputs(args, report: drive.DriveReport, quiet: bool) -> None:
+    """The files asked for: the profile (--out), the segments (--report), the plot (--plot)."""
+    if args.out:
+        cols = report.profile_columns()
+        c.write_table(args.out, cols, report.profile_metadata())
+        n = cols["distance_m"].size
+        c.say(
+            quiet, f"wrote the estimated profile ({n} points every {report.dx:g} m) to {args.out}"
+        )
+    if args.report:
+        c.write_report(args.report, report)
+        c.say(quiet, f"wrote {len(report.segments)} segment(s) to {args.report}")
+    if args.plot:
+        from ..report import plots
+
+        title = f"{report.estimator} from {Path(args.recording).name}"
+        fig = plots.drive_figure(
+            report.estimates, report.segments, report.summary, title, report.dx
+        )
+        c.save_plot(fig, args.plot)
+        c.say(quiet, f"wrote the plot to {args.plot}")
+
+
+def _print_report(args, report: drive.DriveReport) -> None:
+    n = len(report.estimates)
+    whole = n == 1 and not report.stops and not report.skipped
+    print(
+        f"Road estimated by {report.estimator!r} from {args.recording}: {report.summary['length_m']:.1f} m reported "
+        f"({recording.MARGIN_M:.0f} m left out at each end of "
+        + ("the run" if whole else f"each of {n} stretch{'es' if n > 1 else ''} between stops")
+        + ")"
+    )
+    c.print_summary(report.summary)
+    c.print_segments(report.segments, args)
+
+
+def run(args) -> int:
+    """Run ``roadest estimate`` on parsed arguments; returns the exit status."""
+    quiet = args.json
+    c.check_outputs(args)
+    c.segment_m(args)
+    speed = c.speed_of(args)
+    car, car_label = c.load_car(args.car)
+    try:
+        est = drive.blind_estimator(args.estimator)
+    except ValueError as exc:
+        raise CLIError(str(exc)) from None
+    c.say(quiet, f"reading {args.recording} ...")
+    rec = read_recording(args.recording, speed, c.speed_flag(args))
+    try:
+        drive.check_sensors(est, rec, args.recording)
+    except ValueError as exc:
+        raise CLIError(str(exc)) from None
+    if c.is_geojson(args.report) and rec.fixes is None:
+        raise CLIError(
+            f"--report {args.report}: GeoJSON needs positions, and {args.recording} has no 'lat' and 'lon' columns "
+            "(write --report segments.csv instead)"
+        )
+    _say_recording(quiet, rec)
+    c.say(quiet, f"estimating the road with {est.name!r} on {car_label}, stretch by stretch ...")
+    try:
+        report = drive.drive_report(
+            rec, est.name, car, args.segment, args.segment_unit, label=args.recording
+        )
+    except drive.NothingEstimated as exc:
+        _say_stretches(quiet, (), exc.skipped, exc.stops)
+        raise CLIError(str(exc)) from None
+    except ValueError as exc:
+        raise CLIError(str(exc)) from None
+    _say_stretches(quiet, report.estimates, report.skipped, report.stops)
+    _write_outputs(args, report, quiet)
+    if args.json:
+        print(report.to_json())
+    else:
+        _print_report(args, report)
+    return 0
