@@ -11,7 +11,7 @@ Three measurements (docs/adaptive.md, "Physical ranges and the car's prior"):
     the fallback taken, and the IRI of ``adaptive``'s and ``wiener``'s estimates. This reader
     is for measuring only (the project's reader is ``roadest.recording``).
 ``bent``
-    An independent simulation (docs/adaptive_study.py's road synthesis and RK4 quarter car)
+    An independent simulation (experiments/adaptive_study.py's road synthesis and RK4 quarter car)
     of a road whose spectrum bends: ISO class C level, waviness 1.3 below 0.3 cycles/m and
     5.6 above (no measured profile is shipped; this mimics the one described in
     docs/adaptive.md), 140 m at 15 m/s, 9.5 dB on a1, a2 and the deflection; the nominal car
@@ -19,7 +19,7 @@ Three measurements (docs/adaptive.md, "Physical ranges and the car's prior"):
     user's prior, ``wiener``, and the ORACLE true-vehicle filter.
 ``paper``
     The paper's cell (class C, m1, k1, c1 +-60 %, 54 km/h, 9.5 dB, a1 + a2 + deflection), by
-    docs/adaptive_study.py's ``recordings``: mean and max band-limited error.
+    experiments/adaptive_study.py's ``recordings``: mean and max band-limited error.
 
 Usage::
 
@@ -48,8 +48,10 @@ MIN_SPEED = 5.0
 
 @functools.cache
 def _bench():
-    """docs/adaptive_study.py as a module (its independent simulator and oracle)."""
-    spec = importlib.util.spec_from_file_location("adaptive_study", ROOT / "docs/adaptive_study.py")
+    """experiments/adaptive_study.py as a module (its independent simulator and oracle)."""
+    spec = importlib.util.spec_from_file_location(
+        "adaptive_study", ROOT / "experiments/adaptive_study.py"
+    )
     mod = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = mod  # its dataclasses look their module up
     spec.loader.exec_module(mod)
