@@ -67,7 +67,7 @@ import scipy.fft
 import scipy.optimize
 import scipy.signal
 
-from . import _checks, halfcar, iri
+from . import _checks, halfcar, iri, iso8608, recording
 from .estimators import _spectral
 from .halfcar import HalfCar
 
@@ -91,8 +91,21 @@ PREROLL_S = 5.0
 """Road simulated before the recording's first sample, s (the car's memory)."""
 MAX_OFFSET_FIX_M = 0.5
 """Largest correction of an alignment offset the fit may make, m."""
-MAX_SPEED_SPREAD = 0.1
-"""Largest (max - min) / mean speed :func:`estimate_profile` inverts as one constant speed."""
+MIN_SPEED = recording.MIN_SPEED
+"""Default slowest speed :func:`estimate_profile` inverts, m/s (slower samples are stops)."""
+MIN_RUN = 64
+"""Fewest successive samples at or above the minimum speed that are inverted."""
+BLOCK_SPREAD = 0.1
+"""Largest ``(max - min) / mean`` speed over one knot interval of the blockwise inversion."""
+BLOCK_MIN_S = 2.0
+"""Shortest knot interval, s (a block spans two intervals)."""
+BLOCK_PAD_S = 2.0
+"""Data inverted beyond each block's weighted span at each end, s (the inverse's memory)."""
+ROAD_BAND = iso8608.ISO_BAND
+"""Band where the road drives the vehicle, cycles/m (ISO 8608's)."""
+BAND_ORDER = 2
+"""Order of the Butterworth band-passes, each applied forwards and backwards."""
+NOISE_BAND_NYQUIST = _spectral.NOISE_BAND_NYQUIST
 
 
 def bounds(nominal: HalfCar) -> dict[str, tuple[float, float]]:
@@ -487,21 +500,130 @@ def calibrate(
     )
 
 
-def _constant_speed(n: int, dt: float, speed, distance) -> tuple[float, np.ndarray]:
-    """The drive's mean speed and the front axle's distance at each sample (m)."""
-    if (speed is None) == (distance is None):
-        raise ValueError("give exactly one of speed (m/s) or distance (m at each sample)")
-    d = drive(np.zeros(n), dt, speed=speed, distance=distance)
-    v = np.gradient(d.distance, dt)
-    mean = d.speed
-    spread = (np.max(v) - np.min(v)) / mean
-    if spread > MAX_SPEED_SPREAD:
+def _trusted_hz(calibration: Calibration) -> tuple[float, float]:
+    """The band (Hz) the inversion keeps: the hull of the calibration's finite
+    :attr:`Calibration.trusted_hz` (the model's validity is the car's, in Hz; a drive's
+    coherence is narrower only where its road excited the car less), else its fit band."""
+    bands = [b for b in calibration.trusted_hz if all(math.isfinite(v) for v in b)]
+    if not bands:
+        if calibration.trusted_hz or len(calibration.band_hz) != 2:
+            raise ValueError(
+                "the calibration has no band where its model is trusted (every trusted_hz is "
+                "NaN: predicted and recorded acceleration were never coherent); recalibrate"
+            )
+        return _checks.band("calibration.band_hz", calibration.band_hz)
+    return min(b[0] for b in bands), max(b[1] for b in bands)
+
+
+def _runs(distance: np.ndarray, dt: float, min_speed: float) -> tuple[np.ndarray, list]:
+    """Speed at each sample (m/s) and the runs ``[i0, i1)`` of at least :data:`MIN_RUN`
+    samples at ``>= min_speed``; ``ValueError`` when there is none."""
+    v = np.gradient(distance, dt)
+    moving = v >= min_speed
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], moving.astype(np.int8), [0]])))
+    runs = [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2]) if b - a >= MIN_RUN]
+    if not runs:
         raise ValueError(
-            f"the speed varies by {100 * spread:.0f} % of its mean over the recording; "
-            f"estimate_profile inverts at one speed (at most {100 * MAX_SPEED_SPREAD:.0f} %): "
-            "split the recording into stretches of steady speed"
+            f"the speed must be >= {min_speed:g} m/s over at least {MIN_RUN} successive samples; "
+            f"it is {v.min():.3g} to {v.max():.3g} m/s (cut the stops out, or give the speed in m/s)"
         )
-    return mean, d.distance
+    return v, runs
+
+
+def _knots(v: np.ndarray, dt: float, spread: float, min_s: float) -> list[int]:
+    """Indices ``0 = c_0 < ... < c_K = n - 1`` cutting a run's speeds ``v`` (m/s) into
+    intervals over which ``(max - min) / mean <= spread``, each at least ``min_s`` seconds
+    (the last one absorbs a shorter rest); one interval at a constant speed."""
+    n, m = v.size, max(2, int(round(min_s / dt)))
+    knots = [0]
+    while n - 1 - knots[-1] > 0:
+        c = knots[-1]
+        w = v[c:]
+        mean = np.cumsum(w) / np.arange(1, w.size + 1)
+        ok = (np.maximum.accumulate(w) - np.minimum.accumulate(w)) <= spread * mean
+        j = c + max(m, int(np.argmin(ok)) if not ok.all() else w.size)
+        knots.append(n - 1 if j >= n - 1 - m else j)
+    return knots
+
+
+def _levels(P, f, u, v, noise_band_hz) -> tuple[float, np.ndarray]:
+    """Road level Gd(n0) (m^3) and white-noise PSD ((m/s^2)^2/Hz, shape ``(1,)``) fitted
+    together by moments: ``P = Gd u + N`` summed over the road's fit band
+    (:data:`roadest.estimators._spectral.FIT_BAND` at speed ``v``) and over the noise band,
+    ``u = |H|^2 n0^2 v / f^2`` the calibrated model's response per unit Gd. Unlike a noise
+    floor read off the noise band alone, the road's share of that band (a phone on a holder
+    still responds at half the Nyquist frequency of a 50 Hz logger) is not taken for noise."""
+    bands = [tuple(b * v for b in _spectral.FIT_BAND), tuple(noise_band_hz)]
+    sels = [(f >= lo) & (f <= hi) for lo, hi in bands]
+    for (lo, hi), sel in zip(bands, sels):
+        if sel.sum() < 4:
+            raise ValueError(
+                f"the band {lo:.3g} to {hi:.3g} Hz holds {sel.sum()} FFT bins (need >= 4): "
+                "the block is too short or the noise band lies beyond Nyquist"
+            )
+    A = np.array([[u[s].sum(), s.sum()] for s in sels])
+    b = np.array([P[s].sum() for s in sels])
+    gd, noise = np.linalg.solve(A, b)
+    if noise <= 0 or gd <= 0:  # fall back on the road band alone with no noise
+        gd, noise = b[0] / A[0, 0], 0.0
+    return max(float(gd), 1e-30), np.array([max(float(noise), 0.0)])
+
+
+def _invert_block(calibration, a, dt, v, band_hz, noise_band_hz) -> np.ndarray:
+    """Wiener inversion of one block at its mean speed ``v`` (m/s), limited to ``band_hz``
+    by the zero-phase response ``|B(f)|^2`` of a Butterworth band-pass (what
+    ``scipy.signal.sosfiltfilt`` applies), on the block's mirror extension: road in time, m."""
+    xe, nfft = _spectral.extend(a[None, :], "reflect")
+    f = _spectral.frequencies(nfft, dt)
+    X, P = _spectral.periodogram(xe, dt, nfft)
+    H = calibration.gain * halfcar.frequency_response(calibration.car, f, v)["phone"]
+    gain2 = np.abs(H) ** 2
+    nyq = 0.5 / dt
+    nb = noise_band_hz or (max(band_hz[1], NOISE_BAND_NYQUIST[0] * nyq), NOISE_BAND_NYQUIST[1] * nyq)
+    gd, noise = _levels(P[0], f, gain2 * _spectral.road_shape(f, v), v, nb)
+    S = gd * _spectral.road_shape(f, v)[None, :]
+    noise = np.maximum(noise, _spectral.MIN_NOISE_REL * np.max(gain2 * S))
+    sos = scipy.signal.butter(BAND_ORDER, band_hz, btype="band", output="sos", fs=1.0 / dt)
+    b2 = np.abs(scipy.signal.sosfreqz(sos, worN=f, fs=1.0 / dt)[1]) ** 2
+    w = b2 * np.conj(H) * S / (gain2 * S + noise[:, None])
+    w[:, 0] = 0.0
+    return scipy.fft.irfft(w * X, n=nfft, axis=-1)[0, : a.size]
+
+
+def _invert_run(calibration, a, v, dt, band_hz, noise_band_hz) -> np.ndarray:
+    """Road in time over one run (m): blocks between knots (:func:`_knots`), each inverted
+    at its own weighted mean speed over its span padded by :data:`BLOCK_PAD_S`, cross-faded
+    by raised cosines that sum to one (Hann windows at 50 % overlap for equal intervals)."""
+    knots = _knots(v, dt, BLOCK_SPREAD, BLOCK_MIN_S)
+    pad = int(round(BLOCK_PAD_S / dt))
+    n, road, done = a.size, np.zeros(a.size), {}
+    for k, c in enumerate(knots):
+        lo, hi = knots[max(k - 1, 0)], knots[min(k + 1, len(knots) - 1)]
+        wt = np.zeros(n)
+        if k > 0:
+            s = (np.arange(lo, c + 1) - lo) / (c - lo)
+            wt[lo : c + 1] = np.sin(0.5 * np.pi * s) ** 2
+        if k < len(knots) - 1:
+            s = (np.arange(c, hi + 1) - c) / (hi - c)
+            wt[c : hi + 1] = np.cos(0.5 * np.pi * s) ** 2
+        i0, i1 = max(lo - pad, 0), min(hi + pad + 1, n)
+        vb = float(np.sum(wt * v) / np.sum(wt))
+        band = (max(band_hz[0], ROAD_BAND[0] * vb), min(band_hz[1], ROAD_BAND[1] * vb))
+        key = (i0, i1, round(vb, 9))
+        if key not in done:
+            seg = a[i0:i1] - a[i0:i1].mean()
+            done = {key: _invert_block(calibration, seg, dt, vb, band, noise_band_hz)}
+        road[i0:i1] += wt[i0:i1] * done[key]
+    return road
+
+
+def _distance_band(road: np.ndarray, dx: float, band: tuple[float, float]) -> np.ndarray:
+    """Zero-phase Butterworth band-pass of a profile on ``x = j dx`` (band in cycles/m),
+    ``scipy.signal.sosfiltfilt`` with an odd extension of one longest wavelength."""
+    hi = min(band[1], 0.9 * 0.5 / dx)
+    sos = scipy.signal.butter(BAND_ORDER, (band[0], hi), btype="band", output="sos", fs=1.0 / dx)
+    padlen = min(road.size - 1, int(round(1.0 / (band[0] * dx))))
+    return scipy.signal.sosfiltfilt(sos, road, padlen=padlen)
 
 
 def estimate_profile(
@@ -513,10 +635,12 @@ def estimate_profile(
     distance=None,
     dx: float = 0.05,
     noise_band_hz: tuple[float, float] | None = None,
+    min_speed: float = MIN_SPEED,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The road under the front wheel from the phone's acceleration and a calibrated car.
 
-    Wiener inversion of ``gain (H_f + H_r exp(-2 pi i f L / V))`` (module docstring).
+    Blockwise Wiener inversion of ``gain (H_f + H_r exp(-2 pi i f L / v))`` at each block's
+    own speed, confined to the trusted band (module docstring, "Inverse").
 
     Parameters
     ----------
@@ -529,38 +653,41 @@ def estimate_profile(
     speed : float, optional
         Constant speed, m/s; or
     distance : ndarray, optional
-        Distance travelled at each sample, m (the speed may vary by
-        :data:`MAX_SPEED_SPREAD` of its mean; the inversion uses the mean).
+        Distance travelled at each sample, m, non-decreasing (any speed profile).
     dx : float
         Spacing of the returned profile, m.
     noise_band_hz : (float, float), optional
-        Band of the noise-floor estimate, Hz (default 50 % to 95 % of Nyquist).
+        Band of the noise-floor estimate, Hz (default: from the top of the trusted band, or
+        50 % of Nyquist if higher, to 95 % of Nyquist).
+    min_speed : float
+        Samples slower than this (m/s) are not inverted (stops); default :data:`MIN_SPEED`.
 
     Returns
     -------
     x : ndarray
         Distance of the front axle from its position at the first sample, m, ``x = j dx``.
     road : ndarray
-        Elevation, m (zero mean; wavelengths beyond ~20 m are not recovered).
+        Elevation, m, band-limited (module docstring); NaN where the car was slower than
+        ``min_speed`` (or in a moving run shorter than :data:`MIN_RUN` samples).
     """
     a = _checks.finite_signal("accel", accel, ndim=(1,), min_length=64)
-    dt = _checks.positive("dt", dt)
-    dx = _checks.positive("dx", dx)
-    v, dist = _constant_speed(a.size, dt, speed, distance)
-    xe, nfft = _spectral.extend(a[None, :], "reflect")
-    f = _spectral.frequencies(nfft, dt)
-    X, P = _spectral.periodogram(xe, dt, nfft)
-    H = calibration.gain * halfcar.frequency_response(calibration.car, f, v)["phone"]
-    gain2 = np.abs(H) ** 2
-    noise = _spectral.noise_floor(P, f, dt, noise_band_hz)
-    gd = _spectral.road_level(P, f, gain2, noise, v)
-    S = gd[:, None] * _spectral.road_shape(f, v)
-    noise = np.maximum(noise, _spectral.MIN_NOISE_REL * np.max(gain2 * S))
-    w = np.conj(H) * S / (gain2 * S + noise[:, None])
-    w[:, 0] = 0.0
-    road_t = scipy.fft.irfft(w * X, n=nfft, axis=-1)[0, : a.size] * calibration.iri_gain
-    x = np.arange(int(np.floor(dist[-1] / dx)) + 1) * dx
-    return x, np.interp(x, dist, road_t)
+    dt, dx = _checks.positive("dt", dt), _checks.positive("dx", dx)
+    min_speed = _checks.positive("min_speed", min_speed)
+    if (speed is None) == (distance is None):
+        raise ValueError("give exactly one of speed (m/s) or distance (m at each sample)")
+    dist = drive(a, dt, speed=speed, distance=distance).distance
+    band_hz = _trusted_hz(calibration)
+    v, runs = _runs(dist, dt, min_speed)
+    x = np.arange(int(np.floor(dist[-1] / dx + 1e-9)) + 1) * dx
+    out = np.full(x.size, np.nan)
+    for i0, i1 in runs:
+        road_t = _invert_run(calibration, a[i0:i1], v[i0:i1], dt, band_hz, noise_band_hz)
+        k0, vals = recording.to_distance_grid(dist[i0:i1], road_t, dx)
+        vr = v[i0:i1]
+        nb = (max(band_hz[0] / vr.max(), ROAD_BAND[0]), min(band_hz[1] / vr.min(), ROAD_BAND[1]))
+        if vals.size > 1:
+            out[k0 : k0 + vals.size] = _distance_band(vals, dx, nb) * calibration.iri_gain
+    return x, out
 
 
 def calibrate_iri_gain(estimated, reference) -> float:
