@@ -39,11 +39,44 @@ Inverse (:func:`estimate_profile`)
 ----------------------------------
 A Wiener inversion of the fitted model, as :mod:`roadest.estimators.wiener` does for the
 quarter-car, with the same conventions (:mod:`roadest.estimators._spectral`): the mirror
-extension, the road prior ``Gd(n0) n0^2 V / f^2`` with Gd fitted by moments over 0.05 to 1
-cycles/m, and the noise floor estimated from the recording itself over 50 % to 95 % of the
-Nyquist frequency, where a road-excited car responds no more. The model is ``gain (H_f +
-H_r exp(-2 pi i f L / V))``: at its notches ``|H|^2 S`` falls below the noise and the Wiener
+extension and the road prior ``Gd(n0) n0^2 v / f^2``. The model is ``gain (H_f + H_r
+exp(-2 pi i f L / v))``: at its notches ``|H|^2 S`` falls below the noise and the Wiener
 gain goes to zero there instead of amplifying noise.
+
+*Any speed profile.* The car is time-invariant but the rear wheel's delay ``L / v`` and the
+prior depend on the speed, so the inversion is blockwise (:func:`_invert_run`): each run of
+samples at or above ``min_speed`` (:data:`MIN_SPEED`, 2 m/s; slower samples are stops, NaN
+in the output) is cut at knots ``c_0 < c_1 < ...`` so that over each interval the speed
+varies by at most :data:`BLOCK_SPREAD` (10 %) of its mean (intervals of at least
+:data:`BLOCK_MIN_S`, 2 s). Block ``k`` has the weight ``sin^2`` rising over ``[c_{k-1},
+c_k]`` and ``cos^2`` falling over ``[c_k, c_{k+1}]``: the weights sum to one everywhere
+(Hann windows at 50 % overlap when the intervals are equal). Each block is inverted over its
+span padded by :data:`BLOCK_PAD_S` (2 s, the inverse's memory) at its weighted mean speed,
+with that speed's wheelbase delay and prior, weighted and summed; the road in time is then
+mapped to distance by :func:`roadest.recording.to_distance_grid` (band-limited upsampling,
+then linear interpolation). At a constant speed there is one interval, both blocks are the
+same whole-run inversion, and the result is the one-speed Wiener inverse. Measured (tests):
+over speeds swinging 10 to 20 m/s, blocks halve the profile error in 0.1 to 1 cycles/m
+against one inversion at the mean speed (3.7 % against 7.9 % RMS).
+
+*Levels.* Per block, the road level ``Gd(n0)`` and the white noise PSD ``N`` are fitted
+together by moments (:func:`_levels`: ``P = Gd |H|^2 n0^2 v / f^2 + N`` summed over 0.05 to
+1 cycles/m and over the noise band, by default from the top of the trusted band, or 50 %
+of Nyquist if higher, to 95 % of Nyquist). A noise floor read off that band alone takes the
+road's share of it for noise: a phone on a 15 Hz holder still responds above 12.5 Hz, and
+at 50 Hz the IRI came out 74 % low that way.
+
+*Band.* The estimate is confined to where the road drives the car and the calibration
+vouches for the model: in time, each block's Wiener gain is multiplied by ``|B(f)|^2`` of a
+Butterworth band-pass (order :data:`BAND_ORDER`) over the hull of
+:attr:`Calibration.trusted_hz` within the ISO 8608 band at the block's speed (0.011 v to
+2.83 v Hz) and below 80 % of Nyquist, which is the zero-phase response
+``scipy.signal.sosfiltfilt`` applies, here on the block's mirror extension; in distance, the
+output is filtered with ``sosfiltfilt`` over the hull of :attr:`Calibration.trusted_cycles_m`
+within the ISO band. So neither vibration above the road band (engine, holder) nor motion
+below it (braking pitch, drift) is amplified. The band costs IRI: for the default
+calibration (0.5 to 20 Hz at 12 and 18 m/s) the IRI per 100 m comes out 0.6 % to 1.5 % low
+on average at 10 to 20 m/s.
 
 Calibration on a reference IRI (:func:`calibrate_iri_gain`)
 -----------------------------------------------------------
@@ -103,8 +136,12 @@ BLOCK_PAD_S = 2.0
 """Data inverted beyond each block's weighted span at each end, s (the inverse's memory)."""
 ROAD_BAND = iso8608.ISO_BAND
 """Band where the road drives the vehicle, cycles/m (ISO 8608's)."""
-BAND_ORDER = 2
-"""Order of the Butterworth band-passes, each applied forwards and backwards."""
+BAND_ORDER = 4
+"""Order of the Butterworth band-passes, each applied forwards and backwards (measured at
+constant speeds of 10 to 20 m/s: order 2, whose -6 dB edges sit on the trusted band's, cost
+the IRI per 100 m 3 to 7 %, order 4 1 to 2 %, order 6 0.5 to 1.4 %)."""
+MAX_BAND_NYQUIST = 0.8
+"""Highest top of the band kept in time, as a fraction of the Nyquist frequency."""
 NOISE_BAND_NYQUIST = _spectral.NOISE_BAND_NYQUIST
 
 
@@ -515,6 +552,18 @@ def _trusted_hz(calibration: Calibration) -> tuple[float, float]:
     return min(b[0] for b in bands), max(b[1] for b in bands)
 
 
+def _trusted_cycles_m(calibration: Calibration, band_hz, v: np.ndarray) -> tuple[float, float]:
+    """The spatial band (cycles/m) of the output: the hull of the calibration's
+    :attr:`Calibration.trusted_cycles_m` (a calibration without drives: ``band_hz`` over the
+    run's fastest and slowest speeds ``v``, m/s), within the ISO 8608 band."""
+    bands = [b for b in calibration.trusted_cycles_m if all(math.isfinite(x) for x in b)]
+    if bands:
+        lo, hi = min(b[0] for b in bands), max(b[1] for b in bands)
+    else:
+        lo, hi = band_hz[0] / v.max(), band_hz[1] / v.min()
+    return max(lo, ROAD_BAND[0]), min(hi, ROAD_BAND[1])
+
+
 def _runs(distance: np.ndarray, dt: float, min_speed: float) -> tuple[np.ndarray, list]:
     """Speed at each sample (m/s) and the runs ``[i0, i1)`` of at least :data:`MIN_RUN`
     samples at ``>= min_speed``; ``ValueError`` when there is none."""
@@ -546,27 +595,35 @@ def _knots(v: np.ndarray, dt: float, spread: float, min_s: float) -> list[int]:
     return knots
 
 
-def _levels(P, f, u, v, noise_band_hz) -> tuple[float, np.ndarray]:
+def _levels(P, f, u, band_hz, noise_band_hz) -> tuple[float, np.ndarray]:
     """Road level Gd(n0) (m^3) and white-noise PSD ((m/s^2)^2/Hz, shape ``(1,)``) fitted
-    together by moments: ``P = Gd u + N`` summed over the road's fit band
-    (:data:`roadest.estimators._spectral.FIT_BAND` at speed ``v``) and over the noise band,
-    ``u = |H|^2 n0^2 v / f^2`` the calibrated model's response per unit Gd. Unlike a noise
-    floor read off the noise band alone, the road's share of that band (a phone on a holder
-    still responds at half the Nyquist frequency of a 50 Hz logger) is not taken for noise."""
-    bands = [tuple(b * v for b in _spectral.FIT_BAND), tuple(noise_band_hz)]
-    sels = [(f >= lo) & (f <= hi) for lo, hi in bands]
-    for (lo, hi), sel in zip(bands, sels):
-        if sel.sum() < 4:
-            raise ValueError(
-                f"the band {lo:.3g} to {hi:.3g} Hz holds {sel.sum()} FFT bins (need >= 4): "
-                "the block is too short or the noise band lies beyond Nyquist"
-            )
-    A = np.array([[u[s].sum(), s.sum()] for s in sels])
-    b = np.array([P[s].sum() for s in sels])
-    gd, noise = np.linalg.solve(A, b)
-    if noise <= 0 or gd <= 0:  # fall back on the road band alone with no noise
-        gd, noise = b[0] / A[0, 0], 0.0
-    return max(float(gd), 1e-30), np.array([max(float(noise), 0.0)])
+    together to the periodogram ``P`` by Whittle's likelihood (the periodogram's own:
+    ``sum log E + P / E`` with ``E = Gd u + N``) over the kept band and the noise band,
+    ``u = |H|^2 n0^2 v / f^2`` the calibrated model's response per unit Gd. A noise floor read
+    off the noise band alone takes the road's share of it for noise (a phone on a holder still
+    responds at half the Nyquist frequency of a 50 Hz logger); the likelihood also counts what
+    the model leaves unexplained in the band (e.g. leakage into its wheelbase notches)."""
+    sel = ((f >= band_hz[0]) & (f <= band_hz[1])) | ((f >= noise_band_hz[0]) & (f <= noise_band_hz[1]))
+    nsel = (f >= noise_band_hz[0]) & (f <= noise_band_hz[1])
+    if nsel.sum() < 4 or sel.sum() < 8:
+        raise ValueError(
+            f"the noise band {noise_band_hz[0]:.3g} to {noise_band_hz[1]:.3g} Hz holds "
+            f"{nsel.sum()} FFT bins (need >= 4): the block is too short or the band lies "
+            "beyond Nyquist"
+        )
+    p, uu = P[sel], u[sel]
+    scale = p.mean()
+    p, uu = p / scale, uu / scale
+
+    def nll(th):
+        e = np.exp(th[0]) * uu + np.exp(th[1])
+        r = p / e
+        g = 1.0 / e - r / e
+        return np.sum(np.log(e) + r), np.array([np.sum(g * uu) * np.exp(th[0]), np.sum(g) * np.exp(th[1])])
+
+    x0 = np.log([max(np.sum(p) / np.sum(uu), 1e-30), max(P[nsel].mean() / scale, 1e-12)])
+    th = scipy.optimize.minimize(nll, x0, jac=True, method="L-BFGS-B").x
+    return float(np.exp(th[0])), np.array([float(np.exp(th[1])) * scale])
 
 
 def _invert_block(calibration, a, dt, v, band_hz, noise_band_hz) -> np.ndarray:
@@ -580,7 +637,7 @@ def _invert_block(calibration, a, dt, v, band_hz, noise_band_hz) -> np.ndarray:
     gain2 = np.abs(H) ** 2
     nyq = 0.5 / dt
     nb = noise_band_hz or (max(band_hz[1], NOISE_BAND_NYQUIST[0] * nyq), NOISE_BAND_NYQUIST[1] * nyq)
-    gd, noise = _levels(P[0], f, gain2 * _spectral.road_shape(f, v), v, nb)
+    gd, noise = _levels(P[0], f, gain2 * _spectral.road_shape(f, v), band_hz, nb)
     S = gd * _spectral.road_shape(f, v)[None, :]
     noise = np.maximum(noise, _spectral.MIN_NOISE_REL * np.max(gain2 * S))
     sos = scipy.signal.butter(BAND_ORDER, band_hz, btype="band", output="sos", fs=1.0 / dt)
@@ -608,7 +665,8 @@ def _invert_run(calibration, a, v, dt, band_hz, noise_band_hz) -> np.ndarray:
             wt[c : hi + 1] = np.cos(0.5 * np.pi * s) ** 2
         i0, i1 = max(lo - pad, 0), min(hi + pad + 1, n)
         vb = float(np.sum(wt * v) / np.sum(wt))
-        band = (max(band_hz[0], ROAD_BAND[0] * vb), min(band_hz[1], ROAD_BAND[1] * vb))
+        top = min(band_hz[1], ROAD_BAND[1] * vb, MAX_BAND_NYQUIST * 0.5 / dt)
+        band = (max(band_hz[0], ROAD_BAND[0] * vb), top)
         key = (i0, i1, round(vb, 9))
         if key not in done:
             seg = a[i0:i1] - a[i0:i1].mean()
@@ -673,8 +731,6 @@ def estimate_profile(
     a = _checks.finite_signal("accel", accel, ndim=(1,), min_length=64)
     dt, dx = _checks.positive("dt", dt), _checks.positive("dx", dx)
     min_speed = _checks.positive("min_speed", min_speed)
-    if (speed is None) == (distance is None):
-        raise ValueError("give exactly one of speed (m/s) or distance (m at each sample)")
     dist = drive(a, dt, speed=speed, distance=distance).distance
     band_hz = _trusted_hz(calibration)
     v, runs = _runs(dist, dt, min_speed)
@@ -683,8 +739,7 @@ def estimate_profile(
     for i0, i1 in runs:
         road_t = _invert_run(calibration, a[i0:i1], v[i0:i1], dt, band_hz, noise_band_hz)
         k0, vals = recording.to_distance_grid(dist[i0:i1], road_t, dx)
-        vr = v[i0:i1]
-        nb = (max(band_hz[0] / vr.max(), ROAD_BAND[0]), min(band_hz[1] / vr.min(), ROAD_BAND[1]))
+        nb = _trusted_cycles_m(calibration, band_hz, v[i0:i1])
         if vals.size > 1:
             out[k0 : k0 + vals.size] = _distance_band(vals, dx, nb) * calibration.iri_gain
     return x, out
