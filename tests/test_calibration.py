@@ -9,11 +9,13 @@ truth the surveys are scored against is roadest.iri on the true profile."""
 import time
 
 import numpy as np
-import scipy.signal
 import pytest
+import scipy.fft
+import scipy.signal
 
 from roadest import calibration as cal
 from roadest import estimators, halfcar, iso8608, recorder, vehicle
+from roadest.estimators import _spectral
 
 DX = 0.05
 DT_SIM = 2e-3
@@ -139,7 +141,7 @@ def test_iri_target_other_roads_and_speeds(sedan_calibration, sedan_survey):
         print(f"sedan {v:4.0f} m/s: calibrated mean {100 * e.mean():.1f} % max "
               f"{100 * e.max():.1f} % | uncalibrated wiener(PAPER_CAR) mean "
               f"{100 * u.mean():.1f} % max {100 * u.max():.1f} %")  # fmt: skip
-        assert e.mean() < 0.10 and e.max() < 0.20, v  # measured mean <= 2.7 %, max <= 3.1 %
+        assert e.mean() < 0.10 and e.max() < 0.20, v  # measured mean <= 1.5 %, max <= 2.4 %
 
 
 def test_iri_target_holds_for_an_suv():
@@ -151,7 +153,7 @@ def test_iri_target_holds_for_an_suv():
         print(f"SUV {v:4.0f} m/s: calibrated mean {100 * e.mean():.1f} % max "
               f"{100 * e.max():.1f} % | uncalibrated mean {100 * u.mean():.1f} % max "
               f"{100 * u.max():.1f} %")  # fmt: skip
-        assert e.mean() < 0.10 and e.max() < 0.20, v  # measured mean <= 2.4 %, max <= 2.6 %
+        assert e.mean() < 0.10 and e.max() < 0.20, v  # measured mean <= 1.2 %, max <= 2.1 %
 
 
 def test_iri_gain_from_reference_sections(sedan_calibration, sedan_survey):
@@ -192,7 +194,7 @@ def test_iri_gain_from_reference_sections(sedan_calibration, sedan_survey):
             assert a_.mean() < 0.5 * b.mean()  # measured 19.3 -> 2.5 %
     # away from its speed a gain does not carry over as the physical model does
     worst_physical = max(e.max() for e, _ in physical.values())
-    assert max(worst_gain.values()) > 2 * worst_physical  # measured 45 % against 3.1 %
+    assert max(worst_gain.values()) > 2 * worst_physical  # measured 45 % against 2.4 %
 
 
 def test_calibration_yaml_round_trip(tmp_path, sedan_calibration):
@@ -297,7 +299,9 @@ def test_iri_target_with_a_varying_speed(sedan_calibration, swing_drives):
         x, est = cal.estimate_profile(c, acc, dt, distance=d)
         errs.append(cal.section_iri(x, est, SECTIONS) / ref - 1.0)
     e = np.abs(np.concatenate(errs))
-    print(f"\nspeed 10 to 20 m/s: IRI per 100 m mean {100 * e.mean():.1f} % max {100 * e.max():.1f} %")
+    print(
+        f"\nspeed 10 to 20 m/s: IRI per 100 m mean {100 * e.mean():.1f} % max {100 * e.max():.1f} %"
+    )
     assert e.mean() < 0.10 and e.max() < 0.20  # measured mean 1.1 %, max 1.8 %
 
 
@@ -337,3 +341,52 @@ def test_rate_halving_leaves_iri_unchanged(sedan_calibration, swing_drives):
     h = np.abs(np.concatenate(diffs))
     print(f"\n100 Hz against pairs averaged to 50 Hz: IRI per 100 m max {100 * h.max():.1f} %")
     assert h.max() < 0.05  # measured mean 2.2 %, max 3.3 %
+
+
+def _one_speed_wiener(c, acc, dt, v):
+    """The one-speed inverse as it was before the blocks: the whole run, noise floor from 50 to
+    95 % of Nyquist, no band limit (m, at each time sample)."""
+    xe, nfft = _spectral.extend(acc[None, :], "reflect")
+    f = _spectral.frequencies(nfft, dt)
+    X, P = _spectral.periodogram(xe, dt, nfft)
+    H = c.gain * halfcar.frequency_response(c.car, f, v)["phone"]
+    noise = _spectral.noise_floor(P, f, dt)
+    S = _spectral.road_level(P, f, np.abs(H) ** 2, noise, v)[:, None] * _spectral.road_shape(f, v)
+    w = np.conj(H) * S / (np.abs(H) ** 2 * S + noise[:, None])
+    w[:, 0] = 0.0
+    return scipy.fft.irfft(w * X, n=nfft, axis=-1)[0, : acc.size]
+
+
+def test_constant_speed_is_the_one_speed_inverse(sedan_calibration):
+    c = sedan_calibration[0]
+    rng, v = np.random.default_rng(41), 15.0
+    prof = iso8608.taper(iso8608.profile("C", 500.0, DX, rng), DX, 5.0)
+    acc, dt = _record(SEDAN_TRUE, prof, 20.0, v, 460.0, rng)
+    assert cal._knots(np.full(acc.size, v), dt, cal.BLOCK_SPREAD, cal.BLOCK_MIN_S) == [
+        0, acc.size - 1
+    ]  # one interval: both blocks are the whole run  # fmt: skip
+    x, est = cal.estimate_profile(c, acc, dt, speed=v)
+    x_d, est_d = cal.estimate_profile(c, acc, dt, distance=v * dt * np.arange(acc.size))
+    np.testing.assert_allclose(est_d, est, rtol=0, atol=1e-9 * np.max(np.abs(est)))
+    old = _one_speed_wiener(c, acc, dt, v)
+    xo = np.arange(acc.size) * dt * v
+    diff = cal.section_iri(x, est, SECTIONS) / cal.section_iri(xo, old, SECTIONS) - 1.0
+    xt = np.arange(prof.size) * DX - 20.0
+    ref = cal.section_iri(xt[xt >= 0], prof[xt >= 0], SECTIONS)
+    print(f"\nconstant 15 m/s: IRI against the one-speed inverse {np.round(100 * diff, 2)} %, "
+          f"against the truth {np.round(100 * (cal.section_iri(x, est, SECTIONS) / ref - 1), 2)} %")  # fmt: skip
+    assert np.max(np.abs(diff)) < 0.03  # measured 0.95 to 1.35 % (the band limit, the noise fit)
+
+
+def test_estimate_on_a_2_km_varying_drive_is_fast(sedan_calibration):
+    c, rng = sedan_calibration[0], np.random.default_rng(43)
+    prof = iso8608.taper(iso8608.profile("C", 2060.0, DX, rng), DX, 5.0)
+    acc, dt, d = _record_along(SEDAN_TRUE, prof, 20.0, _swing_distance, 2000.0, rng)
+    t0 = time.perf_counter()
+    x, est = cal.estimate_profile(c, acc, dt, distance=d)
+    elapsed = time.perf_counter() - t0
+    print(
+        f"\nestimate_profile on a 2 km drive at 10 to 20 m/s ({acc.size} samples): {elapsed:.2f} s"
+    )
+    assert np.all(np.isfinite(est)) and x[-1] > 1999.0
+    assert elapsed < 5.0  # target a few seconds; measured 0.95 s (13130 samples)

@@ -57,12 +57,12 @@ mapped to distance by :func:`roadest.recording.to_distance_grid` (band-limited u
 then linear interpolation). At a constant speed there is one interval, both blocks are the
 same whole-run inversion, and the result is the one-speed Wiener inverse. Measured (tests):
 over speeds swinging 10 to 20 m/s, blocks halve the profile error in 0.1 to 1 cycles/m
-against one inversion at the mean speed (3.7 % against 7.9 % RMS).
+against one inversion at the mean speed (3.3 to 4.3 % RMS against 6.9 to 9.6 %).
 
 *Levels.* Per block, the road level ``Gd(n0)`` and the white noise PSD ``N`` are fitted
-together by moments (:func:`_levels`: ``P = Gd |H|^2 n0^2 v / f^2 + N`` summed over 0.05 to
-1 cycles/m and over the noise band, by default from the top of the trusted band, or 50 %
-of Nyquist if higher, to 95 % of Nyquist). A noise floor read off that band alone takes the
+together to the periodogram by Whittle's likelihood (:func:`_levels`: ``E[P] = Gd |H|^2 n0^2
+v / f^2 + N``) over the kept band and the noise band, by default from the top of the trusted
+band, or 50 % of Nyquist if higher, to 95 % of Nyquist. A noise floor read off that band alone takes the
 road's share of it for noise: a phone on a 15 Hz holder still responds above 12.5 Hz, and
 at 50 Hz the IRI came out 74 % low that way.
 
@@ -603,7 +603,9 @@ def _levels(P, f, u, band_hz, noise_band_hz) -> tuple[float, np.ndarray]:
     off the noise band alone takes the road's share of it for noise (a phone on a holder still
     responds at half the Nyquist frequency of a 50 Hz logger); the likelihood also counts what
     the model leaves unexplained in the band (e.g. leakage into its wheelbase notches)."""
-    sel = ((f >= band_hz[0]) & (f <= band_hz[1])) | ((f >= noise_band_hz[0]) & (f <= noise_band_hz[1]))
+    sel = ((f >= band_hz[0]) & (f <= band_hz[1])) | (
+        (f >= noise_band_hz[0]) & (f <= noise_band_hz[1])
+    )
     nsel = (f >= noise_band_hz[0]) & (f <= noise_band_hz[1])
     if nsel.sum() < 4 or sel.sum() < 8:
         raise ValueError(
@@ -619,10 +621,12 @@ def _levels(P, f, u, band_hz, noise_band_hz) -> tuple[float, np.ndarray]:
         e = np.exp(th[0]) * uu + np.exp(th[1])
         r = p / e
         g = 1.0 / e - r / e
-        return np.sum(np.log(e) + r), np.array([np.sum(g * uu) * np.exp(th[0]), np.sum(g) * np.exp(th[1])])
+        return np.sum(np.log(e) + r), np.array(
+            [np.sum(g * uu) * np.exp(th[0]), np.sum(g) * np.exp(th[1])]
+        )
 
     x0 = np.log([max(np.sum(p) / np.sum(uu), 1e-30), max(P[nsel].mean() / scale, 1e-12)])
-    th = scipy.optimize.minimize(nll, x0, jac=True, method="L-BFGS-B").x
+    th = scipy.optimize.minimize(nll, x0, jac=True, method="BFGS").x
     return float(np.exp(th[0])), np.array([float(np.exp(th[1])) * scale])
 
 
@@ -636,7 +640,10 @@ def _invert_block(calibration, a, dt, v, band_hz, noise_band_hz) -> np.ndarray:
     H = calibration.gain * halfcar.frequency_response(calibration.car, f, v)["phone"]
     gain2 = np.abs(H) ** 2
     nyq = 0.5 / dt
-    nb = noise_band_hz or (max(band_hz[1], NOISE_BAND_NYQUIST[0] * nyq), NOISE_BAND_NYQUIST[1] * nyq)
+    nb = noise_band_hz or (
+        max(band_hz[1], NOISE_BAND_NYQUIST[0] * nyq),
+        NOISE_BAND_NYQUIST[1] * nyq,
+    )
     gd, noise = _levels(P[0], f, gain2 * _spectral.road_shape(f, v), band_hz, nb)
     S = gd * _spectral.road_shape(f, v)[None, :]
     noise = np.maximum(noise, _spectral.MIN_NOISE_REL * np.max(gain2 * S))
