@@ -39,11 +39,44 @@ Inverse (:func:`estimate_profile`)
 ----------------------------------
 A Wiener inversion of the fitted model, as :mod:`roadest.estimators.wiener` does for the
 quarter-car, with the same conventions (:mod:`roadest.estimators._spectral`): the mirror
-extension, the road prior ``Gd(n0) n0^2 V / f^2`` with Gd fitted by moments over 0.05 to 1
-cycles/m, and the noise floor estimated from the recording itself over 50 % to 95 % of the
-Nyquist frequency, where a road-excited car responds no more. The model is ``gain (H_f +
-H_r exp(-2 pi i f L / V))``: at its notches ``|H|^2 S`` falls below the noise and the Wiener
+extension and the road prior ``Gd(n0) n0^2 v / f^2``. The model is ``gain (H_f + H_r
+exp(-2 pi i f L / v))``: at its notches ``|H|^2 S`` falls below the noise and the Wiener
 gain goes to zero there instead of amplifying noise.
+
+*Any speed profile.* The car is time-invariant but the rear wheel's delay ``L / v`` and the
+prior depend on the speed, so the inversion is blockwise (:func:`_invert_run`): each run of
+samples at or above ``min_speed`` (:data:`MIN_SPEED`, 2 m/s; slower samples are stops, NaN
+in the output) is cut at knots ``c_0 < c_1 < ...`` so that over each interval the speed
+varies by at most :data:`BLOCK_SPREAD` (10 %) of its mean (intervals of at least
+:data:`BLOCK_MIN_S`, 2 s). Block ``k`` has the weight ``sin^2`` rising over ``[c_{k-1},
+c_k]`` and ``cos^2`` falling over ``[c_k, c_{k+1}]``: the weights sum to one everywhere
+(Hann windows at 50 % overlap when the intervals are equal). Each block is inverted over its
+span padded by :data:`BLOCK_PAD_S` (2 s, the inverse's memory) at its weighted mean speed,
+with that speed's wheelbase delay and prior, weighted and summed; the road in time is then
+mapped to distance by :func:`roadest.recording.to_distance_grid` (band-limited upsampling,
+then linear interpolation). At a constant speed there is one interval, both blocks are the
+same whole-run inversion, and the result is the one-speed Wiener inverse. Measured (tests):
+over speeds swinging 10 to 20 m/s, blocks halve the profile error in 0.1 to 1 cycles/m
+against one inversion at the mean speed (3.3 to 4.3 % RMS against 6.9 to 9.6 %).
+
+*Levels.* Per block, the road level ``Gd(n0)`` and the white noise PSD ``N`` are fitted
+together to the periodogram by Whittle's likelihood (:func:`_levels`: ``E[P] = Gd |H|^2 n0^2
+v / f^2 + N``) over the kept band and the noise band, by default from the top of the trusted
+band, or 50 % of Nyquist if higher, to 95 % of Nyquist. A noise floor read off that band alone takes the
+road's share of it for noise: a phone on a 15 Hz holder still responds above 12.5 Hz, and
+at 50 Hz the IRI came out 74 % low that way.
+
+*Band.* The estimate is confined to where the road drives the car and the calibration
+vouches for the model: in time, each block's Wiener gain is multiplied by ``|B(f)|^2`` of a
+Butterworth band-pass (order :data:`BAND_ORDER`) over the hull of
+:attr:`Calibration.trusted_hz` within the ISO 8608 band at the block's speed (0.011 v to
+2.83 v Hz) and below 80 % of Nyquist, which is the zero-phase response
+``scipy.signal.sosfiltfilt`` applies, here on the block's mirror extension; in distance, the
+output is filtered with ``sosfiltfilt`` over the hull of :attr:`Calibration.trusted_cycles_m`
+within the ISO band. So neither vibration above the road band (engine, holder) nor motion
+below it (braking pitch, drift) is amplified. The band costs IRI: for the default
+calibration (0.5 to 20 Hz at 12 and 18 m/s) the IRI per 100 m comes out 0.6 % to 1.5 % low
+on average at 10 to 20 m/s.
 
 Calibration on a reference IRI (:func:`calibrate_iri_gain`)
 -----------------------------------------------------------
@@ -67,7 +100,7 @@ import scipy.fft
 import scipy.optimize
 import scipy.signal
 
-from . import _checks, halfcar, iri
+from . import _checks, halfcar, iri, iso8608, recording
 from .estimators import _spectral
 from .halfcar import HalfCar
 
@@ -91,8 +124,25 @@ PREROLL_S = 5.0
 """Road simulated before the recording's first sample, s (the car's memory)."""
 MAX_OFFSET_FIX_M = 0.5
 """Largest correction of an alignment offset the fit may make, m."""
-MAX_SPEED_SPREAD = 0.1
-"""Largest (max - min) / mean speed :func:`estimate_profile` inverts as one constant speed."""
+MIN_SPEED = recording.MIN_SPEED
+"""Default slowest speed :func:`estimate_profile` inverts, m/s (slower samples are stops)."""
+MIN_RUN = 64
+"""Fewest successive samples at or above the minimum speed that are inverted."""
+BLOCK_SPREAD = 0.1
+"""Largest ``(max - min) / mean`` speed over one knot interval of the blockwise inversion."""
+BLOCK_MIN_S = 2.0
+"""Shortest knot interval, s (a block spans two intervals)."""
+BLOCK_PAD_S = 2.0
+"""Data inverted beyond each block's weighted span at each end, s (the inverse's memory)."""
+ROAD_BAND = iso8608.ISO_BAND
+"""Band where the road drives the vehicle, cycles/m (ISO 8608's)."""
+BAND_ORDER = 4
+"""Order of the Butterworth band-passes, each applied forwards and backwards (measured at
+constant speeds of 10 to 20 m/s: order 2, whose -6 dB edges sit on the trusted band's, cost
+the IRI per 100 m 3 to 7 %, order 4 1 to 2 %, order 6 0.5 to 1.4 %)."""
+MAX_BAND_NYQUIST = 0.8
+"""Highest top of the band kept in time, as a fraction of the Nyquist frequency."""
+NOISE_BAND_NYQUIST = _spectral.NOISE_BAND_NYQUIST
 
 
 def bounds(nominal: HalfCar) -> dict[str, tuple[float, float]]:
@@ -487,21 +537,158 @@ def calibrate(
     )
 
 
-def _constant_speed(n: int, dt: float, speed, distance) -> tuple[float, np.ndarray]:
-    """The drive's mean speed and the front axle's distance at each sample (m)."""
-    if (speed is None) == (distance is None):
-        raise ValueError("give exactly one of speed (m/s) or distance (m at each sample)")
-    d = drive(np.zeros(n), dt, speed=speed, distance=distance)
-    v = np.gradient(d.distance, dt)
-    mean = d.speed
-    spread = (np.max(v) - np.min(v)) / mean
-    if spread > MAX_SPEED_SPREAD:
+def _trusted_hz(calibration: Calibration) -> tuple[float, float]:
+    """The band (Hz) the inversion keeps: the hull of the calibration's finite
+    :attr:`Calibration.trusted_hz` (the model's validity is the car's, in Hz; a drive's
+    coherence is narrower only where its road excited the car less), else its fit band."""
+    bands = [b for b in calibration.trusted_hz if all(math.isfinite(v) for v in b)]
+    if not bands:
+        if calibration.trusted_hz or len(calibration.band_hz) != 2:
+            raise ValueError(
+                "the calibration has no band where its model is trusted (every trusted_hz is "
+                "NaN: predicted and recorded acceleration were never coherent); recalibrate"
+            )
+        return _checks.band("calibration.band_hz", calibration.band_hz)
+    return min(b[0] for b in bands), max(b[1] for b in bands)
+
+
+def _trusted_cycles_m(calibration: Calibration, band_hz, v: np.ndarray) -> tuple[float, float]:
+    """The spatial band (cycles/m) of the output: the hull of the calibration's
+    :attr:`Calibration.trusted_cycles_m` (a calibration without drives: ``band_hz`` over the
+    run's fastest and slowest speeds ``v``, m/s), within the ISO 8608 band."""
+    bands = [b for b in calibration.trusted_cycles_m if all(math.isfinite(x) for x in b)]
+    if bands:
+        lo, hi = min(b[0] for b in bands), max(b[1] for b in bands)
+    else:
+        lo, hi = band_hz[0] / v.max(), band_hz[1] / v.min()
+    return max(lo, ROAD_BAND[0]), min(hi, ROAD_BAND[1])
+
+
+def _runs(distance: np.ndarray, dt: float, min_speed: float) -> tuple[np.ndarray, list]:
+    """Speed at each sample (m/s) and the runs ``[i0, i1)`` of at least :data:`MIN_RUN`
+    samples at ``>= min_speed``; ``ValueError`` when there is none."""
+    v = np.gradient(distance, dt)
+    moving = v >= min_speed
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], moving.astype(np.int8), [0]])))
+    runs = [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2]) if b - a >= MIN_RUN]
+    if not runs:
         raise ValueError(
-            f"the speed varies by {100 * spread:.0f} % of its mean over the recording; "
-            f"estimate_profile inverts at one speed (at most {100 * MAX_SPEED_SPREAD:.0f} %): "
-            "split the recording into stretches of steady speed"
+            f"the speed must be >= {min_speed:g} m/s over at least {MIN_RUN} successive samples; "
+            f"it is {v.min():.3g} to {v.max():.3g} m/s (cut the stops out, or give the speed in m/s)"
         )
-    return mean, d.distance
+    return v, runs
+
+
+def _knots(v: np.ndarray, dt: float, spread: float, min_s: float) -> list[int]:
+    """Indices ``0 = c_0 < ... < c_K = n - 1`` cutting a run's speeds ``v`` (m/s) into
+    intervals over which ``(max - min) / mean <= spread``, each at least ``min_s`` seconds
+    (the last one absorbs a shorter rest); one interval at a constant speed."""
+    n, m = v.size, max(2, int(round(min_s / dt)))
+    knots = [0]
+    while n - 1 - knots[-1] > 0:
+        c = knots[-1]
+        w = v[c:]
+        mean = np.cumsum(w) / np.arange(1, w.size + 1)
+        ok = (np.maximum.accumulate(w) - np.minimum.accumulate(w)) <= spread * mean
+        j = c + max(m, int(np.argmin(ok)) if not ok.all() else w.size)
+        knots.append(n - 1 if j >= n - 1 - m else j)
+    return knots
+
+
+def _levels(P, f, u, band_hz, noise_band_hz) -> tuple[float, np.ndarray]:
+    """Road level Gd(n0) (m^3) and white-noise PSD ((m/s^2)^2/Hz, shape ``(1,)``) fitted
+    together to the periodogram ``P`` by Whittle's likelihood (the periodogram's own:
+    ``sum log E + P / E`` with ``E = Gd u + N``) over the kept band and the noise band,
+    ``u = |H|^2 n0^2 v / f^2`` the calibrated model's response per unit Gd. A noise floor read
+    off the noise band alone takes the road's share of it for noise (a phone on a holder still
+    responds at half the Nyquist frequency of a 50 Hz logger); the likelihood also counts what
+    the model leaves unexplained in the band (e.g. leakage into its wheelbase notches)."""
+    sel = ((f >= band_hz[0]) & (f <= band_hz[1])) | (
+        (f >= noise_band_hz[0]) & (f <= noise_band_hz[1])
+    )
+    nsel = (f >= noise_band_hz[0]) & (f <= noise_band_hz[1])
+    if nsel.sum() < 4 or sel.sum() < 8:
+        raise ValueError(
+            f"the noise band {noise_band_hz[0]:.3g} to {noise_band_hz[1]:.3g} Hz holds "
+            f"{nsel.sum()} FFT bins (need >= 4): the block is too short or the band lies "
+            "beyond Nyquist"
+        )
+    p, uu = P[sel], u[sel]
+    scale = p.mean()
+    p, uu = p / scale, uu / scale
+
+    def nll(th):
+        e = np.exp(th[0]) * uu + np.exp(th[1])
+        r = p / e
+        g = 1.0 / e - r / e
+        return np.sum(np.log(e) + r), np.array(
+            [np.sum(g * uu) * np.exp(th[0]), np.sum(g) * np.exp(th[1])]
+        )
+
+    x0 = np.log([max(np.sum(p) / np.sum(uu), 1e-30), max(P[nsel].mean() / scale, 1e-12)])
+    th = scipy.optimize.minimize(nll, x0, jac=True, method="BFGS").x
+    return float(np.exp(th[0])), np.array([float(np.exp(th[1])) * scale])
+
+
+def _invert_block(calibration, a, dt, v, band_hz, noise_band_hz) -> np.ndarray:
+    """Wiener inversion of one block at its mean speed ``v`` (m/s), limited to ``band_hz``
+    by the zero-phase response ``|B(f)|^2`` of a Butterworth band-pass (what
+    ``scipy.signal.sosfiltfilt`` applies), on the block's mirror extension: road in time, m."""
+    xe, nfft = _spectral.extend(a[None, :], "reflect")
+    f = _spectral.frequencies(nfft, dt)
+    X, P = _spectral.periodogram(xe, dt, nfft)
+    H = calibration.gain * halfcar.frequency_response(calibration.car, f, v)["phone"]
+    gain2 = np.abs(H) ** 2
+    nyq = 0.5 / dt
+    nb = noise_band_hz or (
+        max(band_hz[1], NOISE_BAND_NYQUIST[0] * nyq),
+        NOISE_BAND_NYQUIST[1] * nyq,
+    )
+    gd, noise = _levels(P[0], f, gain2 * _spectral.road_shape(f, v), band_hz, nb)
+    S = gd * _spectral.road_shape(f, v)[None, :]
+    noise = np.maximum(noise, _spectral.MIN_NOISE_REL * np.max(gain2 * S))
+    sos = scipy.signal.butter(BAND_ORDER, band_hz, btype="band", output="sos", fs=1.0 / dt)
+    b2 = np.abs(scipy.signal.sosfreqz(sos, worN=f, fs=1.0 / dt)[1]) ** 2
+    w = b2 * np.conj(H) * S / (gain2 * S + noise[:, None])
+    w[:, 0] = 0.0
+    return scipy.fft.irfft(w * X, n=nfft, axis=-1)[0, : a.size]
+
+
+def _invert_run(calibration, a, v, dt, band_hz, noise_band_hz) -> np.ndarray:
+    """Road in time over one run (m): blocks between knots (:func:`_knots`), each inverted
+    at its own weighted mean speed over its span padded by :data:`BLOCK_PAD_S`, cross-faded
+    by raised cosines that sum to one (Hann windows at 50 % overlap for equal intervals)."""
+    knots = _knots(v, dt, BLOCK_SPREAD, BLOCK_MIN_S)
+    pad = int(round(BLOCK_PAD_S / dt))
+    n, road, done = a.size, np.zeros(a.size), {}
+    for k, c in enumerate(knots):
+        lo, hi = knots[max(k - 1, 0)], knots[min(k + 1, len(knots) - 1)]
+        wt = np.zeros(n)
+        if k > 0:
+            s = (np.arange(lo, c + 1) - lo) / (c - lo)
+            wt[lo : c + 1] = np.sin(0.5 * np.pi * s) ** 2
+        if k < len(knots) - 1:
+            s = (np.arange(c, hi + 1) - c) / (hi - c)
+            wt[c : hi + 1] = np.cos(0.5 * np.pi * s) ** 2
+        i0, i1 = max(lo - pad, 0), min(hi + pad + 1, n)
+        vb = float(np.sum(wt * v) / np.sum(wt))
+        top = min(band_hz[1], ROAD_BAND[1] * vb, MAX_BAND_NYQUIST * 0.5 / dt)
+        band = (max(band_hz[0], ROAD_BAND[0] * vb), top)
+        key = (i0, i1, round(vb, 9))
+        if key not in done:
+            seg = a[i0:i1] - a[i0:i1].mean()
+            done = {key: _invert_block(calibration, seg, dt, vb, band, noise_band_hz)}
+        road[i0:i1] += wt[i0:i1] * done[key]
+    return road
+
+
+def _distance_band(road: np.ndarray, dx: float, band: tuple[float, float]) -> np.ndarray:
+    """Zero-phase Butterworth band-pass of a profile on ``x = j dx`` (band in cycles/m),
+    ``scipy.signal.sosfiltfilt`` with an odd extension of one longest wavelength."""
+    hi = min(band[1], 0.9 * 0.5 / dx)
+    sos = scipy.signal.butter(BAND_ORDER, (band[0], hi), btype="band", output="sos", fs=1.0 / dx)
+    padlen = min(road.size - 1, int(round(1.0 / (band[0] * dx))))
+    return scipy.signal.sosfiltfilt(sos, road, padlen=padlen)
 
 
 def estimate_profile(
@@ -513,10 +700,12 @@ def estimate_profile(
     distance=None,
     dx: float = 0.05,
     noise_band_hz: tuple[float, float] | None = None,
+    min_speed: float = MIN_SPEED,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The road under the front wheel from the phone's acceleration and a calibrated car.
 
-    Wiener inversion of ``gain (H_f + H_r exp(-2 pi i f L / V))`` (module docstring).
+    Blockwise Wiener inversion of ``gain (H_f + H_r exp(-2 pi i f L / v))`` at each block's
+    own speed, confined to the trusted band (module docstring, "Inverse").
 
     Parameters
     ----------
@@ -529,38 +718,38 @@ def estimate_profile(
     speed : float, optional
         Constant speed, m/s; or
     distance : ndarray, optional
-        Distance travelled at each sample, m (the speed may vary by
-        :data:`MAX_SPEED_SPREAD` of its mean; the inversion uses the mean).
+        Distance travelled at each sample, m, non-decreasing (any speed profile).
     dx : float
         Spacing of the returned profile, m.
     noise_band_hz : (float, float), optional
-        Band of the noise-floor estimate, Hz (default 50 % to 95 % of Nyquist).
+        Band of the noise-floor estimate, Hz (default: from the top of the trusted band, or
+        50 % of Nyquist if higher, to 95 % of Nyquist).
+    min_speed : float
+        Samples slower than this (m/s) are not inverted (stops); default :data:`MIN_SPEED`.
 
     Returns
     -------
     x : ndarray
         Distance of the front axle from its position at the first sample, m, ``x = j dx``.
     road : ndarray
-        Elevation, m (zero mean; wavelengths beyond ~20 m are not recovered).
+        Elevation, m, band-limited (module docstring); NaN where the car was slower than
+        ``min_speed`` (or in a moving run shorter than :data:`MIN_RUN` samples).
     """
     a = _checks.finite_signal("accel", accel, ndim=(1,), min_length=64)
-    dt = _checks.positive("dt", dt)
-    dx = _checks.positive("dx", dx)
-    v, dist = _constant_speed(a.size, dt, speed, distance)
-    xe, nfft = _spectral.extend(a[None, :], "reflect")
-    f = _spectral.frequencies(nfft, dt)
-    X, P = _spectral.periodogram(xe, dt, nfft)
-    H = calibration.gain * halfcar.frequency_response(calibration.car, f, v)["phone"]
-    gain2 = np.abs(H) ** 2
-    noise = _spectral.noise_floor(P, f, dt, noise_band_hz)
-    gd = _spectral.road_level(P, f, gain2, noise, v)
-    S = gd[:, None] * _spectral.road_shape(f, v)
-    noise = np.maximum(noise, _spectral.MIN_NOISE_REL * np.max(gain2 * S))
-    w = np.conj(H) * S / (gain2 * S + noise[:, None])
-    w[:, 0] = 0.0
-    road_t = scipy.fft.irfft(w * X, n=nfft, axis=-1)[0, : a.size] * calibration.iri_gain
-    x = np.arange(int(np.floor(dist[-1] / dx)) + 1) * dx
-    return x, np.interp(x, dist, road_t)
+    dt, dx = _checks.positive("dt", dt), _checks.positive("dx", dx)
+    min_speed = _checks.positive("min_speed", min_speed)
+    dist = drive(a, dt, speed=speed, distance=distance).distance
+    band_hz = _trusted_hz(calibration)
+    v, runs = _runs(dist, dt, min_speed)
+    x = np.arange(int(np.floor(dist[-1] / dx + 1e-9)) + 1) * dx
+    out = np.full(x.size, np.nan)
+    for i0, i1 in runs:
+        road_t = _invert_run(calibration, a[i0:i1], v[i0:i1], dt, band_hz, noise_band_hz)
+        k0, vals = recording.to_distance_grid(dist[i0:i1], road_t, dx)
+        nb = _trusted_cycles_m(calibration, band_hz, v[i0:i1])
+        if vals.size > 1:
+            out[k0 : k0 + vals.size] = _distance_band(vals, dx, nb) * calibration.iri_gain
+    return x, out
 
 
 def calibrate_iri_gain(estimated, reference) -> float:
