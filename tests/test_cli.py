@@ -505,10 +505,10 @@ def test_error_gap_names_its_time(tmp_path, capsys, recording):
     )
 
 
-def test_error_rate_below_50_hz(tmp_path, capsys, recording):
-    path = write(tmp_path, recording.iloc[::25])  # 40 Hz
+def test_error_rate_below_40_hz(tmp_path, capsys, recording):
+    path = write(tmp_path, recording.iloc[::40])  # 25 Hz
     assert_fails_writing_nothing(
-        capsys, tmp_path, ["estimate", path, "--speed", SPEED], "40 Hz", "50 to 2000 Hz"
+        capsys, tmp_path, ["estimate", path, "--speed", SPEED], "25 Hz", "40 to 2000 Hz"
     )
 
 

@@ -370,8 +370,8 @@ def test_time_grid_keeps_an_exact_grid():
             np.r_[np.arange(100) * 0.01, 1.5 + np.arange(100) * 0.01],
             ("gap", "t = 0.99", "5 median steps"),
         ),
-        (np.arange(100) * 0.04, ("25 Hz", "50 to 2000 Hz")),
-        (np.arange(100) * 1e-4, ("1e+04 Hz", "50 to 2000 Hz")),
+        (np.arange(100) * 0.04, ("25 Hz", "40 to 2000 Hz")),
+        (np.arange(100) * 1e-4, ("1e+04 Hz", "40 to 2000 Hz")),
     ],
 )
 def test_time_grid_errors(times, words):

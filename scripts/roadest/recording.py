@@ -54,7 +54,7 @@ Recordings
 CSV or Parquet, one row per sample (:func:`condition`):
 
 - ``time`` (s), strictly increasing. The rate is ``1 / median step`` and must lie in
-  :data:`RATE_RANGE_HZ` (50 Hz to 2 kHz). Steps that differ from the median (jitter, a
+  :data:`RATE_RANGE_HZ` (40 Hz to 2 kHz). Steps that differ from the median (jitter, a
   dropped sample) are resampled to the uniform grid ``t0 + i dt`` by linear interpolation;
   a step longer than :data:`MAX_GAP_STEPS` (5) median steps (0.1 s at 50 Hz, 2.5 ms at 2 kHz)
   is a gap and an error that names its time. Steps more than :data:`JITTER` (10 %) off the
@@ -104,9 +104,14 @@ import math
 import numpy as np
 
 from . import _checks, iri, iso8608
-from .units import BAND, KMH, SENSORS
+from .units import BAND, KMH, ROAD_BAND, SENSORS
 
-RATE_RANGE_HZ = (50.0, 2000.0)
+RATE_RANGE_HZ = (40.0, 2000.0)
+"""The sample rates a recording may have, Hz (its median step)."""
+TOP_HZ = 20.0
+"""The highest frequency a phone's recording (``a1`` alone) is read up to, Hz: 40 % of
+50 Hz, so that every logger from 50 Hz up gives the estimator the same band (1 cycle/m up to
+20 m/s, 72 km/h)."""
 """Accepted sample rates (1 / median time step), Hz."""
 JITTER = 0.10
 """Steps within this fraction of the median step count as jitter; others are reported."""
@@ -555,7 +560,7 @@ def condition(
     ------
     ValueError
         One clear message per problem: a missing column, NaN, non-increasing time, a gap, a
-        rate outside 50 Hz to 2 kHz, a negative or missing speed, a constant speed together
+        rate outside 40 Hz to 2 kHz, a negative or missing speed, a constant speed together
         with a speed column, bad positions.
     """
     columns = [str(c) for c in df.columns]
@@ -794,6 +799,69 @@ class StretchEstimate:
     info: dict
 
 
+def confine(signals: dict[str, np.ndarray], step: float, band: tuple[float, float]) -> dict:
+    """Band-limit signals to ``band`` with a zero-phase filter.
+
+    A 4th-order Butterworth band-pass run forwards and backwards
+    (:func:`scipy.signal.sosfiltfilt`, so no delay and an 8th-order roll-off), its upper edge
+    held below 40 % of the sampling rate (what a logger's anti-alias filter leaves).
+
+    Parameters
+    ----------
+    signals : dict of ndarray
+        Signals sampled every ``step``, each of shape ``(n,)``.
+    step : float
+        Sample spacing: s for signals in time (``band`` in Hz), m for a profile in distance
+        (``band`` in cycles/m).
+    band : (float, float)
+        Lower and upper edge, in the inverse unit of ``step``.
+
+    Returns
+    -------
+    dict of ndarray
+        The band-limited signals, mean removed.
+    """
+    from scipy import signal
+
+    low, high = float(band[0]), min(float(band[1]), 0.4 / step)
+    if not 0.0 < low < high:
+        raise ValueError(f"the band {band} must have 0 < low < high <= 0.4 / step = {0.4 / step:g}")
+    sos = signal.butter(4, (low, high), "bandpass", fs=1.0 / step, output="sos")
+    return {k: signal.sosfiltfilt(sos, v - np.mean(v)) for k, v in signals.items()}
+
+
+def signal_band(
+    band: tuple[float, float], speed: np.ndarray, dt: float, sensors
+) -> tuple[float, float]:
+    """The band in time, Hz, that holds a road's wavenumber ``band`` at a stretch's speeds.
+
+    From ``band[0]`` times the stretch's low speed (its 5 % quantile) to ``band[1]`` times
+    its high speed (95 %). With the wheel's sensors recorded (``a2`` or ``deflection``) the
+    upper edge is not applied (``inf``): above the road's band they hold the wheel's
+    resonance, from which an estimator such as ``adaptive`` identifies the car, and the
+    estimate is still confined in distance afterwards. With ``a1`` alone (a phone) the upper
+    edge keeps what the logger records of the engine and the holder out of the estimate.
+
+    Parameters
+    ----------
+    band : (float, float)
+        Wavenumber band, cycles/m.
+    speed : ndarray
+        The stretch's speed, m/s.
+    sensors : iterable of str
+        The recorded sensors.
+
+    Returns
+    -------
+    (float, float)
+        Lower and upper edge, Hz (the upper may be ``inf``).
+    """
+    low = band[0] * band_speed(speed)
+    if set(sensors) - {"a1"}:
+        return low, math.inf
+    return low, min(band[1] * band_speed(speed, 1.0 - BAND_SPEED_QUANTILE), TOP_HZ)
+
+
 def estimate_drive(
     rec: Recording,
     name: str,
@@ -802,9 +870,13 @@ def estimate_drive(
     dx: float = DX_M,
     margin_m: float = MARGIN_M,
     min_speed: float = MIN_SPEED,
+    band: tuple[float, float] | None = ROAD_BAND,
     **options,
 ) -> tuple[list[StretchEstimate], list[Stretch], list[dict]]:
     """Estimate the road over every stretch between stops and map it to distance.
+
+    The estimate is confined to ``band`` (:func:`confine`): the recorded signals in time, at
+    the stretch's speeds, before the estimator sees them, and the estimated road in distance.
 
     Parameters
     ----------
@@ -820,6 +892,9 @@ def estimate_drive(
         Left out at each end of each stretch, m.
     min_speed : float
         Stop threshold, m/s.
+    band : (float, float) or None
+        Wavenumber band the estimate is confined to, cycles/m (default
+        :data:`roadest.units.ROAD_BAND`); None leaves the signals and the road as they are.
     **options
         Passed to the estimator.
 
@@ -852,12 +927,18 @@ def estimate_drive(
         d = rec.distance[part]
         central = (d >= st.start_m + margin_m) & (d <= st.end_m - margin_m)
         vb = band_speed(rec.speed[part][central])
+        if band is not None:
+            observed = confine(
+                observed, rec.dt, signal_band(band, rec.speed[part][central], rec.dt, observed)
+            )
         try:
             road, info = estimators.estimate_with_info(name, observed, rec.dt, vb, car, **options)
         except ValueError as exc:
             skipped.append(dataclasses.replace(st, reason=f"the estimator refused it: {exc}"))
             continue
         k0, elevation = to_distance_grid(rec.distance[part], road, dx)
+        if band is not None:
+            elevation = confine({"road": elevation}, dx, band)["road"]
         elevation = elevation - elevation.mean()
         r0, r1 = grid_range(st.start_m, st.end_m, dx, margin_m)
         info = {k: np.asarray(v).item() for k, v in info.items() if np.ndim(v) == 0}

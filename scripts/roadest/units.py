@@ -23,3 +23,9 @@ are compared and in which a profile's Gd(n0) is fitted by default."""
 NOISE_BAND_NYQUIST: tuple[float, float] = (0.5, 0.95)
 """Band, as fractions of the Nyquist frequency, where a recording's spectrum is read as the
 sensor's noise floor (above any response to the road)."""
+
+ROAD_BAND: tuple[float, float] = (0.02, 1.0)
+"""Wavenumber band, cycles/m (wavelengths 1 to 50 m), to which a road estimated from a
+drive is confined before its IRI: below it a car's pitch and roll in braking and turning and
+a tilted phone's share of the car's own acceleration; above it what the logger records of the
+engine and the holder, and what a logger at 50 Hz no longer holds at survey speeds."""

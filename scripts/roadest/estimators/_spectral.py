@@ -120,10 +120,13 @@ def noise_floor(
         Its frequencies, Hz.
     dt : float
         Time step, s.
-    band_hz : (float, float), optional
+    band_hz : (float, float) or "none", optional
         Band of the estimate, Hz (default: 50 % to 95 % of the Nyquist frequency, where a
         road-excited quarter-car's acceleration is orders of magnitude below any realistic
         sensor noise: its gain falls as 1/f past the wheel hop and the road PSD as 1/f^2).
+        ``"none"``: no floor is estimated (zeros; :func:`data_model` keeps its numerical
+        floor), for a recording already confined to the road's band, where the car's inverse
+        is bounded and what lies above the band is not the sensor's noise.
 
     Returns
     -------
@@ -131,6 +134,12 @@ def noise_floor(
         Mean periodogram over the band, (unit)^2/Hz, ``(samples,)``; an unbiased estimate of
         the one-sided noise PSD ``2 sigma^2 dt`` when the band holds noise only.
     """
+    if isinstance(band_hz, str):
+        if band_hz != "none":
+            raise ValueError(
+                f"noise_band_hz must be a (low, high) band in Hz or 'none', got {band_hz!r}"
+            )
+        return np.zeros(P.shape[:-1])
     nyq = 0.5 / dt
     lo, hi = (
         (NOISE_BAND_NYQUIST[0] * nyq, NOISE_BAND_NYQUIST[1] * nyq) if band_hz is None else band_hz

@@ -191,7 +191,7 @@ def kalman_road(
     *,
     n00: float = iso8608.N00,
     max_snr_db: float = 60.0,
-    noise_band_hz: tuple[float, float] | None = None,
+    noise_band_hz: tuple[float, float] | str | None = None,
     fit_band: tuple[float, float] = _spectral.FIT_BAND,
     chunk: int = 128,
 ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -211,8 +211,9 @@ def kalman_road(
         Low cut-off of the road model, cycles/m (> 0).
     max_snr_db : float
         The estimated noise variance is floored at this SNR below the a1 power, dB.
-    noise_band_hz : (float, float), optional
-        Band of the noise-floor estimate, Hz (default 50 % to 95 % of Nyquist).
+    noise_band_hz : (float, float) or "none", optional
+        Band of the noise-floor estimate, Hz (default 50 % to 95 % of Nyquist); ``"none"``
+        for a recording confined to the road's band (:func:`roadest.estimators._spectral.noise_floor`).
     fit_band : (float, float)
         Spatial band of the road-level fit, cycles/m.
     chunk : int

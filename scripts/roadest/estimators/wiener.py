@@ -46,7 +46,7 @@ def wiener_road(
     *,
     extension: str = "reflect",
     warp: bool = True,
-    noise_band_hz: tuple[float, float] | None = None,
+    noise_band_hz: tuple[float, float] | str | None = None,
     fit_band: tuple[float, float] = _spectral.FIT_BAND,
 ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Wiener estimate of the road from the sprung-mass acceleration.
@@ -65,8 +65,9 @@ def wiener_road(
         How the run is extended for the periodic FFT (see the module docstring).
     warp : bool
         Use the bilinear-warped (Newmark-exact) transfer function.
-    noise_band_hz : (float, float), optional
-        Band of the noise-floor estimate, Hz (default 50 % to 95 % of Nyquist).
+    noise_band_hz : (float, float) or "none", optional
+        Band of the noise-floor estimate, Hz (default 50 % to 95 % of Nyquist); ``"none"``
+        for a recording confined to the road's band (:func:`roadest.estimators._spectral.noise_floor`).
     fit_band : (float, float)
         Spatial band of the road-level fit, cycles/m.
 

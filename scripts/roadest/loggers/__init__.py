@@ -36,7 +36,7 @@ Decisions
 - Delimiter and decimal mark: :func:`roadest.loggers._table.sniff` (``,`` ``;`` tab; a
   decimal comma when the delimiter is not a comma and numbers read ``1,5``), or stated.
 - Time unit: stated (``time_unit=``), else the header's (``Time (s)``), else the one unit of
-  s, ms, us, ns in which the median step gives 50 Hz to 2 kHz (the ranges are a factor 25
+  s, ms, us, ns in which the median step gives 40 Hz to 2 kHz (the ranges are a factor 50
   wide and 1000 apart, so at most one fits). An epoch time stamp (the first time 1973 to
   2286 in seconds since 1970) is recognised and reported; the table's time always starts
   at 0 at the first acceleration row, and the fixes are put on that clock.

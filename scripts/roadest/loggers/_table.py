@@ -13,14 +13,14 @@ import re
 
 import numpy as np
 
+from ..recording import RATE_RANGE_HZ  # the time unit is the one that puts the median step here
+
 DELIMITERS = {",": "comma", ";": "semicolon", "\t": "tab"}
 """Field delimiters recognised, with their names."""
 DECIMALS = (".", ",")
 """Decimal marks recognised."""
 TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "µs": 1e-6, "ns": 1e-9}
 """Time units and their length in seconds (``us`` and ``µs`` are the same)."""
-RATE_RANGE_HZ = (50.0, 2000.0)
-"""Sample rates roadest accepts; the time unit is the one unit that puts the median step here."""
 EPOCH_RANGE_S = (1e8, 1e10)
 """A first time in this range (1973 to 2286 in seconds since 1970) is an epoch time stamp."""
 SNIFF_LINES = 20
@@ -174,7 +174,7 @@ class TimeUnit:
     unit : str
         One of :data:`TIME_UNITS`.
     how : str
-        ``"stated"``, ``"header"`` or ``"median step"`` (the one unit giving 50 Hz to 2 kHz).
+        ``"stated"``, ``"header"`` or ``"median step"`` (the one unit giving 40 Hz to 2 kHz).
     epoch : bool
         The first time is an epoch time stamp (seconds since 1970 in :data:`EPOCH_RANGE_S`).
     start : float
