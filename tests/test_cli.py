@@ -262,22 +262,20 @@ def test_missing_file_console_script_has_no_traceback(tmp_path):
 
 
 def test_missing_time_column(tmp_path, capsys, recording):
-    path = write(tmp_path, recording.rename(columns={"time": "t"}))
-    assert_clear_error(capsys, ["estimate", path, "--speed", SPEED], "'time'")
+    path = write(tmp_path, recording.rename(columns={"time": "clock"}))  # "t" is read as time
+    assert_clear_error(capsys, ["estimate", path, "--speed", SPEED], "no time", "clock")
 
 
 def test_missing_sensor_columns(tmp_path, capsys, recording):
     path = write(tmp_path, recording[["time"]].assign(temperature=1.0))
-    assert_clear_error(capsys, ["estimate", path, "--speed", SPEED], "no sensor column", "a1")
+    assert_clear_error(capsys, ["estimate", path, "--speed", SPEED], "no acceleration", "a1")
 
 
 def test_non_increasing_time(tmp_path, capsys, recording):
     df = recording.copy()
-    df.loc[500, "time"] = df.loc[499, "time"]
+    df.loc[500, "time"] = df.loc[498, "time"]  # a repeated time is merged by the reader
     path = write(tmp_path, df)
-    assert_clear_error(
-        capsys, ["estimate", path, "--speed", SPEED], "strictly increasing", "row 500"
-    )
+    assert_clear_error(capsys, ["estimate", path, "--speed", SPEED], "backwards", "row 500")
 
 
 def test_jitter_and_a_dropped_sample_are_resampled(tmp_path, capsys, recording):
@@ -312,7 +310,7 @@ def test_nan_gap_in_time(tmp_path, capsys, recording):
     df = recording.copy()
     df.loc[10, "time"] = np.nan
     path = write(tmp_path, df)
-    assert_clear_error(capsys, ["estimate", path, "--speed", SPEED], "'time'", "NaN")
+    assert_clear_error(capsys, ["estimate", path, "--speed", SPEED], "time", "row 10", "nan")
 
 
 def test_recording_too_short(tmp_path, capsys, recording):
@@ -326,9 +324,8 @@ def test_sensor_needed_by_estimator_missing(tmp_path, capsys, recording):
     assert_clear_error(
         capsys,
         ["estimate", path, "--speed", SPEED, "--estimator", "wiener"],
-        "'wiener'",
-        "needs",
-        "lacks a1",
+        "no acceleration",
+        "give a1",
     )
 
 
@@ -488,7 +485,7 @@ def test_error_non_increasing_time_writes_nothing(tmp_path, capsys, recording):
     df.loc[700, "time"] = df.loc[698, "time"]
     path = write(tmp_path, df)
     assert_fails_writing_nothing(
-        capsys, tmp_path, ["estimate", path, "--speed", SPEED], "strictly increasing", "row 700"
+        capsys, tmp_path, ["estimate", path, "--speed", SPEED], "backwards", "row 700"
     )
 
 
@@ -508,7 +505,14 @@ def test_error_gap_names_its_time(tmp_path, capsys, recording):
 def test_error_rate_below_50_hz(tmp_path, capsys, recording):
     path = write(tmp_path, recording.iloc[::25])  # 40 Hz
     assert_fails_writing_nothing(
-        capsys, tmp_path, ["estimate", path, "--speed", SPEED], "40 Hz", "50 to 2000 Hz"
+        capsys, tmp_path, ["estimate", path, "--speed", SPEED], "time unit", "--time-unit"
+    )
+    assert_fails_writing_nothing(
+        capsys,
+        tmp_path,
+        ["estimate", path, "--speed", SPEED, "--time-unit", "s"],
+        "40 Hz",
+        "50 to 2000 Hz",
     )
 
 
@@ -526,7 +530,7 @@ def test_error_missing_speed_value(tmp_path, capsys, recording):
     df.loc[321, "speed_kmh"] = np.nan
     path = write(tmp_path, df)
     assert_fails_writing_nothing(
-        capsys, tmp_path, ["estimate", path], "speed is missing", "row 321", "'speed_kmh'"
+        capsys, tmp_path, ["estimate", path], "speed is missing", "row 321", "'speed'"
     )
 
 

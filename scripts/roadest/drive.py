@@ -190,6 +190,8 @@ class DriveReport:
         ``"m"`` or ``"mi"``.
     dx : float
         Spacing of the distance grid, m.
+    read : dict or None
+        What the file reader said (:meth:`roadest.loggers.ReadReport.as_dict`).
     """
 
     estimator: str
@@ -205,6 +207,7 @@ class DriveReport:
     segment_length: float
     segment_unit: str
     dx: float = DX_M
+    read: dict | None = None
 
     @property
     def segment_m(self) -> float:
@@ -231,6 +234,7 @@ class DriveReport:
             "irregular_steps": g.irregular,
             "positions": self.has_positions,
             "notes": list(self.notes),
+            "read": self.read,
         }
 
     def as_dict(self) -> dict:
@@ -296,6 +300,7 @@ def drive_report(
     segment_unit: str = "m",
     *,
     label: str = "the recording",
+    read: dict | None = None,
     **options,
 ) -> DriveReport:
     """Estimate the road over a recording and report it per segment.
@@ -314,6 +319,9 @@ def drive_report(
         ``"m"`` or ``"mi"`` (:func:`roadest.recording.segment_length`).
     label : str
         How error messages name the recording (e.g. its path).
+    read : dict, optional
+        What the file reader said (:meth:`roadest.loggers.ReadReport.as_dict`), kept in the
+        report's ``recording``.
     **options
         Passed to the estimator.
 
@@ -363,6 +371,7 @@ def drive_report(
         lines=tuple(lines),
         segment_length=segment,
         segment_unit=segment_unit,
+        read=read,
     )
 
 
@@ -393,6 +402,9 @@ class ProfileReport:
         Segment length in ``segment_unit``.
     segment_unit : str
         ``"m"`` or ``"mi"``.
+    iri_method : str
+        How the IRI was computed (:func:`roadest.profiles.segment_iri`): ``"uniform"`` on
+        the points, resampled, or ``"exact piecewise-linear (irregular spacing)"``.
     """
 
     source: str
@@ -406,6 +418,7 @@ class ProfileReport:
     segments: tuple[dict, ...]
     segment_length: float
     segment_unit: str
+    iri_method: str = "uniform"
 
     @property
     def segment_m(self) -> float:
@@ -419,6 +432,7 @@ class ProfileReport:
             "format": self.meta["format"],
             "channel": self.meta["channel"],
             "dx_m": self.dx,
+            "iri_method": self.iri_method,
             "gd_n0": self.summary["gd_n0"],
             "iso_class": self.summary["iso_class"],
             "iri_m_per_km": self.summary["iri_m_per_km"],
@@ -478,6 +492,11 @@ def profile_report(
     dx = profiles.spacing(distance)
     x, y = profiles.resample(distance, elevation, dx)
     piece = Piece(float(x[0]), y)
+    summary = recording.summarise([piece], dx)
+    records = recording.segment_records([piece], dx, segment_m)
+    method = "uniform"
+    if not profiles.is_uniform(distance):
+        method = exact_iri(distance, elevation, segment_m, records, summary)
     return ProfileReport(
         source=str(source),
         meta=meta,
@@ -486,11 +505,33 @@ def profile_report(
         x=x,
         y=y,
         dx=dx,
-        summary=recording.summarise([piece], dx),
-        segments=tuple(recording.segment_records([piece], dx, segment_m)),
+        summary=summary,
+        segments=tuple(records),
         segment_length=segment,
         segment_unit=segment_unit,
+        iri_method=method,
     )
+
+
+def exact_iri(distance, elevation, segment_m: float, records: list[dict], summary: dict) -> str:
+    """Put the exact piecewise-linear IRI of an irregularly spaced profile
+    (:func:`roadest.profiles.segment_iri`) into its segment records and summary, in place.
+
+    The records (laid from the first point, as the exact method's segments) keep their
+    Gd(n0) and class from the resampled grid; each record's ``iri_m_per_km`` becomes the
+    exact one of the segment starting where it starts, and the summary's the length-weighted
+    mean of them. Returns the method's name.
+    """
+    edges, values, method = profiles.segment_iri(distance, elevation, segment_m)
+    x0 = float(np.asarray(distance, dtype=float)[0])
+    starts = x0 + edges[:-1]
+    for r in records:
+        j = int(np.argmin(np.abs(starts - r["start_m"])))
+        if abs(starts[j] - r["start_m"]) < 1e-6 * max(segment_m, 1.0):
+            r["iri_m_per_km"] = float(values[j])
+    widths = np.diff(edges)
+    summary["iri_m_per_km"] = float(np.sum(values * widths) / np.sum(widths))
+    return method
 
 
 __all__ = [

@@ -22,26 +22,10 @@ DEFAULT_ESTIMATOR = "adaptive"
 """The estimator ``estimate`` runs unless told otherwise: it identifies the vehicle (m1, k1, c1)."""
 
 
-def _read_csv(path: Path):
-    import pandas as pd
-
-    return pd.read_csv(path)
-
-
-def _read_parquet(path: Path):
-    import pandas as pd
-
-    return pd.read_parquet(path)
-
-
-TABLE_READERS = {
-    ".csv": _read_csv,
-    ".txt": _read_csv,
-    ".parquet": _read_parquet,
-    ".pq": _read_parquet,
-}
-"""File suffix -> reader of a recording table (a path to a pandas DataFrame of the columns
-:func:`roadest.recording.condition` reads)."""
+RECORDING_SUFFIXES = (".csv", ".txt", ".parquet", ".pq", ".zip")
+"""Suffixes of a recording file :func:`roadest.loggers.read_recording` reads (a folder too:
+a phyphox or Sensor Logger export)."""
+TIME_UNITS = ("s", "ms", "us", "ns")
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -54,7 +38,13 @@ def add_parser(sub) -> argparse.ArgumentParser:
         f"--speed/--speed-kmh), then report Gd(n0), the ISO 8608 class and the IRI per segment, leaving out {recording.MARGIN_M:.0f} m "
         "at each end of every stretch between stops.",
     )
-    e.add_argument("recording", metavar="RECORDING", help="recording file, .csv or .parquet")
+    e.add_argument(
+        "recording",
+        metavar="RECORDING",
+        help="recording: .csv or .parquet, or a phone logger's export (phyphox, Sensor Logger) "
+        "as a folder or .zip",
+    )
+    add_reader_args(e)
     c.add_speed_args(e, False, " (constant; only when the recording has no speed column)")
     e.add_argument(
         "--estimator",
@@ -79,51 +69,102 @@ def add_parser(sub) -> argparse.ArgumentParser:
     return e
 
 
-def read_table(path: str):
-    """Read a recording table with the reader of its suffix (CLIError if it cannot be read)."""
+def add_reader_args(p: argparse.ArgumentParser) -> None:
+    """``--time-unit``, ``--delimiter``, ``--decimal``: how to read a logger's file."""
+    p.add_argument(
+        "--time-unit",
+        choices=TIME_UNITS,
+        help="unit of the time column (default: from its header, else the one unit in which "
+        "the median step gives 50 Hz to 2 kHz)",
+    )
+    p.add_argument(
+        "--delimiter",
+        metavar="C",
+        help="field delimiter of a CSV: ',' ';' or 'tab' (default: detected)",
+    )
+    p.add_argument(
+        "--decimal",
+        choices=(".", ","),
+        help="decimal mark of a CSV (default: detected)",
+    )
+
+
+def reader_options(args) -> dict:
+    """The :func:`roadest.loggers.read_recording` options of ``--time-unit`` etc."""
+    delimiter = getattr(args, "delimiter", None)
+    if delimiter is not None:
+        delimiter = {"tab": "\t", "\\t": "\t"}.get(delimiter, delimiter)
+        if delimiter not in (",", ";", "\t"):
+            raise CLIError(f"--delimiter must be ',', ';' or 'tab', got {args.delimiter!r}")
+    return {
+        "time_unit": getattr(args, "time_unit", None),
+        "delimiter": delimiter,
+        "decimal": getattr(args, "decimal", None),
+    }
+
+
+def read_logged(path: str, **options):
+    """Read a recording as its logger wrote it (:func:`roadest.loggers.read_recording`).
+
+    Returns
+    -------
+    table : pandas.DataFrame
+        ``time`` (s), ``a1`` and what else the export holds, in roadest's units.
+    read : roadest.loggers.ReadReport
+        What was read and how.
+    """
+    from .. import loggers
+
     p = Path(path)
     if not p.exists():
         raise CLIError(f"recording {path} does not exist")
-    if not p.is_file():
-        raise CLIError(f"recording {path} is not a file")
-    suffix = p.suffix.lower()
-    reader = TABLE_READERS.get(suffix)
-    if reader is None:
-        raise CLIError(f"recording {path} must be .csv or .parquet, got {suffix or 'no extension'}")
+    if not p.is_dir() and p.suffix.lower() not in RECORDING_SUFFIXES:
+        raise CLIError(
+            f"recording {path} must be .csv, .parquet, a .zip or a folder of a phone logger's "
+            f"export, got {p.suffix.lower() or 'no extension'}"
+        )
     try:
-        return reader(p)
-    except Exception as exc:  # pandas / pyarrow raise many types for unreadable files
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise CLIError(f"cannot read recording {path}: {first}") from None
+        return loggers.read_recording(p, **options)
+    except ValueError as exc:  # loggers.RecordingError: one line
+        line = str(exc).strip().splitlines()[0]
+        line = line.replace("(time_unit='s', 'ms', 'us' or 'ns')", "(--time-unit s, ms, us or ns)")
+        raise CLIError(line) from None
+    except OSError as exc:
+        raise CLIError(f"cannot read recording {path}: {exc.strerror or exc}") from None
 
 
 def read_recording(
-    path: str, speed: float | None = None, flag: str = "--speed"
-) -> recording.Recording:
-    """Read and condition a recording file: the one way a recording comes in.
+    path: str, speed: float | None = None, flag: str = "--speed", **options
+) -> tuple[recording.Recording, object]:
+    """Read and condition a recording: the one way a recording comes in.
 
     Parameters
     ----------
     path : str
-        The file (its suffix chooses the reader, :data:`TABLE_READERS`).
+        A phone logger's export (phyphox, Sensor Logger: folder or zip), or a CSV/Parquet
+        table (:func:`roadest.loggers.read_recording`).
     speed : float, optional
         A constant speed, m/s, given on the command line as ``flag``.
     flag : str
         The option that gave ``speed`` (for the message when the file has a speed column).
+    **options
+        ``time_unit``, ``delimiter``, ``decimal`` for the reader.
 
     Returns
     -------
     roadest.recording.Recording
+    roadest.loggers.ReadReport
     """
-    df = read_table(path)
+    df, read = read_logged(path, **options)
     speed_cols = [col for col in recording.SPEED_COLUMNS if col in [str(n) for n in df.columns]]
     if speed is not None and speed_cols:
+        written = [h for h, target in read.columns if target in speed_cols] or speed_cols
         raise CLIError(
-            f"{flag} was given, but {path} has a '{speed_cols[0]}' column: give "
+            f"{flag} was given, but {path} has a '{written[0]}' column: give "
             f"the speed one way only (drop {flag} to use the column)"
         )
     try:
-        return recording.condition(df, speed=speed, label=path)
+        return recording.condition(df, speed=speed, label=path), read
     except ValueError as exc:
         raise CLIError(str(exc)) from None
 
@@ -224,7 +265,9 @@ def run(args) -> int:
     except ValueError as exc:
         raise CLIError(str(exc)) from None
     c.say(quiet, f"reading {args.recording} ...")
-    rec = read_recording(args.recording, speed, c.speed_flag(args))
+    rec, read = read_recording(args.recording, speed, c.speed_flag(args), **reader_options(args))
+    for line in read.lines():
+        c.say(quiet, f"  {line}")
     try:
         drive.check_sensors(est, rec, args.recording)
     except ValueError as exc:
@@ -238,7 +281,13 @@ def run(args) -> int:
     c.say(quiet, f"estimating the road with {est.name!r} on {car_label}, stretch by stretch ...")
     try:
         report = drive.drive_report(
-            rec, est.name, car, args.segment, args.segment_unit, label=args.recording
+            rec,
+            est.name,
+            car,
+            args.segment,
+            args.segment_unit,
+            label=args.recording,
+            read=read.as_dict(),
         )
     except drive.NothingEstimated as exc:
         _say_stretches(quiet, (), exc.skipped, exc.stops)

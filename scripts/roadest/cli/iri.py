@@ -61,7 +61,12 @@ def _say_profile(quiet: bool, report: drive.ProfileReport) -> None:
         quiet,
         f"  {report.points} points, {report.extent_m:.1f} m ({meta['format']}, distance in "
         f"{meta['distance_unit']}, elevation in {meta['elevation_unit']}{channel}), on a "
-        f"{report.dx:.4g} m grid",
+        f"{report.dx:.4g} m grid"
+        + (
+            f"; IRI by the {report.iri_method} method on the points as measured"
+            if report.iri_method != "uniform"
+            else ""
+        ),
     )
 
 
