@@ -22,10 +22,33 @@ from collections.abc import Mapping
 import numpy as np
 
 from . import estimators, profiles, recording
+from . import sections as sections_mod
 from .recording import DX_M, SEGMENT_M, Piece, Recording, Stretch, StretchEstimate
 
-IDENTIFIED = {"m1": "kg", "k1": "N/m", "c1": "N s/m", "waviness": ""}
+IDENTIFIED = {
+    "m1": "kg",
+    "k1": "N/m",
+    "c1": "N s/m",
+    "body_frequency_hz": "Hz",
+    "damping_ratio": "",
+    "waviness": "",
+}
 """Identified quantities an estimator's info may hold (and their units), reported when present."""
+UNCALIBRATED_NOTE = (
+    "the IRI comes from an UNCALIBRATED car (the nominal quarter-car: the paper's, or --car); "
+    "on a half-car with a phone in the cabin this was measured to be off by 13 to 52 % in the "
+    "mean depending on speed (a sedan: 31.7 / 19.3 / 12.7 % mean at 10 / 15 / 20 m/s; an SUV: "
+    "4.2 / 54.7 / 97.7 %); calibrate the car once on a known road (roadest calibrate) and "
+    "estimate with --calibration"
+)
+"""What an estimate without a calibration is worth: printed and put in the JSON (measured on
+simulated half-cars, tests/test_calibration.py)."""
+IRI_GAIN_NOTE = (
+    "a gain on the IRI does not carry over to other speeds (measured: fitted at 15 m/s, 2.5 % "
+    "off there but 16 % at 10 m/s and 38 % at 20 m/s): survey at the speeds it was fitted at, "
+    "or calibrate on a reference profile (--reference) instead"
+)
+"""What a gain fitted on a reference IRI is worth (tests/test_calibration.py)."""
 SEGMENT_TABLE_UNITS = "m, m/km, m^3, m/s"
 """Units of the segment table's columns, stored in a Parquet segment report's metadata."""
 
@@ -112,6 +135,65 @@ def identified(info: Mapping) -> dict[str, float]:
     return {k: float(info[k]) for k in IDENTIFIED if k in info and info[k] is not None}
 
 
+def info_text(info: Mapping, key: str) -> str:
+    """A string-valued info entry (``bound``, ``fallback``): a str, or an array of str (its
+    first element); "" when absent."""
+    v = info.get(key)
+    if v is None:
+        return ""
+    if isinstance(v, str):
+        return v
+    v = np.asarray(v, dtype=object).ravel()
+    return str(v[0]) if v.size else ""
+
+
+HELD_UNITS = {"m1": "kg", "body_frequency": "Hz", "damping_ratio": ""}
+"""Units of the coordinates the adaptive search holds at the nominal car's value."""
+
+
+def nominal_held(car) -> dict[str, float]:
+    """The nominal car's value of each coordinate the adaptive search may hold: ``m1`` (kg),
+    ``body_frequency`` (Hz, ``sqrt(k1 / m1) / 2 pi``), ``damping_ratio`` (``c1 / 2 sqrt(k1 m1)``)."""
+    m1, k1, c1 = float(car.m1), float(car.k1), float(car.c1)
+    return {
+        "m1": m1,
+        "body_frequency": math.sqrt(k1 / m1) / (2 * math.pi),
+        "damping_ratio": c1 / (2 * math.sqrt(k1 * m1)),
+    }
+
+
+def bound_record(info: Mapping) -> dict:
+    """``at_bound`` (bool), ``bound`` and ``fallback`` (str) of an estimator's info
+    (``adaptive``'s; empty for estimators that search no bounds)."""
+    if "at_bound" not in info:
+        return {}
+    return {
+        "at_bound": bool(np.asarray(info["at_bound"]).ravel()[0]),
+        "bound": info_text(info, "bound"),
+        "fallback": info_text(info, "fallback"),
+    }
+
+
+def bound_text(info: Mapping, car) -> str | None:
+    """What a search that ended on a physical bound did, for people, e.g. "search for m1
+    ended on its lower bound: m1 held at the nominal 372 kg"; None when it did not."""
+    rec = bound_record(info)
+    if not rec.get("at_bound"):
+        return None
+    sides = {"low": "lower", "high": "upper"}
+    hits = []
+    for item in filter(None, (b.strip() for b in rec["bound"].split(","))):
+        name, _, side = item.rpartition(" ")
+        hits.append(f"{name or side} ended on its {sides.get(side, side)} bound")
+    nominal = nominal_held(car)
+    held = []
+    for name in filter(None, (h.strip() for h in rec["fallback"].split(","))):
+        v, unit = nominal.get(name), HELD_UNITS.get(name, "")
+        held.append(name if v is None else f"{name} held at the nominal {v:.4g}{' ' + unit if unit else ''}")
+    text = "search for " + ", ".join(hits) if hits else "search ended on a bound"
+    return text + (": " + ", ".join(held) if held else "")
+
+
 def is_flagged(e: StretchEstimate) -> bool:
     """Whether the estimator flagged a stretch (not converged or implausible)."""
     return bool(e.info.get("flag", False))
@@ -141,6 +223,7 @@ def stretch_records(
             "reported_from_m": (e.k0 + e.report.start) * dx,
             "reported_to_m": (e.k0 + e.report.stop - 1) * dx,
             "identified": identified(e.info),
+            **bound_record(e.info),
             "flag": is_flagged(e),
             "reason": None,
         }
@@ -192,6 +275,14 @@ class DriveReport:
         Spacing of the distance grid, m.
     read : dict or None
         What the file reader said (:meth:`roadest.loggers.ReadReport.as_dict`).
+    sections : tuple of dict or None
+        With a road network: one record per section driven (:func:`drive_sections`); None
+        without one.
+    section_lines : tuple of list
+        Each driven section's ``[[lon, lat], ...]`` (its geometry in the network file).
+    calibration : dict or None
+        The calibration the road was estimated with (:func:`calibration_record`); None: an
+        uncalibrated car (:data:`UNCALIBRATED_NOTE`).
     """
 
     estimator: str
@@ -208,6 +299,9 @@ class DriveReport:
     segment_unit: str
     dx: float = DX_M
     read: dict | None = None
+    sections: tuple[dict, ...] | None = None
+    section_lines: tuple[list, ...] = ()
+    calibration: dict | None = None
 
     @property
     def segment_m(self) -> float:
@@ -251,11 +345,24 @@ class DriveReport:
             "stretches": [dict(s) for s in self.stretches],
             "stops": [dict(s) for s in self.stops],
             "segments": [dict(r) for r in self.segments],
+            "sections": None if self.sections is None else [dict(r) for r in self.sections],
+            "calibrated": self.calibration is not None,
+            "calibration": self.calibration,
+            "calibration_note": UNCALIBRATED_NOTE if self.calibration is None else None,
         }
 
     def to_json(self) -> str:
         """The report as one strict-JSON object (NaN and inf as null)."""
         return json.dumps(json_ready(self.as_dict()))
+
+    def section_columns(self) -> dict[str, list]:
+        """The section records as table columns (one row per section driven)."""
+        return _segment_columns(list(self.sections or ()))
+
+    def sections_geojson(self) -> dict:
+        """The sections driven as a GeoJSON FeatureCollection (their network geometry, the
+        record as properties)."""
+        return json_ready(recording.geojson(list(self.sections or ()), list(self.section_lines)))
 
     def profile_columns(self) -> dict[str, np.ndarray]:
         """The estimated profile: ``distance_m`` (m), ``elevation_m`` (m, mean removed per
@@ -301,6 +408,9 @@ def drive_report(
     *,
     label: str = "the recording",
     read: dict | None = None,
+    sections: list | None = None,
+    calibration=None,
+    calibration_file: str | None = None,
     **options,
 ) -> DriveReport:
     """Estimate the road over a recording and report it per segment.
@@ -322,6 +432,16 @@ def drive_report(
     read : dict, optional
         What the file reader said (:meth:`roadest.loggers.ReadReport.as_dict`), kept in the
         report's ``recording``.
+    sections : list of roadest.sections.Section, optional
+        A road network (:func:`roadest.sections.read_sections`): the drive is matched to it
+        by its positions and reported per section driven (:func:`drive_sections`).
+    calibration : roadest.calibration.Calibration or IriGain, optional
+        A calibrated half-car (the road is then its inversion,
+        :func:`calibrated_drive`, and ``estimator`` and ``car`` are not used), or a gain on
+        the IRI of the uncalibrated estimate (:class:`IriGain`: the estimated profile is
+        scaled by it).
+    calibration_file : str, optional
+        Where the calibration came from (kept in the report).
     **options
         Passed to the estimator.
 
@@ -337,12 +457,19 @@ def drive_report(
         could be estimated.
     """
     segment_m = recording.segment_length(segment, segment_unit)
-    est = blind_estimator(estimator)
-    check_sensors(est, rec, label)
-    try:
-        done, skipped, stops = recording.estimate_drive(rec, est.name, car, **options)
-    except ValueError as exc:
-        raise ValueError(f"estimator {est.name!r} cannot use this recording: {exc}") from None
+    if calibration is not None and not isinstance(calibration, IriGain):
+        name = CALIBRATED
+        done, skipped, stops = calibrated_drive(rec, calibration)
+    else:
+        est = blind_estimator(estimator)
+        name = est.name
+        check_sensors(est, rec, label)
+        try:
+            done, skipped, stops = recording.estimate_drive(rec, est.name, car, **options)
+        except ValueError as exc:
+            raise ValueError(f"estimator {est.name!r} cannot use this recording: {exc}") from None
+        if calibration is not None:
+            done = [dataclasses.replace(e, elevation=e.elevation * calibration.gain) for e in done]
     if not done:
         reasons = "; ".join(st.reason for st in skipped) or "the vehicle never moved"
         raise NothingEstimated(
@@ -358,8 +485,11 @@ def drive_report(
     ]
     records = recording.segment_records(pieces, DX_M, segment_m)
     lines = recording.add_drive(records, rec)
+    by_section, section_lines = None, ()
+    if sections is not None:
+        by_section, section_lines = drive_sections(rec, done, sections, label=label)
     return DriveReport(
-        estimator=est.name,
+        estimator=name,
         recording=rec,
         notes=tuple(recording_notes(rec)),
         estimates=tuple(done),
@@ -372,7 +502,218 @@ def drive_report(
         segment_length=segment,
         segment_unit=segment_unit,
         read=read,
+        sections=None if by_section is None else tuple(by_section),
+        section_lines=tuple(section_lines),
+        calibration=None
+        if calibration is None
+        else calibration_record(calibration, calibration_file),
     )
+
+
+CALIBRATED = "calibrated half-car"
+"""The report's ``estimator`` when the road is a calibrated half-car's inversion."""
+
+
+@dataclasses.dataclass(frozen=True)
+class IriGain:
+    """A gain on the IRI of the uncalibrated estimate, fitted on a reference IRI per section
+    (:func:`roadest.calibration.calibrate_iri_gain`).
+
+    Attributes
+    ----------
+    gain : float
+        Multiplies the estimated profile (so the IRI; Gd(n0) by its square).
+    speeds_m_s : tuple of float
+        Lowest and highest mean speed of the stretches it was fitted on, m/s.
+    estimator : str
+        The estimator whose IRI it corrects.
+    car : str
+        The car file it was fitted with ("" for the paper's car).
+    sections : int
+        Reference sections it was fitted on.
+    """
+
+    gain: float
+    speeds_m_s: tuple
+    estimator: str
+    car: str = ""
+    sections: int = 0
+
+    def to_dict(self) -> dict:
+        """YAML-ready; ``kind: iri_gain`` tells it from a half-car calibration."""
+        return {
+            "kind": "iri_gain",
+            "iri_gain": float(self.gain),
+            "speed_range_m_s": [float(v) for v in self.speeds_m_s],
+            "estimator": self.estimator,
+            "car": self.car,
+            "sections": int(self.sections),
+            "note": IRI_GAIN_NOTE,
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> IriGain:
+        """Inverse of :meth:`to_dict` (``ValueError`` naming a missing key)."""
+        missing = [k for k in ("iri_gain", "speed_range_m_s", "estimator") if k not in data]
+        if missing:
+            raise ValueError(f"an IRI gain file needs the keys {', '.join(missing)}")
+        g = data["iri_gain"]
+        if isinstance(g, bool) or not isinstance(g, (int, float)) or not 0 < g < math.inf:
+            raise ValueError(f"iri_gain must be a number > 0, got {g!r}")
+        lo, hi = (float(v) for v in data["speed_range_m_s"])
+        return cls(float(g), (lo, hi), str(data["estimator"]), str(data.get("car") or ""),
+                   int(data.get("sections", 0)))  # fmt: skip
+
+
+def calibration_record(calibration, path: str | None = None) -> dict:
+    """What a report says of the calibration it used: ``file``, ``kind`` (``"half-car"`` or
+    ``"iri_gain"``) and, for a half-car, its fitted ``parameters`` (SI units), ``gain``,
+    ``r2`` per drive, ``speeds_m_s``, ``trusted_hz`` and ``trusted_cycles_m`` per drive and
+    ``on_bound``; for a gain, ``iri_gain`` and ``speed_range_m_s``."""
+    if isinstance(calibration, IriGain):
+        return {"file": path, **calibration.to_dict(), "kind": "iri_gain"}
+    return {
+        "file": path,
+        "kind": "half-car",
+        "parameters": calibration.car.as_dict(),
+        "gain": calibration.gain,
+        "iri_gain": calibration.iri_gain,
+        "r2": list(calibration.r2),
+        "speeds_m_s": list(calibration.speeds),
+        "trusted_hz": [list(b) for b in calibration.trusted_hz],
+        "trusted_cycles_m": [list(b) for b in calibration.trusted_cycles_m],
+        "on_bound": list(calibration.on_bound),
+    }
+
+
+def calibrated_drive(
+    rec: Recording,
+    calibration,
+    *,
+    dx: float = DX_M,
+    margin_m: float = recording.MARGIN_M,
+    min_speed: float = recording.MIN_SPEED,
+) -> tuple[list[StretchEstimate], list[Stretch], list[dict]]:
+    """As :func:`roadest.recording.estimate_drive`, with a calibrated half-car's inversion
+    (:func:`roadest.calibration.estimate_profile` on ``a1`` and the distance travelled) over
+    every stretch between stops; a stretch it refuses is left out with its reason."""
+    from . import calibration as calib
+
+    if "a1" not in rec.sensors:
+        raise ValueError(f"a calibrated car needs a1; the recording has {', '.join(rec.sensors)}")
+    stretches, stops = recording.find_stretches(
+        rec.time,
+        rec.speed,
+        rec.distance,
+        min_speed=min_speed,
+        min_length_m=2 * margin_m + recording.MIN_CENTRAL_M,
+    )
+    done, skipped = [], []
+    for st in stretches:
+        if st.reason is not None:
+            skipped.append(st)
+            continue
+        part = slice(st.start, st.stop)
+        d = rec.distance[part]
+        try:
+            x, road = calib.estimate_profile(
+                calibration, rec.sensors["a1"][part], rec.dt, distance=d, dx=dx
+            )
+        except ValueError as exc:
+            skipped.append(
+                dataclasses.replace(st, reason=f"the calibrated car refused it: {exc}")
+            )
+            continue
+        k0, k1 = recording.grid_range(float(d[0]), float(d[-1]), dx)
+        elevation = np.interp(np.arange(k0, k1) * dx - d[0], x, road)
+        elevation = elevation - elevation.mean()
+        r0, r1 = recording.grid_range(st.start_m, st.end_m, dx, margin_m)
+        info = {"calibrated": True}
+        done.append(StretchEstimate(st, k0, elevation, slice(r0 - k0, r1 - k0), st.mean_speed, info))
+    return done, skipped, stops
+
+
+SECTION_STEP_M = 0.5
+"""Spacing of the drive points matched to a network, m of drive distance."""
+SECTION_TOLERANCE_M = 15.0
+"""Largest distance of a drive point from its section, m (:func:`roadest.sections.match_drive`)."""
+
+
+def _clip(iv: sections_mod.Interval, lo: float, hi: float) -> sections_mod.Interval | None:
+    """The part of a matched run within drive distance ``[lo, hi]`` (its chainage
+    interpolated linearly), or None."""
+    a, b = max(iv.start_m, lo), min(iv.end_m, hi)
+    if b <= a:
+        return None
+    span = max(iv.end_m - iv.start_m, 1e-12)
+    rate = (iv.chainage_end_m - iv.chainage_start_m) / span
+    return sections_mod.Interval(
+        a,
+        b,
+        iv.chainage_start_m + rate * (a - iv.start_m),
+        iv.chainage_start_m + rate * (b - iv.start_m),
+        iv.direction,
+    )
+
+
+def drive_sections(
+    rec: Recording,
+    estimates,
+    sections: list,
+    *,
+    label: str = "the recording",
+    dx: float = DX_M,
+    tolerance_m: float = SECTION_TOLERANCE_M,
+) -> tuple[list[dict], list[list]]:
+    """The estimated road per section of a network, for the sections the drive covered.
+
+    The drive's positions every :data:`SECTION_STEP_M` of distance are matched to the
+    sections (:func:`roadest.sections.match_drive`), each matched run cut to the reported
+    parts of the estimated stretches (the margins and stops are not estimated), and the
+    estimated profile reported per section (:func:`roadest.sections.section_records`: IRI,
+    Gd(n0), ISO class, ``covered_m`` and a flag for a section covered less than 90 %).
+
+    Parameters
+    ----------
+    rec : Recording
+        With positions (``ValueError`` without).
+    estimates : sequence of StretchEstimate
+        The estimated stretches (on the grid ``x = k dx``).
+    sections : list of roadest.sections.Section
+    label : str
+        How messages name the recording.
+    dx : float
+        Grid spacing of the estimates, m.
+    tolerance_m : float
+        Largest distance from a section, m.
+
+    Returns
+    -------
+    records : list of dict
+        :func:`roadest.sections.section_records` of each section driven (``runs`` > 0).
+    lines : list of list
+        Their geometries ``[[lon, lat], ...]``.
+    """
+    if rec.fixes is None:
+        raise ValueError(
+            f"sections are matched by position, and {label} has no positions (record lat, lon)"
+        )
+    d = np.append(np.arange(0.0, float(rec.distance[-1]), SECTION_STEP_M), rec.distance[-1])
+    lat, lon = rec.fixes.at(recording.time_at_distance(rec.distance, rec.time, d))
+    match = sections_mod.match_drive(lat, lon, None, d, sections, tolerance_m)
+    reported = [((e.k0 + e.report.start) * dx, (e.k0 + e.report.stop - 1) * dx) for e in estimates]
+    intervals = {
+        sid: [c for iv in runs for lo, hi in reported if (c := _clip(iv, lo, hi)) is not None]
+        for sid, runs in match.intervals.items()
+    }
+    x = np.concatenate([(e.k0 + np.arange(e.report.start, e.report.stop)) * dx for e in estimates])
+    y = np.concatenate([e.elevation[e.report] for e in estimates])
+    records = sections_mod.section_records(
+        x, y, sections_mod.DriveMatch(intervals, match.section), sections
+    )
+    geometry = {s.id: [[float(o), float(a)] for o, a in zip(s.lon, s.lat)] for s in sections}
+    driven = [r for r in records if r["runs"] > 0]
+    return driven, [geometry[r["id"]] for r in driven]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -535,13 +876,20 @@ def exact_iri(distance, elevation, segment_m: float, records: list[dict], summar
 
 
 __all__ = [
+    "CALIBRATED",
     "IDENTIFIED",
+    "IRI_GAIN_NOTE",
+    "UNCALIBRATED_NOTE",
+    "IriGain",
+    "calibrated_drive",
+    "calibration_record",
     "DriveReport",
     "NothingEstimated",
     "ProfileReport",
     "blind_estimator",
     "check_sensors",
     "drive_report",
+    "drive_sections",
     "identified",
     "json_ready",
     "profile_report",

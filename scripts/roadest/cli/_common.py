@@ -152,27 +152,55 @@ def read_yaml(path: str, what: str):
         raise CLIError(f"{what} {path}: not valid YAML ({exc.reason})") from None
 
 
-def load_car(path: str | None) -> tuple[vehicle.QuarterCar, str]:
+CAR_PRIOR_FIELDS = ("m1_uncertainty_pct", "k1_uncertainty_pct", "c1_uncertainty_pct")
+"""Keys of a car file that say how well the user knows m1, k1, c1 (%, one standard deviation):
+the ``adaptive`` estimator's car prior (:func:`roadest.estimators.adaptive.prior_from_car_fields`)."""
+
+
+def read_car(path: str | None) -> tuple[vehicle.QuarterCar, str, dict]:
     """Read a quarter-car YAML (keys m1, m2, k1, k2, c1, SI units, and optionally the real
     car's c2, damper_ratio, k3, bump_stop_m, k_bump, lift_off; checked by
-    :func:`roadest.config.check_car`); None gives the paper's car.
+    :func:`roadest.config.check_car`; and :data:`CAR_PRIOR_FIELDS`); None gives the paper's car.
 
     Returns
     -------
     car : QuarterCar
     label : str
         For the human output.
+    car_prior : dict
+        ``adaptive``'s ``car_prior`` (relative uncertainties of m1, k1, c1; empty when the
+        file gives none).
     """
+    from ..estimators import adaptive
+
     if path is None:
-        return vehicle.PAPER_CAR, "the paper's car (Table 1)"
+        return vehicle.PAPER_CAR, "the paper's car (Table 1)", {}
     data = read_yaml(path, "car file")
+    if isinstance(data, dict):
+        known = {k: data.pop(k) for k in CAR_PRIOR_FIELDS if k in data}
+    else:
+        known = {}
+    try:
+        prior = adaptive.prior_from_car_fields(known)
+    except ValueError as exc:
+        raise CLIError(f"car file {path}: {exc}") from None
     car = checked(config.check_car, data, f"car file {path}", optional=True)
     shown = ", ".join(
         f"{f} = {data[f]}" if f == "lift_off" else f"{f} = {data[f]:g}"
         for f in vehicle.ALL_FIELDS
         if f in data
     )
-    return car, f"{path} ({shown})"
+    if prior:
+        shown += "; known to within " + ", ".join(
+            f"{k} {100 * v:g} %" for k, v in prior.items()
+        )
+    return car, f"{path} ({shown})", prior
+
+
+def load_car(path: str | None) -> tuple[vehicle.QuarterCar, str]:
+    """The car and its label of :func:`read_car` (its uncertainty keys read, not returned)."""
+    car, label, _ = read_car(path)
+    return car, label
 
 
 # ----------------------------------------------------------------------------- output files
@@ -212,6 +240,16 @@ def write_report(path: str, report) -> None:
             Path(tmp).write_text(json.dumps(collection) + "\n")
         return
     write_table(path, report.segment_columns(), {"units": drive.SEGMENT_TABLE_UNITS})
+
+
+def write_sections(path: str, report) -> None:
+    """Write a drive report's sections as CSV/Parquet, or GeoJSON (their geometry in the
+    network) for a ``.geojson`` name."""
+    if is_geojson(path):
+        with writing(path) as tmp:
+            Path(tmp).write_text(json.dumps(report.sections_geojson()) + "\n")
+        return
+    write_table(path, report.section_columns(), {"units": "m, m/km, m^3"})
 
 
 def save_plot(fig, path: str) -> None:
@@ -270,3 +308,44 @@ def identified_text(ident: dict) -> str:
     """``m1 = 358 kg, k1 = ...`` for what an estimator identified."""
     units = drive.IDENTIFIED
     return ", ".join(f"{k} = {v:.4g}{' ' + units[k] if units[k] else ''}" for k, v in ident.items())
+
+
+def print_sections(records, source: str) -> None:
+    """The section table (one row per section driven), on stdout."""
+    print(f"  per section of {source} driven ({len(records)}):")
+    if not records:
+        print("    none: no stretch of the drive ran along a section (within 15 m and 45 degrees)")
+        return
+    width = max(8, *(len(str(r["id"])) for r in records))
+    print(f"    {'id':<{width}}  length m  covered m   IRI m/km  class  flag")
+    for r in records:
+        print(
+            f"    {str(r['id']):<{width}}  {r['length_m']:8.1f}  {r['covered_m']:9.1f}   "
+            f"{_fmt(r['iri_m_per_km'], '8.2f', '       -')}  {r['iso_class'] or '-':>5}"
+            + (f"  {r['flag_reason']}" if r["flag"] else "")
+        )
+
+
+def band_text(hz, speed: float) -> str:
+    """``0.5 to 20 Hz (0.042 to 1.67 cycles/m at 12 m/s)`` for a trusted band."""
+    lo, hi = hz
+    if lo is None or hi is None or not (math.isfinite(lo) and math.isfinite(hi)):
+        return "none (coherence below the threshold everywhere)"
+    return f"{lo:.3g} to {hi:.3g} Hz ({lo / speed:.3g} to {hi / speed:.3g} cycles/m at {speed:.3g} m/s)"
+
+
+def calibration_text(record: dict | None) -> str:
+    """One line: which calibration the IRI rests on, or the :data:`roadest.drive.UNCALIBRATED_NOTE`."""
+    if record is None:
+        return "NOTE: " + drive.UNCALIBRATED_NOTE
+    if record["kind"] == "iri_gain":
+        lo, hi = record["speed_range_m_s"]
+        return (
+            f"calibrated by an IRI gain ({record['file']}: {record['iri_gain']:.4g}, fitted at "
+            f"{lo:.3g} to {hi:.3g} m/s); {drive.IRI_GAIN_NOTE}"
+        )
+    r2 = ", ".join(f"{v:.3f}" for v in record["r2"])
+    bands = "; ".join(
+        band_text(b, v) for b, v in zip(record["trusted_hz"], record["speeds_m_s"])
+    )
+    return f"calibrated ({record['file']}: R^2 {r2}, trusted band {bands})"

@@ -60,6 +60,19 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     c.add_segment_args(e)
     e.add_argument(
+        "--calibration",
+        metavar="CAL.yaml",
+        help="a calibration written by 'roadest calibrate': a half-car fitted on a reference road "
+        "(the road is then its inversion; --estimator and --car are not used), or a gain on the IRI",
+    )
+    e.add_argument(
+        "--sections",
+        metavar="network.geojson",
+        help="road network: a GeoJSON FeatureCollection of LineStrings, each with an 'id'; the drive "
+        "is matched to it by its positions (lat/lon needed) and reported per section driven "
+        "(--report then writes the sections)",
+    )
+    e.add_argument(
         "--out",
         metavar="profile.csv",
         help="write the estimated profile (distance_m, elevation_m, reported) to a .csv or .parquet file",
@@ -192,7 +205,49 @@ def _say_recording(quiet: bool, rec: recording.Recording) -> None:
         c.say(quiet, f"  note: {note}")
 
 
-def _say_stretches(quiet: bool, estimates, skipped, stops) -> None:
+def read_calibration(path: str | None):
+    """The calibration of ``roadest calibrate``'s file: a
+    :class:`roadest.calibration.Calibration` (a fitted half-car) or a
+    :class:`roadest.drive.IriGain`; None without a file."""
+    if path is None:
+        return None
+    from .. import calibration
+
+    data = c.read_yaml(path, "calibration file")
+    if not isinstance(data, dict):
+        raise CLIError(f"calibration file {path} must be a mapping written by roadest calibrate")
+    try:
+        if data.get("kind") == "iri_gain":
+            return drive.IriGain.from_dict(data)
+        return calibration.Calibration.from_dict(data)
+    except (ValueError, TypeError) as exc:
+        first = str(exc).strip().splitlines()[0]
+        raise CLIError(f"calibration file {path}: {first} (write it with roadest calibrate)") from None
+
+
+def read_network(path: str | None):
+    """The sections of a network file (:func:`roadest.sections.read_sections`), or None."""
+    if path is None:
+        return None
+    from .. import sections
+
+    if not Path(path).is_file():
+        raise CLIError(f"--sections {path} does not exist")
+    try:
+        return sections.read_sections(path)
+    except ValueError as exc:
+        raise CLIError(str(exc)) from None
+
+
+def est_name_is(name: str, wanted: str) -> bool:
+    """Whether the estimator called ``name`` is the registered ``wanted``."""
+    try:
+        return estimators.get(name).name == wanted
+    except ValueError:
+        return False
+
+
+def _say_stretches(quiet: bool, estimates, skipped, stops, car) -> None:
     """Each stretch estimated (with what was identified), left out, and each stop."""
     for e in estimates:
         st, ident = e.stretch, drive.identified(e.info)
@@ -207,6 +262,9 @@ def _say_stretches(quiet: bool, estimates, skipped, stops) -> None:
                 else ""
             ),
         )
+        held = drive.bound_text(e.info, car)
+        if held:
+            c.say(quiet, f"    {held}")
     for st in skipped:
         c.say(quiet, f"  left out {st.start_m:.1f} to {st.end_m:.1f} m: {st.reason}")
     for stop in stops:
@@ -226,7 +284,10 @@ def _write_outputs(args, report: drive.DriveReport, quiet: bool) -> None:
         c.say(
             quiet, f"wrote the estimated profile ({n} points every {report.dx:g} m) to {args.out}"
         )
-    if args.report:
+    if args.report and report.sections is not None:
+        c.write_sections(args.report, report)
+        c.say(quiet, f"wrote {len(report.sections)} section(s) to {args.report}")
+    elif args.report:
         c.write_report(args.report, report)
         c.say(quiet, f"wrote {len(report.segments)} segment(s) to {args.report}")
     if args.plot:
@@ -249,8 +310,11 @@ def _print_report(args, report: drive.DriveReport) -> None:
         + ("the run" if whole else f"each of {n} stretch{'es' if n > 1 else ''} between stops")
         + ")"
     )
+    print("  " + c.calibration_text(report.calibration))
     c.print_summary(report.summary)
     c.print_segments(report.segments, args)
+    if report.sections is not None:
+        c.print_sections(report.sections, args.sections)
 
 
 def run(args) -> int:
@@ -259,26 +323,46 @@ def run(args) -> int:
     c.check_outputs(args)
     c.segment_m(args)
     speed = c.speed_of(args)
-    car, car_label = c.load_car(args.car)
+    car, car_label, car_prior = c.read_car(args.car)
+    options = {}
+    if car_prior and est_name_is(args.estimator, "adaptive"):
+        options["car_prior"] = car_prior
+    elif car_prior:
+        c.say(
+            quiet,
+            f"note: {', '.join(c.CAR_PRIOR_FIELDS)} of {args.car} are used by 'adaptive' only; "
+            f"{args.estimator!r} takes the car as given",
+        )
     try:
         est = drive.blind_estimator(args.estimator)
     except ValueError as exc:
         raise CLIError(str(exc)) from None
+    network = read_network(args.sections)
+    calib = read_calibration(args.calibration)
     c.say(quiet, f"reading {args.recording} ...")
     rec, read = read_recording(args.recording, speed, c.speed_flag(args), **reader_options(args))
     for line in read.lines():
         c.say(quiet, f"  {line}")
     try:
-        drive.check_sensors(est, rec, args.recording)
+        if calib is None or isinstance(calib, drive.IriGain):
+            drive.check_sensors(est, rec, args.recording)
     except ValueError as exc:
         raise CLIError(str(exc)) from None
+    if network is not None and rec.fixes is None:
+        raise CLIError(
+            f"--sections {args.sections}: the drive is matched to the sections by its positions, and "
+            f"{args.recording} has none (record lat and lon, e.g. a logger's location)"
+        )
     if c.is_geojson(args.report) and rec.fixes is None:
         raise CLIError(
             f"--report {args.report}: GeoJSON needs positions, and {args.recording} has no 'lat' and 'lon' columns "
             "(write --report segments.csv instead)"
         )
     _say_recording(quiet, rec)
-    c.say(quiet, f"estimating the road with {est.name!r} on {car_label}, stretch by stretch ...")
+    if calib is not None and not isinstance(calib, drive.IriGain):
+        c.say(quiet, f"estimating the road with the calibrated half-car of {args.calibration}, stretch by stretch ...")
+    else:
+        c.say(quiet, f"estimating the road with {est.name!r} on {car_label}, stretch by stretch ...")
     try:
         report = drive.drive_report(
             rec,
@@ -288,13 +372,17 @@ def run(args) -> int:
             args.segment_unit,
             label=args.recording,
             read=read.as_dict(),
+            sections=network,
+            calibration=calib,
+            calibration_file=args.calibration,
+            **options,
         )
     except drive.NothingEstimated as exc:
-        _say_stretches(quiet, (), exc.skipped, exc.stops)
+        _say_stretches(quiet, (), exc.skipped, exc.stops, car)
         raise CLIError(str(exc)) from None
     except ValueError as exc:
         raise CLIError(str(exc)) from None
-    _say_stretches(quiet, report.estimates, report.skipped, report.stops)
+    _say_stretches(quiet, report.estimates, report.skipped, report.stops, car)
     _write_outputs(args, report, quiet)
     if args.json:
         print(report.to_json())
