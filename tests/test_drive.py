@@ -101,6 +101,10 @@ def test_json_keys_and_strict_values(stop_drive):
         "stretches",
         "stops",
         "segments",
+        "sections",
+        "calibrated",
+        "calibration",
+        "calibration_note",
     ]
     assert out["recording"]["rows"] == 18000 and out["recording"]["speed_source"] == "column speed"
     assert out["segment"] == {"length": recording.SEGMENT_M, "unit": "m"}

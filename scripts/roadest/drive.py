@@ -189,7 +189,9 @@ def bound_text(info: Mapping, car) -> str | None:
     held = []
     for name in filter(None, (h.strip() for h in rec["fallback"].split(","))):
         v, unit = nominal.get(name), HELD_UNITS.get(name, "")
-        held.append(name if v is None else f"{name} held at the nominal {v:.4g}{' ' + unit if unit else ''}")
+        held.append(
+            name if v is None else f"{name} held at the nominal {v:.4g}{' ' + unit if unit else ''}"
+        )
     text = "search for " + ", ".join(hits) if hits else "search ended on a bound"
     return text + (": " + ", ".join(held) if held else "")
 
@@ -620,16 +622,16 @@ def calibrated_drive(
                 calibration, rec.sensors["a1"][part], rec.dt, distance=d, dx=dx
             )
         except ValueError as exc:
-            skipped.append(
-                dataclasses.replace(st, reason=f"the calibrated car refused it: {exc}")
-            )
+            skipped.append(dataclasses.replace(st, reason=f"the calibrated car refused it: {exc}"))
             continue
         k0, k1 = recording.grid_range(float(d[0]), float(d[-1]), dx)
         elevation = np.interp(np.arange(k0, k1) * dx - d[0], x, road)
         elevation = elevation - elevation.mean()
         r0, r1 = recording.grid_range(st.start_m, st.end_m, dx, margin_m)
         info = {"calibrated": True}
-        done.append(StretchEstimate(st, k0, elevation, slice(r0 - k0, r1 - k0), st.mean_speed, info))
+        done.append(
+            StretchEstimate(st, k0, elevation, slice(r0 - k0, r1 - k0), st.mean_speed, info)
+        )
     return done, skipped, stops
 
 

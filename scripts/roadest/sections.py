@@ -316,7 +316,7 @@ def section_records(
         gd = None
         if usable:
             w = np.array([p.size for p in usable], dtype=float)
-            g = np.array([float(iso8608.fit_gd_n0(p, dx, recording.FIT_BAND)) for p in usable])
+            g = np.array([float(iso8608.fit_gd_n0(p, dx, recording.BAND)) for p in usable])
             gd = float(np.sum(w * g) / np.sum(w))
             gd = gd if gd > 0 and math.isfinite(gd) else None
         reasons = []

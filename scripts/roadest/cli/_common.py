@@ -191,9 +191,7 @@ def read_car(path: str | None) -> tuple[vehicle.QuarterCar, str, dict]:
         if f in data
     )
     if prior:
-        shown += "; known to within " + ", ".join(
-            f"{k} {100 * v:g} %" for k, v in prior.items()
-        )
+        shown += "; known to within " + ", ".join(f"{k} {100 * v:g} %" for k, v in prior.items())
     return car, f"{path} ({shown})", prior
 
 
@@ -345,7 +343,5 @@ def calibration_text(record: dict | None) -> str:
             f"{lo:.3g} to {hi:.3g} m/s); {drive.IRI_GAIN_NOTE}"
         )
     r2 = ", ".join(f"{v:.3f}" for v in record["r2"])
-    bands = "; ".join(
-        band_text(b, v) for b, v in zip(record["trusted_hz"], record["speeds_m_s"])
-    )
+    bands = "; ".join(band_text(b, v) for b, v in zip(record["trusted_hz"], record["speeds_m_s"]))
     return f"calibrated ({record['file']}: R^2 {r2}, trusted band {bands})"

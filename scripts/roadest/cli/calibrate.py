@@ -35,15 +35,21 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "(--reference), or a gain on the IRI to a reference IRI per section (--reference-iri), and "
         "write it for 'roadest estimate --calibration'.",
     )
-    r.add_argument("recordings", metavar="RECORDING", nargs="+", help="drives over the reference road")
+    r.add_argument(
+        "recordings", metavar="RECORDING", nargs="+", help="drives over the reference road"
+    )
     ref = r.add_mutually_exclusive_group(required=True)
-    ref.add_argument("--reference", metavar="PROFILE", help="reference profile (.csv, .parquet or .erd)")
+    ref.add_argument(
+        "--reference", metavar="PROFILE", help="reference profile (.csv, .parquet or .erd)"
+    )
     ref.add_argument(
         "--reference-iri",
         metavar="SECTIONS.csv",
         help="reference IRI per section: start_m, end_m (m from each recording's first row), iri_m_per_km",
     )
-    r.add_argument("--channel", metavar="N|NAME", help="ERD channel of --reference (default: the first)")
+    r.add_argument(
+        "--channel", metavar="N|NAME", help="ERD channel of --reference (default: the first)"
+    )
     r.add_argument("--out", required=True, metavar="CAL.yaml", help="the calibration file to write")
     r.add_argument(
         "--car",
@@ -99,7 +105,9 @@ def _recordings(args, quiet: bool):
     out = []
     for path in args.recordings:
         c.say(quiet, f"reading {path} ...")
-        rec, read = estimate.read_recording(path, speed, c.speed_flag(args), **estimate.reader_options(args))
+        rec, read = estimate.read_recording(
+            path, speed, c.speed_flag(args), **estimate.reader_options(args)
+        )
         for line in read.lines():
             c.say(quiet, f"  {line}")
         out.append(rec)
@@ -122,7 +130,10 @@ def _profile_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
             off, corr = calibration.align(nominal, gy, dx, d)
         except ValueError as exc:
             raise CLIError(f"{path}: {exc}") from None
-        c.say(quiet, f"  {path} starts at {gx[0] + off:.2f} m on {args.reference} (correlation {corr:.3f})")
+        c.say(
+            quiet,
+            f"  {path} starts at {gx[0] + off:.2f} m on {args.reference} (correlation {corr:.3f})",
+        )
         drives.append(d)
         offs.append(off)
         corrs.append(corr)
@@ -149,7 +160,13 @@ def _profile_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
             "trusted_cycles_m": list(bc),
         }
         for p, o, k, v, r2, b, bc in zip(
-            args.recordings, cal.offsets_m, corrs, cal.speeds, cal.r2, cal.trusted_hz, cal.trusted_cycles_m
+            args.recordings,
+            cal.offsets_m,
+            corrs,
+            cal.speeds,
+            cal.r2,
+            cal.trusted_hz,
+            cal.trusted_cycles_m,
         )
     ]
     lines = [f"Half-car calibrated on {len(drives)} drive(s) over {args.reference}:"]
@@ -158,12 +175,18 @@ def _profile_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
             f"  {dct['recording']}: at {dct['offset_m']:.2f} m on the reference, mean {dct['mean_speed_m_s']:.3g} m/s, "
             f"R^2 = {dct['r2']:.4f}, trusted band {c.band_text(dct['trusted_hz'], dct['mean_speed_m_s'])}"
         )
-    lines.append("  fitted: " + ", ".join(
-        f"{n} = {getattr(cal.car, n):.4g} {_unit(n)}".rstrip() for n in calibration.FIT_FIELDS
-        if not (n.startswith("holder") and cal.car.holder_hz is None)
-    ) + f", gain = {cal.gain:.4g}")
     lines.append(
-        "  kept nominal: " + ", ".join(
+        "  fitted: "
+        + ", ".join(
+            f"{n} = {getattr(cal.car, n):.4g} {_unit(n)}".rstrip()
+            for n in calibration.FIT_FIELDS
+            if not (n.startswith("holder") and cal.car.holder_hz is None)
+        )
+        + f", gain = {cal.gain:.4g}"
+    )
+    lines.append(
+        "  kept nominal: "
+        + ", ".join(
             f"{n} = {getattr(cal.car, n):.4g} {_unit(n)}".rstrip()
             for n in ("m_body", "b", "k_tyre_front", "k_tyre_rear", "m_wheel_front", "m_wheel_rear")
         )
@@ -187,7 +210,9 @@ def _read_reference_iri(path: str) -> list[tuple[float, float, float]]:
     need = ["start_m", "end_m", "iri_m_per_km"]
     missing = [k for k in need if k not in df.columns]
     if missing:
-        raise CLIError(f"--reference-iri {path} needs columns {', '.join(need)}; missing {', '.join(missing)}")
+        raise CLIError(
+            f"--reference-iri {path} needs columns {', '.join(need)}; missing {', '.join(missing)}"
+        )
     v = df[need].apply(pd.to_numeric, errors="coerce").to_numpy(float)
     bad = np.flatnonzero(~np.all(np.isfinite(v), axis=1) | (v[:, 1] <= v[:, 0]) | (v[:, 2] < 0))
     if bad.size:
@@ -200,7 +225,9 @@ def _read_reference_iri(path: str) -> list[tuple[float, float, float]]:
 def _gain_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
     sections = _read_reference_iri(args.reference_iri)
     car, car_label, prior = c.read_car(args.car)
-    options = {"car_prior": prior} if prior and estimate.est_name_is(args.estimator, "adaptive") else {}
+    options = (
+        {"car_prior": prior} if prior and estimate.est_name_is(args.estimator, "adaptive") else {}
+    )
     est, ref, speeds, left_out = [], [], [], 0
     for path, rec in zip(args.recordings, _recordings(args, quiet)):
         c.say(quiet, f"estimating {path} with {args.estimator!r} on {car_label} (uncalibrated) ...")
@@ -218,7 +245,9 @@ def _gain_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
                 left_out += 1
                 continue
             xs = (piece.k0 + np.arange(piece.report.start, piece.report.stop)) * rep.dx
-            est.append(float(calibration.section_iri(xs, piece.elevation[piece.report], [(start, end)])[0]))
+            est.append(
+                float(calibration.section_iri(xs, piece.elevation[piece.report], [(start, end)])[0])
+            )
             ref.append(value)
             speeds.append(piece.stretch.mean_speed)
     if not est:
@@ -274,7 +303,10 @@ def run(args) -> int:
         for f in failures:
             print(f"  FAILURE: {f}: the fit is not a car")
         if write:
-            print(f"wrote {args.out}" + (" (--allow-bound: with the FAILURE above)" if failures else ""))
+            print(
+                f"wrote {args.out}"
+                + (" (--allow-bound: with the FAILURE above)" if failures else "")
+            )
     if failures and not args.allow_bound:
         raise CLIError(
             f"calibration failed: {'; '.join(failures)}; nothing written. Check that the reference is the "

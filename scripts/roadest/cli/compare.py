@@ -40,7 +40,9 @@ def read_sections_of(path: str) -> list[dict]:
     try:
         doc = json.loads(p.read_text(encoding="utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise CLIError(f"report {path} is not JSON ({exc}); write it with estimate --json") from None
+        raise CLIError(
+            f"report {path} is not JSON ({exc}); write it with estimate --json"
+        ) from None
     recs = doc.get("sections") if isinstance(doc, dict) else None
     if not isinstance(recs, list):
         raise CLIError(

@@ -222,7 +222,9 @@ def read_calibration(path: str | None):
         return calibration.Calibration.from_dict(data)
     except (ValueError, TypeError) as exc:
         first = str(exc).strip().splitlines()[0]
-        raise CLIError(f"calibration file {path}: {first} (write it with roadest calibrate)") from None
+        raise CLIError(
+            f"calibration file {path}: {first} (write it with roadest calibrate)"
+        ) from None
 
 
 def read_network(path: str | None):
@@ -360,9 +362,14 @@ def run(args) -> int:
         )
     _say_recording(quiet, rec)
     if calib is not None and not isinstance(calib, drive.IriGain):
-        c.say(quiet, f"estimating the road with the calibrated half-car of {args.calibration}, stretch by stretch ...")
+        c.say(
+            quiet,
+            f"estimating the road with the calibrated half-car of {args.calibration}, stretch by stretch ...",
+        )
     else:
-        c.say(quiet, f"estimating the road with {est.name!r} on {car_label}, stretch by stretch ...")
+        c.say(
+            quiet, f"estimating the road with {est.name!r} on {car_label}, stretch by stretch ..."
+        )
     try:
         report = drive.drive_report(
             rec,
