@@ -22,26 +22,10 @@ DEFAULT_ESTIMATOR = "adaptive"
 """The estimator ``estimate`` runs unless told otherwise: it identifies the vehicle (m1, k1, c1)."""
 
 
-def _read_csv(path: Path):
-    import pandas as pd
-
-    return pd.read_csv(path)
-
-
-def _read_parquet(path: Path):
-    import pandas as pd
-
-    return pd.read_parquet(path)
-
-
-TABLE_READERS = {
-    ".csv": _read_csv,
-    ".txt": _read_csv,
-    ".parquet": _read_parquet,
-    ".pq": _read_parquet,
-}
-"""File suffix -> reader of a recording table (a path to a pandas DataFrame of the columns
-:func:`roadest.recording.condition` reads)."""
+RECORDING_SUFFIXES = (".csv", ".txt", ".parquet", ".pq", ".zip")
+"""Suffixes of a recording file :func:`roadest.loggers.read_recording` reads (a folder too:
+a phyphox or Sensor Logger export)."""
+TIME_UNITS = ("s", "ms", "us", "ns")
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -54,7 +38,13 @@ def add_parser(sub) -> argparse.ArgumentParser:
         f"--speed/--speed-kmh), then report Gd(n0), the ISO 8608 class and the IRI per segment, leaving out {recording.MARGIN_M:.0f} m "
         "at each end of every stretch between stops.",
     )
-    e.add_argument("recording", metavar="RECORDING", help="recording file, .csv or .parquet")
+    e.add_argument(
+        "recording",
+        metavar="RECORDING",
+        help="recording: .csv or .parquet, or a phone logger's export (phyphox, Sensor Logger) "
+        "as a folder or .zip",
+    )
+    add_reader_args(e)
     c.add_speed_args(e, False, " (constant; only when the recording has no speed column)")
     e.add_argument(
         "--estimator",
@@ -70,6 +60,19 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     c.add_segment_args(e)
     e.add_argument(
+        "--calibration",
+        metavar="CAL.yaml",
+        help="a calibration written by 'roadest calibrate': a half-car fitted on a reference road "
+        "(the road is then its inversion; --estimator and --car are not used), or a gain on the IRI",
+    )
+    e.add_argument(
+        "--sections",
+        metavar="network.geojson",
+        help="road network: a GeoJSON FeatureCollection of LineStrings, each with an 'id'; the drive "
+        "is matched to it by its positions (lat/lon needed) and reported per section driven "
+        "(--report then writes the sections)",
+    )
+    e.add_argument(
         "--out",
         metavar="profile.csv",
         help="write the estimated profile (distance_m, elevation_m, reported) to a .csv or .parquet file",
@@ -79,51 +82,102 @@ def add_parser(sub) -> argparse.ArgumentParser:
     return e
 
 
-def read_table(path: str):
-    """Read a recording table with the reader of its suffix (CLIError if it cannot be read)."""
+def add_reader_args(p: argparse.ArgumentParser) -> None:
+    """``--time-unit``, ``--delimiter``, ``--decimal``: how to read a logger's file."""
+    p.add_argument(
+        "--time-unit",
+        choices=TIME_UNITS,
+        help="unit of the time column (default: from its header, else the one unit in which "
+        "the median step gives 50 Hz to 2 kHz)",
+    )
+    p.add_argument(
+        "--delimiter",
+        metavar="C",
+        help="field delimiter of a CSV: ',' ';' or 'tab' (default: detected)",
+    )
+    p.add_argument(
+        "--decimal",
+        choices=(".", ","),
+        help="decimal mark of a CSV (default: detected)",
+    )
+
+
+def reader_options(args) -> dict:
+    """The :func:`roadest.loggers.read_recording` options of ``--time-unit`` etc."""
+    delimiter = getattr(args, "delimiter", None)
+    if delimiter is not None:
+        delimiter = {"tab": "\t", "\\t": "\t"}.get(delimiter, delimiter)
+        if delimiter not in (",", ";", "\t"):
+            raise CLIError(f"--delimiter must be ',', ';' or 'tab', got {args.delimiter!r}")
+    return {
+        "time_unit": getattr(args, "time_unit", None),
+        "delimiter": delimiter,
+        "decimal": getattr(args, "decimal", None),
+    }
+
+
+def read_logged(path: str, **options):
+    """Read a recording as its logger wrote it (:func:`roadest.loggers.read_recording`).
+
+    Returns
+    -------
+    table : pandas.DataFrame
+        ``time`` (s), ``a1`` and what else the export holds, in roadest's units.
+    read : roadest.loggers.ReadReport
+        What was read and how.
+    """
+    from .. import loggers
+
     p = Path(path)
     if not p.exists():
         raise CLIError(f"recording {path} does not exist")
-    if not p.is_file():
-        raise CLIError(f"recording {path} is not a file")
-    suffix = p.suffix.lower()
-    reader = TABLE_READERS.get(suffix)
-    if reader is None:
-        raise CLIError(f"recording {path} must be .csv or .parquet, got {suffix or 'no extension'}")
+    if not p.is_dir() and p.suffix.lower() not in RECORDING_SUFFIXES:
+        raise CLIError(
+            f"recording {path} must be .csv, .parquet, a .zip or a folder of a phone logger's "
+            f"export, got {p.suffix.lower() or 'no extension'}"
+        )
     try:
-        return reader(p)
-    except Exception as exc:  # pandas / pyarrow raise many types for unreadable files
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise CLIError(f"cannot read recording {path}: {first}") from None
+        return loggers.read_recording(p, **options)
+    except ValueError as exc:  # loggers.RecordingError: one line
+        line = str(exc).strip().splitlines()[0]
+        line = line.replace("(time_unit='s', 'ms', 'us' or 'ns')", "(--time-unit s, ms, us or ns)")
+        raise CLIError(line) from None
+    except OSError as exc:
+        raise CLIError(f"cannot read recording {path}: {exc.strerror or exc}") from None
 
 
 def read_recording(
-    path: str, speed: float | None = None, flag: str = "--speed"
-) -> recording.Recording:
-    """Read and condition a recording file: the one way a recording comes in.
+    path: str, speed: float | None = None, flag: str = "--speed", **options
+) -> tuple[recording.Recording, object]:
+    """Read and condition a recording: the one way a recording comes in.
 
     Parameters
     ----------
     path : str
-        The file (its suffix chooses the reader, :data:`TABLE_READERS`).
+        A phone logger's export (phyphox, Sensor Logger: folder or zip), or a CSV/Parquet
+        table (:func:`roadest.loggers.read_recording`).
     speed : float, optional
         A constant speed, m/s, given on the command line as ``flag``.
     flag : str
         The option that gave ``speed`` (for the message when the file has a speed column).
+    **options
+        ``time_unit``, ``delimiter``, ``decimal`` for the reader.
 
     Returns
     -------
     roadest.recording.Recording
+    roadest.loggers.ReadReport
     """
-    df = read_table(path)
+    df, read = read_logged(path, **options)
     speed_cols = [col for col in recording.SPEED_COLUMNS if col in [str(n) for n in df.columns]]
     if speed is not None and speed_cols:
+        written = [h for h, target in read.columns if target in speed_cols] or speed_cols
         raise CLIError(
-            f"{flag} was given, but {path} has a '{speed_cols[0]}' column: give "
+            f"{flag} was given, but {path} has a '{written[0]}' column: give "
             f"the speed one way only (drop {flag} to use the column)"
         )
     try:
-        return recording.condition(df, speed=speed, label=path)
+        return recording.condition(df, speed=speed, label=path), read
     except ValueError as exc:
         raise CLIError(str(exc)) from None
 
@@ -151,7 +205,51 @@ def _say_recording(quiet: bool, rec: recording.Recording) -> None:
         c.say(quiet, f"  note: {note}")
 
 
-def _say_stretches(quiet: bool, estimates, skipped, stops) -> None:
+def read_calibration(path: str | None):
+    """The calibration of ``roadest calibrate``'s file: a
+    :class:`roadest.calibration.Calibration` (a fitted half-car) or a
+    :class:`roadest.drive.IriGain`; None without a file."""
+    if path is None:
+        return None
+    from .. import calibration
+
+    data = c.read_yaml(path, "calibration file")
+    if not isinstance(data, dict):
+        raise CLIError(f"calibration file {path} must be a mapping written by roadest calibrate")
+    try:
+        if data.get("kind") == "iri_gain":
+            return drive.IriGain.from_dict(data)
+        return calibration.Calibration.from_dict(data)
+    except (ValueError, TypeError) as exc:
+        first = str(exc).strip().splitlines()[0]
+        raise CLIError(
+            f"calibration file {path}: {first} (write it with roadest calibrate)"
+        ) from None
+
+
+def read_network(path: str | None):
+    """The sections of a network file (:func:`roadest.sections.read_sections`), or None."""
+    if path is None:
+        return None
+    from .. import sections
+
+    if not Path(path).is_file():
+        raise CLIError(f"--sections {path} does not exist")
+    try:
+        return sections.read_sections(path)
+    except ValueError as exc:
+        raise CLIError(str(exc)) from None
+
+
+def est_name_is(name: str, wanted: str) -> bool:
+    """Whether the estimator called ``name`` is the registered ``wanted``."""
+    try:
+        return estimators.get(name).name == wanted
+    except ValueError:
+        return False
+
+
+def _say_stretches(quiet: bool, estimates, skipped, stops, car) -> None:
     """Each stretch estimated (with what was identified), left out, and each stop."""
     for e in estimates:
         st, ident = e.stretch, drive.identified(e.info)
@@ -166,6 +264,9 @@ def _say_stretches(quiet: bool, estimates, skipped, stops) -> None:
                 else ""
             ),
         )
+        held = drive.bound_text(e.info, car)
+        if held:
+            c.say(quiet, f"    {held}")
     for st in skipped:
         c.say(quiet, f"  left out {st.start_m:.1f} to {st.end_m:.1f} m: {st.reason}")
     for stop in stops:
@@ -185,7 +286,10 @@ def _write_outputs(args, report: drive.DriveReport, quiet: bool) -> None:
         c.say(
             quiet, f"wrote the estimated profile ({n} points every {report.dx:g} m) to {args.out}"
         )
-    if args.report:
+    if args.report and report.sections is not None:
+        c.write_sections(args.report, report)
+        c.say(quiet, f"wrote {len(report.sections)} section(s) to {args.report}")
+    elif args.report:
         c.write_report(args.report, report)
         c.say(quiet, f"wrote {len(report.segments)} segment(s) to {args.report}")
     if args.plot:
@@ -208,8 +312,11 @@ def _print_report(args, report: drive.DriveReport) -> None:
         + ("the run" if whole else f"each of {n} stretch{'es' if n > 1 else ''} between stops")
         + ")"
     )
+    print("  " + c.calibration_text(report.calibration))
     c.print_summary(report.summary)
     c.print_segments(report.segments, args)
+    if report.sections is not None:
+        c.print_sections(report.sections, args.sections)
 
 
 def run(args) -> int:
@@ -218,34 +325,71 @@ def run(args) -> int:
     c.check_outputs(args)
     c.segment_m(args)
     speed = c.speed_of(args)
-    car, car_label = c.load_car(args.car)
+    car, car_label, car_prior = c.read_car(args.car)
+    options = {}
+    if car_prior and est_name_is(args.estimator, "adaptive"):
+        options["car_prior"] = car_prior
+    elif car_prior:
+        c.say(
+            quiet,
+            f"note: {', '.join(c.CAR_PRIOR_FIELDS)} of {args.car} are used by 'adaptive' only; "
+            f"{args.estimator!r} takes the car as given",
+        )
     try:
         est = drive.blind_estimator(args.estimator)
     except ValueError as exc:
         raise CLIError(str(exc)) from None
+    network = read_network(args.sections)
+    calib = read_calibration(args.calibration)
     c.say(quiet, f"reading {args.recording} ...")
-    rec = read_recording(args.recording, speed, c.speed_flag(args))
+    rec, read = read_recording(args.recording, speed, c.speed_flag(args), **reader_options(args))
+    for line in read.lines():
+        c.say(quiet, f"  {line}")
     try:
-        drive.check_sensors(est, rec, args.recording)
+        if calib is None or isinstance(calib, drive.IriGain):
+            drive.check_sensors(est, rec, args.recording)
     except ValueError as exc:
         raise CLIError(str(exc)) from None
+    if network is not None and rec.fixes is None:
+        raise CLIError(
+            f"--sections {args.sections}: the drive is matched to the sections by its positions, and "
+            f"{args.recording} has none (record lat and lon, e.g. a logger's location)"
+        )
     if c.is_geojson(args.report) and rec.fixes is None:
         raise CLIError(
             f"--report {args.report}: GeoJSON needs positions, and {args.recording} has no 'lat' and 'lon' columns "
             "(write --report segments.csv instead)"
         )
     _say_recording(quiet, rec)
-    c.say(quiet, f"estimating the road with {est.name!r} on {car_label}, stretch by stretch ...")
+    if calib is not None and not isinstance(calib, drive.IriGain):
+        c.say(
+            quiet,
+            f"estimating the road with the calibrated half-car of {args.calibration}, stretch by stretch ...",
+        )
+    else:
+        c.say(
+            quiet, f"estimating the road with {est.name!r} on {car_label}, stretch by stretch ..."
+        )
     try:
         report = drive.drive_report(
-            rec, est.name, car, args.segment, args.segment_unit, label=args.recording
+            rec,
+            est.name,
+            car,
+            args.segment,
+            args.segment_unit,
+            label=args.recording,
+            read=read.as_dict(),
+            sections=network,
+            calibration=calib,
+            calibration_file=args.calibration,
+            **options,
         )
     except drive.NothingEstimated as exc:
-        _say_stretches(quiet, (), exc.skipped, exc.stops)
+        _say_stretches(quiet, (), exc.skipped, exc.stops, car)
         raise CLIError(str(exc)) from None
     except ValueError as exc:
         raise CLIError(str(exc)) from None
-    _say_stretches(quiet, report.estimates, report.skipped, report.stops)
+    _say_stretches(quiet, report.estimates, report.skipped, report.stops, car)
     _write_outputs(args, report, quiet)
     if args.json:
         print(report.to_json())
