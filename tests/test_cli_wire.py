@@ -146,7 +146,8 @@ def test_car_prior_keys_read(tmp_path, capsys, plain, monkeypatch):
 
     monkeypatch.setattr(adaptive, "prior_from_car_fields", spy)
     path = _car_file(tmp_path, m1_uncertainty_pct=10, c1_uncertainty_pct=30)
-    doc = _json(capsys, ["estimate", _csv(tmp_path / "a.csv", plain), "--speed", 15, "--car", path])
+    argv = ["estimate", _csv(tmp_path / "a.csv", plain), "--speed", 15, "--car", path]
+    doc = _json(capsys, [*argv, "--estimator", "adaptive"])
     assert seen == {"m1_uncertainty_pct": 10, "c1_uncertainty_pct": 30}
     st = doc["stretches"][0]
     assert {"body_frequency_hz", "damping_ratio"} <= set(st["identified"])

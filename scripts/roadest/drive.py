@@ -34,6 +34,14 @@ IDENTIFIED = {
     "waviness": "",
 }
 """Identified quantities an estimator's info may hold (and their units), reported when present."""
+DEFAULT_ESTIMATORS = {"a1": "wiener", "wheel": "adaptive"}
+"""The default estimator for each sensor set: a phone's ``a1`` alone, and ``a1`` with the
+wheel's sensors (``a2``, ``deflection``); the one the realism study (Table 9, quarter-car and
+half-car conditions) shows least wrong for that set (docs/estimators.md)."""
+DEFAULT_ESTIMATOR_TEXT = "wiener for a1 alone (a phone), adaptive with a2 or deflection"
+"""How the command's help names the defaults."""
+SPECTRAL = ("wiener", "kalman")
+"""Estimators that read the sensor's noise floor from the top of the recorded band."""
 UNCALIBRATED_NOTE = (
     "the IRI comes from an UNCALIBRATED car (the nominal quarter-car: the paper's, or --car); "
     "on a half-car with a phone in the cabin this was measured to be off by 13 to 52 % in the "
@@ -51,6 +59,24 @@ IRI_GAIN_NOTE = (
 """What a gain fitted on a reference IRI is worth (tests/test_calibration.py)."""
 SEGMENT_TABLE_UNITS = "m, m/km, m^3, m/s"
 """Units of the segment table's columns, stored in a Parquet segment report's metadata."""
+
+
+def default_estimator(sensors) -> str:
+    """The default estimator for a recording's sensors (:data:`DEFAULT_ESTIMATORS`)."""
+    return DEFAULT_ESTIMATORS["wheel" if set(sensors) - {"a1"} else "a1"]
+
+
+def confined_options(estimator: str, sensors) -> dict:
+    """Estimator options for a recording confined to the road's band.
+
+    With ``a1`` alone the recording is confined above as well as below
+    (:func:`roadest.recording.signal_band`): what lies above the band is then not the sensor's
+    noise, and a spectral estimator (:data:`SPECTRAL`) reads no noise floor from it
+    (``noise_band_hz="none"``), so that its inversion does not depend on the logger's rate.
+    """
+    if estimator in SPECTRAL and not set(sensors) - {"a1"}:
+        return {"noise_band_hz": "none"}
+    return {}
 
 
 class NothingEstimated(ValueError):

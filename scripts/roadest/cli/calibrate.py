@@ -59,8 +59,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     r.add_argument(
         "--estimator",
-        default=estimate.DEFAULT_ESTIMATOR,
-        help="with --reference-iri: the estimator whose IRI the gain corrects (default: %(default)s)",
+        default=None,
+        help="with --reference-iri: the estimator whose IRI the gain corrects (default: "
+        f"{drive.DEFAULT_ESTIMATOR_TEXT})",
     )
     r.add_argument(
         "--allow-bound",
@@ -225,14 +226,15 @@ def _read_reference_iri(path: str) -> list[tuple[float, float, float]]:
 def _gain_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
     sections = _read_reference_iri(args.reference_iri)
     car, car_label, prior = c.read_car(args.car)
-    options = (
-        {"car_prior": prior} if prior and estimate.est_name_is(args.estimator, "adaptive") else {}
-    )
     est, ref, speeds, left_out = [], [], [], 0
     for path, rec in zip(args.recordings, _recordings(args, quiet)):
-        c.say(quiet, f"estimating {path} with {args.estimator!r} on {car_label} (uncalibrated) ...")
+        name = args.estimator or drive.default_estimator(rec.sensors)
+        options = drive.confined_options(name, rec.sensors)
+        if prior and estimate.est_name_is(name, "adaptive"):
+            options["car_prior"] = prior
+        c.say(quiet, f"estimating {path} with {name!r} on {car_label} (uncalibrated) ...")
         try:
-            rep = drive.drive_report(rec, args.estimator, car, label=path, **options)
+            rep = drive.drive_report(rec, name, car, label=path, **options)
         except ValueError as exc:
             raise CLIError(str(exc)) from None
         for start, end, value in sections:
@@ -259,7 +261,7 @@ def _gain_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
         g = calibration.calibrate_iri_gain(est, ref)
     except ValueError as exc:
         raise CLIError(str(exc)) from None
-    gain = drive.IriGain(g, (min(speeds), max(speeds)), args.estimator, args.car or "", len(est))
+    gain = drive.IriGain(g, (min(speeds), max(speeds)), name, args.car or "", len(est))
     err = 100 * np.abs(g * np.array(est) / np.maximum(np.array(ref), 1e-12) - 1)
     record = drive.calibration_record(gain, args.out)
     record.update(sections_left_out=left_out, residual_mean_pct=float(np.mean(err)))

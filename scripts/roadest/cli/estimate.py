@@ -18,7 +18,7 @@ from ..units import SENSOR_UNITS
 from . import _common as c
 from ._common import CLIError
 
-DEFAULT_ESTIMATOR = "adaptive"
+DEFAULT_ESTIMATOR = drive.DEFAULT_ESTIMATORS["wheel"]
 """The estimator ``estimate`` runs unless told otherwise: it identifies the vehicle (m1, k1, c1)."""
 
 
@@ -48,9 +48,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
     c.add_speed_args(e, False, " (constant; only when the recording has no speed column)")
     e.add_argument(
         "--estimator",
-        default=DEFAULT_ESTIMATOR,
-        help="blind estimator (default: {}, which identifies the vehicle; known: {})".format(
-            DEFAULT_ESTIMATOR, ", ".join(n for n in estimators.NAMES if not estimators.is_oracle(n))
+        default=None,
+        help="blind estimator (default: {}; known: {})".format(
+            drive.DEFAULT_ESTIMATOR_TEXT,
+            ", ".join(n for n in estimators.NAMES if not estimators.is_oracle(n)),
         ),
     )
     e.add_argument(
@@ -241,6 +242,14 @@ def read_network(path: str | None):
         raise CLIError(str(exc)) from None
 
 
+def _checked_estimator(name: str):
+    """The blind estimator called ``name``; :class:`CLIError` naming the known ones."""
+    try:
+        return drive.blind_estimator(name)
+    except ValueError as exc:
+        raise CLIError(str(exc)) from None
+
+
 def est_name_is(name: str, wanted: str) -> bool:
     """Whether the estimator called ``name`` is the registered ``wanted``."""
     try:
@@ -326,25 +335,24 @@ def run(args) -> int:
     c.segment_m(args)
     speed = c.speed_of(args)
     car, car_label, car_prior = c.read_car(args.car)
-    options = {}
-    if car_prior and est_name_is(args.estimator, "adaptive"):
-        options["car_prior"] = car_prior
-    elif car_prior:
-        c.say(
-            quiet,
-            f"note: {', '.join(c.CAR_PRIOR_FIELDS)} of {args.car} are used by 'adaptive' only; "
-            f"{args.estimator!r} takes the car as given",
-        )
-    try:
-        est = drive.blind_estimator(args.estimator)
-    except ValueError as exc:
-        raise CLIError(str(exc)) from None
+    if args.estimator is not None:
+        _checked_estimator(args.estimator)
     network = read_network(args.sections)
     calib = read_calibration(args.calibration)
     c.say(quiet, f"reading {args.recording} ...")
     rec, read = read_recording(args.recording, speed, c.speed_flag(args), **reader_options(args))
     for line in read.lines():
         c.say(quiet, f"  {line}")
+    est = _checked_estimator(args.estimator or drive.default_estimator(rec.sensors))
+    options = drive.confined_options(est.name, rec.sensors)
+    if car_prior and est.name == "adaptive":
+        options["car_prior"] = car_prior
+    elif car_prior:
+        c.say(
+            quiet,
+            f"note: {', '.join(c.CAR_PRIOR_FIELDS)} of {args.car} are used by 'adaptive' only; "
+            f"{est.name!r} takes the car as given",
+        )
     try:
         if calib is None or isinstance(calib, drive.IriGain):
             drive.check_sensors(est, rec, args.recording)
