@@ -495,19 +495,42 @@ def test_truth_is_rejected():
         estimators.estimate("adaptive", observed, DT, SPEED, NOMINAL, truth=road)
 
 
-def test_output_does_not_depend_on_the_truth():
-    """The estimate is a function of the recording only: perturbing the true road after the
-    recording was made (and the true car) leaves it bit for bit unchanged."""
-    observed, road, true_car = _recording(seed=5, off=0.3, snr_db=15.0, n=3)
-    first, info1 = estimators.estimate_with_info("adaptive", observed, DT, SPEED, NOMINAL)
-    road += np.random.default_rng(0).normal(0.0, 0.05, road.shape)
-    true_car = true_car.replace(m1=true_car.m1 * 2.0)
-    again, info2 = estimators.estimate_with_info(
-        "adaptive", {k: v.copy() for k, v in observed.items()}, DT, SPEED, NOMINAL
-    )
-    np.testing.assert_array_equal(first, again)
-    for k in info1:
-        np.testing.assert_array_equal(info1[k], info2[k])
+class _TruthTouched(AssertionError):
+    pass
+
+
+class _PoisonedTruth:
+    """Stands for the true road: any use but an identity test (``is None``) raises."""
+
+    def _touch(self, *args, **kwargs):
+        raise _TruthTouched("a blind estimator read the true road")
+
+    __array__ = __getitem__ = __len__ = __iter__ = __float__ = __bool__ = _touch
+    __add__ = __radd__ = __sub__ = __rsub__ = __mul__ = __rmul__ = __truediv__ = _touch
+
+    def __getattr__(self, name):
+        self._touch()
+
+
+@pytest.mark.parametrize("name", [n for n in estimators.NAMES if not estimators.is_oracle(n)])
+def test_blind_estimators_never_read_the_truth(name):
+    """Every blind estimator's function, called past the registry's check with a stand-in
+    for the true road that raises on any use, either refuses it (ValueError naming it blind)
+    or returns bit for bit what it returns without it; and the registry refuses a truth."""
+    observed, road, _ = _recording(seed=5, off=0.3, snr_db=15.0, n=2, length=60.0)
+    est = estimators.get(name)
+    obs = {s: x for s, x in observed.items() if s in est.uses}
+    with pytest.raises(ValueError, match="blind"):
+        estimators.estimate(name, obs, DT, SPEED, NOMINAL, truth=road)
+    first = est.func(obs, DT, SPEED, NOMINAL, None)
+    try:
+        again = est.func(obs, DT, SPEED, NOMINAL, _PoisonedTruth())
+    except ValueError as exc:
+        assert "blind" in str(exc)
+        return
+    np.testing.assert_array_equal(first[0], again[0])
+    for k in first[1]:
+        np.testing.assert_array_equal(first[1][k], again[1][k])
 
 
 def test_a_100_hz_logger_reads_a2_noise_from_the_kinematic_null():

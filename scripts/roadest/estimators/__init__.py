@@ -97,7 +97,8 @@ def register(
 ):
     """Decorator that registers an estimator function under ``name``: it needs ``sensors``,
     uses the ``optional`` ones when they are recorded, and accepts the fits of estimator
-    ``fit_from`` as its per-sample option ``fit`` (see :class:`Estimator`)."""
+    ``fit_from`` as its per-sample option ``fit`` (see :class:`Estimator`). A blind estimator
+    may not take its fits from an oracle (``ValueError``)."""
     if oracle != name.endswith("_oracle"):
         raise ValueError(f"estimator {name!r}: oracles, and only oracles, are named '*_oracle'")
 
@@ -107,6 +108,13 @@ def register(
             f"estimator {name!r}: unknown sensor(s) {unknown}; allowed: {', '.join(SENSORS)}"
         )
     uses = tuple(s for s in SENSORS if s in sensors or s in optional)
+    if fit_from is not None and not oracle:
+        source = REGISTRY.get(fit_from)
+        if fit_from.endswith("_oracle") or (source is not None and source.oracle):
+            raise ValueError(
+                f"estimator {name!r} is blind: its fit_from must name a blind estimator, not"
+                f" the oracle {fit_from!r} (an oracle's fits are shaped by the true road)"
+            )
 
     def wrap(func: Callable) -> Callable:
         if name in REGISTRY and REGISTRY[name].module != func.__module__:

@@ -1,0 +1,211 @@
+"""The README's numbers, each pinned by a test on a smaller run of the same code.
+
+Where a README number comes from the full study (500 samples per cell), the test draws the
+*first* samples of the same cell with the workflow's own seeds and library calls
+(:func:`study_samples` does what the roads, responses, truth and noisy stages do for one
+sample), so those samples are the study's own: their mean must be within a few standard
+errors (the spread measured on these samples) of the README's mean, and their max cannot
+exceed the README's max. Where a number comes from a docs script, the test runs that script's
+function on fewer samples. Each test names the README sentence it pins.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from roadest import (
+    conditions,
+    config,
+    estimators,
+    iso8608,
+    metrics,
+    noise,
+    recorder,
+    study,
+    vehicle,
+)
+from roadest.estimators import wiener
+
+CFG = config.load([])
+
+
+def study_samples(cond: str, samples, cfg=CFG):
+    """The samples ``samples`` (indices, or a count: the first ones) of a study's realism cell under condition ``cond``
+    (class C, m1, k1, c1 +-60 %, 54 km/h, 9.5 dB): what its noisy stage records, the true
+    road at the recorded instants, the true cars, the recording's step and the clean
+    recorded signals. The same calls as scripts/make_roads.py, make_responses.py,
+    make_truth.py and make_noisy.py, without the float32 storage."""
+    spec = conditions.spec_of(cfg.conditions, cond)
+    road_spec, car_spec = spec.get("road", {}), spec.get("car", {})
+    rec_spec = spec.get("recorder", {})
+    cell = study.Cell("C", "mkc", 60.0, 54.0, 9.5)
+    speed = 54.0 * study.KMH
+    samples = np.arange(samples) if np.ndim(samples) == 0 else np.asarray(samples)
+    key = study.road_key("C")
+    profiles = np.array(
+        [
+            conditions.road(
+                road_spec,
+                "C",
+                cfg.road_length_m + 2 * cfg.margin_m,
+                cfg.dx_m,
+                study.sample_rng(cfg.seed, "roads", key, int(i)),
+                method=cfg.road_method,
+                taper_m=cfg.taper_m,
+            )  # fmt: skip
+            for i in samples
+        ]
+    )
+    car, _ = study.vehicles(cfg.nominal_car, cfg.seed, samples, "mkc", 60.0, cfg.distribution)
+    car = conditions.true_car(car, car_spec)
+    road_sim = vehicle.road_to_time(profiles, cfg.dx_m, speed, cfg.dt)
+    clean = vehicle.simulate(car, road_sim, cfg.dt).sensors()
+    recorded, dt = conditions.record(clean, cfg.dt, rec_spec)
+    true = conditions.recorded_road(profiles, cfg.dx_m, speed, cfg.dt, dt)
+    obs = {}
+    for s, x in recorded.items():
+        rows = []
+        for row, i in enumerate(samples):
+            rng = study.sample_rng(cfg.seed, "noise", study.noise_key(cell, s), int(i))
+            rows.append(noise.add_noise(x[row], 9.5, rng))
+        obs[s] = np.array(rows)
+    return obs, true, car, dt, speed, recorded
+
+
+# ---------------------------------------------------------------------------- the README
+
+README = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+CONDITIONS = (
+    "paper", "iso_w1.5", "iso_w2.5", "iso_w3", "events", "tyre_damping", "damper_1to3",
+    "logger_100hz",
+)  # fmt: skip
+"""Table 9's columns in the README's order."""
+
+
+def readme_row(header_word: str, estimator: str) -> list[tuple[float, float]]:
+    """The ``mean / max`` cells of ``estimator``'s row in the README table whose header line
+    holds ``header_word``."""
+    lines = README.splitlines()
+    start = next(i for i, ln in enumerate(lines) if ln.startswith("|") and header_word in ln)
+    for ln in lines[start + 2 :]:
+        if not ln.startswith("|"):
+            break
+        cells = [c.strip() for c in ln.strip("|").split("|")]
+        if cells[0].removesuffix(" (oracle)") == estimator:
+            return [tuple(float(v) for v in c.split("/")) for c in cells[1:]]
+    raise AssertionError(f"no row {estimator!r} in the README table with {header_word!r}")
+
+
+def table9(name: str) -> dict[str, tuple[float, float]]:
+    return dict(zip(CONDITIONS, readme_row("100 Hz logger", name)))
+
+
+N_PIN = 40
+"""Samples each Table 9 mean is pinned on (the first ones of the study's cell)."""
+WORST = {
+    "paper": 315, "iso_w1.5": 315, "iso_w2.5": 315, "iso_w3": 460, "events": 306,
+    "tyre_damping": 481, "damper_1to3": 441, "logger_100hz": 481,
+}  # fmt: skip
+"""The sample holding adaptive's max in each cell of Table 9, found by running all 500
+samples of the cell (the maxima then came out 8.24, 10.09, 6.41, 6.35, 14.14, 9.04, 14.08 and
+24.88 %, means 4.02, 4.65, 3.41, 2.99, 5.32, 4.88, 5.22 and 11.34 %: the README's row)."""
+
+
+def _scored(name, obs, true, dt, speed):
+    est = estimators.get(name)
+    road, info = estimators.estimate_with_info(
+        name, {s: x for s, x in obs.items() if s in est.uses}, dt, speed, CFG.nominal_car,
+        true if est.oracle else None,
+    )  # fmt: skip
+    err = metrics.relative_error(true, road, dt, speed, margin_m=CFG.margin_m)
+    return err, info["flag"]
+
+
+def _assert_mean_pinned(err, readme_mean, what):
+    """The mean of a subset of the study's samples is within 3 standard errors (this
+    subset's spread) and the README's rounding of the README's mean of all of them."""
+    se = err.std(ddof=1) / np.sqrt(err.size)
+    assert abs(err.mean() - readme_mean) <= 3 * se + 0.05, (what, err.mean(), readme_mean, se)
+
+
+@pytest.mark.parametrize("cond", CONDITIONS)
+def test_table9_adaptive_row(cond):
+    """Pins README Table 9's ``adaptive`` row ("Beyond the paper's world"): the mean on the
+    cell's first 40 samples (measured 3.85, 4.48, 3.28, 2.93, 5.28, 4.69, 5.36, 10.80 %, within
+    1.5 standard errors of the row), the max on the sample that holds it (to the rounding:
+    the float32 storage of the study moves errors by < 1e-5 point)."""
+    readme_mean, readme_max = table9("adaptive")[cond]
+    obs, true, _, dt, speed, _ = study_samples(cond, N_PIN)
+    err, flag = _scored("adaptive", obs, true, dt, speed)
+    _assert_mean_pinned(err[~flag], readme_mean, cond)
+    assert err[~flag].max() <= readme_max + 0.05  # a subset of the samples of the max
+    obs, true, _, dt, speed, _ = study_samples(cond, [WORST[cond]])
+    worst, flag = _scored("adaptive", obs, true, dt, speed)
+    assert not flag[0] and worst[0] == pytest.approx(readme_max, abs=0.06)
+
+
+@pytest.mark.parametrize("cond", ["paper", "logger_100hz"])
+def test_table9_model_inversions_and_icas(cond):
+    """Pins README Table 9's wiener, kalman, ica and ica_oracle means on the paper's and the
+    100 Hz logger's cells (first 40 samples; ICA's flagged samples left out, as the table
+    does), and so the README's "the ICAs near 100 %" on road data, not a sinusoid: measured
+    wiener 46.8 and 50.4, kalman the same, ica 104.8 and 106.3, ica_oracle 98.1 and 98.1 %."""
+    obs, true, _, dt, speed, _ = study_samples(cond, N_PIN)
+    for name in ("wiener", "kalman", "ica", "ica_oracle"):
+        err, flag = _scored(name, obs, true, dt, speed)
+        _assert_mean_pinned(err[~flag], table9(name)[cond][0], (cond, name))
+        assert err[~flag].max() <= table9(name)[cond][1] + 0.05, (cond, name)
+    assert 90.0 < err[~flag].mean() < 100.0  # the oracle's ICA: about 98 % (README summary)
+
+
+# ----------------------------------------------------------- the oracle bounds of Table 9
+
+
+def _oracle(cond, samples):
+    """ORACLE: roadest.estimators.wiener.oracle_bound given the samples' true car, class C's
+    true spectrum, the true noise PSDs, the logger's filter and the damper's true force."""
+    obs, true, car, dt, speed, rec = study_samples(cond, samples)
+    N = {k: 2 * dt * noise.noise_std(v, 9.5) ** 2 for k, v in rec.items()}
+    spec = conditions.spec_of(CFG.conditions, cond)
+    gain = force = None
+    if "rate_hz" in spec.get("recorder", {}):
+        rate = float(spec["recorder"]["rate_hz"])
+        gain = lambda f: recorder.antialias_response(f, CFG.dt, rate)  # noqa: E731
+    if "damper_ratio" in spec.get("car", {}):
+        r = float(spec["car"]["damper_ratio"])
+        rate_d = np.abs(np.gradient(rec["deflection"], dt, axis=-1))
+        force = (car.c1 * (r - 1) / (r + 1) / car.m1)[:, None] * rate_d
+    bound = wiener.oracle_bound(obs, dt, speed, car, iso8608.GD_N0["C"], N, gain=gain, force=force)
+    return metrics.relative_error(true, bound, dt, speed, margin_m=CFG.margin_m), obs, true, dt
+
+
+def test_logger_oracle_bound_and_adaptive_near_it():
+    """Pins the README's "the same filter given the true car (an oracle) gets 10.8 / 24.4 %
+    on these very samples" and "adaptive within 1.5 points of it": the independent oracle
+    (true car, spectrum and noise; measured 10.76 / 24.25 % on all 500 samples, sample 88
+    the worst; the README's figures came from adaptive's own filter given the true car, 0.15
+    point apart on the max) on the first 40 samples (10.32 % mean), and adaptive 0.48 point
+    above it on them (0.58 on all 500; the paired spread gives a standard error of 0.08)."""
+    err, obs, true, dt = _oracle("logger_100hz", N_PIN)
+    _assert_mean_pinned(err, 10.8, "oracle bound")
+    assert err.mean() > 6.0  # issue 14's target is out of reach of any estimator
+    est, flag = _scored("adaptive", obs, true, dt, 15.0)
+    gap = est - err
+    assert not flag.any()
+    assert 0.0 < gap.mean() < 1.5, gap.mean()
+    worst, _, _, _ = _oracle("logger_100hz", [88])
+    assert worst[0] == pytest.approx(24.4, abs=0.3)  # measured 24.25
+
+
+def test_damper_oracle_bound_reaches_the_worst_sample():
+    """Pins the README's "with the damper, so does an oracle given the true car and the
+    damper's true force: 13.9 %": on the damper 1:3 cell's worst sample (441, adaptive's
+    14.08 %), the independent oracle with the damper's true force removed gets 13.79 %
+    (its max over all 500 samples; the README's 13.9 came from adaptive's own filter)."""
+    err, obs, true, dt = _oracle("damper_1to3", [WORST["damper_1to3"]])
+    assert err[0] == pytest.approx(13.9, abs=0.3)
+    est, _ = _scored("adaptive", obs, true, dt, 15.0)
+    assert est[0] > 12.0 and abs(est[0] - err[0]) < 1.0  # the estimator is at the bound
