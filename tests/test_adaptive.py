@@ -403,7 +403,7 @@ def test_road_level_matches_the_iso_class(far_off):
 
 def test_in_model_clean_error_is_pinned():
     """The paper's world (linear car, ISO w = 2, 1 kHz, clean), 60 % on m1, k1, c1: measured
-    1.4 % mean and 3.1 % max on these 12 samples; the bounds are about three times that."""
+    1.43 % mean and 2.90 % max on these 12 samples; the bounds are about three times that."""
     observed, road, _ = _recording(seed=21, off=0.6, snr_db=np.inf, n=12, length=140.0)
     est, info = estimators.estimate_with_info("adaptive", observed, DT, SPEED, NOMINAL)
     err = metrics.relative_error(road, est, DT, SPEED, margin_m=MARGIN)
@@ -601,36 +601,39 @@ def test_a_100_hz_logger_at_9_5_db_is_beyond_the_realism_target():
     """Issue 14's target (mean <= 6 %) for a 100 Hz logger at 9.5 dB per sensor is below what
     the true car gives, and ``adaptive`` is near that bound (docs/adaptive.md, Table 9).
 
-    ORACLE reference, not an estimator: the multichannel Wiener filter with each sample's
-    true m1, k1, c1, the true road prior (class C's Gd(n0), w = 2) and the true white-noise
-    PSDs (2 dt sigma^2, sigma from the SNR against each recorded signal's own power). The
-    study's cell: 140 m runs at 15 m/s, m1, k1, c1 uniform within +-60 %.
+    ORACLE reference, not an estimator, and none of adaptive's code:
+    :func:`roadest.estimators.wiener.oracle_bound`, the multichannel Wiener filter with each
+    sample's true m1, k1, c1, the true road spectrum (class C's Gd(n0), w = 2), the true
+    white-noise PSDs (2 dt sigma^2, sigma from the SNR against each recorded signal's own
+    power) and the logger's anti-alias filter. The study's cell: 140 m runs at 15 m/s, m1,
+    k1, c1 uniform within +-60 %.
     """
     from roadest import conditions, recorder
+    from roadest.estimators import wiener
 
     rng = np.random.default_rng(12)
     n, length, snr = 40, 140.0, 9.5
     prof = iso8608.taper(iso8608.profile("C", length, DX, rng, n_profiles=n), DX, 5.0)
     u = rng.uniform(-0.6, 0.6, size=(3, n))
     car = NOMINAL.replace(
-        m1=NOMINAL.m1 * (1 + u[0]), k1=NOMINAL.k1 * (1 + u[1]), c1=NOMINAL.c1 * (1 + u[2])
-    )
+        m1=NOMINAL.m1 * (1 + u[0]), k1=NOMINAL.k1 * (1 + u[1]), c1=NOMINAL.c1 * (1 + u[2]),
+        m2=np.full(n, NOMINAL.m2), k2=np.full(n, NOMINAL.k2),
+    )  # fmt: skip
     clean = vehicle.simulate(car, vehicle.road_to_time(prof, DX, SPEED, DT), DT).sensors()
     recorded, dt = recorder.record(clean, DT, rate_hz=100.0)
     obs = {k: noise.add_noise(v, snr, rng) for k, v in recorded.items()}
     true = conditions.recorded_road(prof, DX, SPEED, DT, dt)
-    sigma2 = {k: np.mean(v**2, axis=-1) / 10 ** (snr / 10) for k, v in recorded.items()}
-    grid = filt.Grid(obs, dt, SPEED, warp=False)
-    beta = np.tile([np.log(iso8608.GD_N0["C"])], (n, 1))
-    R, _ = filt.posterior(
-        grid, {k: 2 * dt * s for k, s in sigma2.items()}, car.m1, car.k1 / car.m1,
-        car.c1 / car.m1, NOMINAL.m2, NOMINAL.k2, 0.0, beta, "iso",
+    N = {k: 2 * dt * noise.noise_std(v, snr) ** 2 for k, v in recorded.items()}
+    road = wiener.oracle_bound(
+        obs, dt, SPEED, car, iso8608.GD_N0["C"], N,
+        gain=lambda f: recorder.antialias_response(f, DT, 100.0),
     )  # fmt: skip
-    bound = metrics.relative_error(true, grid.series(R), dt, SPEED, margin_m=MARGIN)
+    bound = metrics.relative_error(true, road, dt, SPEED, margin_m=MARGIN)
     est = estimators.estimate("adaptive", obs, dt, SPEED, NOMINAL)
     err = metrics.relative_error(true, est, dt, SPEED, margin_m=MARGIN)
-    assert bound.mean() > 6.0  # the target is out of reach
-    assert err.mean() < bound.mean() + 1.5  # and adaptive is near it (measured: 10.9, 11.4)
+    assert bound.mean() > 6.0  # the target is out of reach (measured 10.69)
+    # adaptive is near the floor and not below it (measured 11.21, 0.52 above)
+    assert bound.mean() < err.mean() < bound.mean() + 1.5
 
 
 def test_a_1_to_3_damper_sinks_the_body_and_its_noise_hides_the_road():
@@ -674,4 +677,4 @@ def test_a_1_to_3_damper_sinks_the_body_and_its_noise_hides_the_road():
             grid_err[ratio, snr] = metrics.relative_error(road, grid.series(R), DT, SPEED).mean()
     assert grid_err[1.0, 60.0] < 2.0 and grid_err[3.0, 60.0] < 3.0  # measured 0.9, 2.3
     assert dc_share[1.0] < 0.01 and dc_share[3.0] > 0.5  # the body sinks: measured 0.88
-    assert grid_err[3.0, 9.5] > 2.0 * grid_err[1.0, 9.5]  # measured 11.3 against 4.0
+    assert grid_err[3.0, 9.5] > 2.0 * grid_err[1.0, 9.5]  # measured 12.4 against 4.2

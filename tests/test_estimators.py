@@ -101,13 +101,14 @@ def test_wiener_clean_nominal_class_c(class_c):
     road, clean, _ = class_c
     est = estimators.estimate("wiener", {"a1": clean["a1"]}, DT, SPEED, CAR)
     assert est.shape == road.shape
-    assert metrics.relative_error(road, est, DT, SPEED).mean() <= 2.0
+    assert metrics.relative_error(road, est, DT, SPEED).mean() <= 0.3  # measured 0.091
 
 
 def test_wiener_at_9_5_db(class_c):
     road, _, noisy = class_c
     est, info = estimators.estimate_with_info("wiener", {"a1": noisy["a1"]}, DT, SPEED, CAR)
-    assert metrics.relative_error(road, est, DT, SPEED).mean() <= 8.0
+    # measured 5.90 % (the README: 5.7 % at 9.5 dB on other samples)
+    assert 5.0 <= metrics.relative_error(road, est, DT, SPEED).mean() <= 6.5
     assert not info["flag"].any() and info["converged"].all()
 
 
@@ -125,7 +126,7 @@ def test_wiener_estimates_noise_and_level_from_the_data():
 def test_wiener_sinusoid_known_answer():
     road, obs = _sinusoid_case()
     est = estimators.estimate("wiener", {"a1": obs["a1"]}, DT, SPEED, CAR)
-    assert metrics.relative_error(road, est, DT, SPEED) < 1.0
+    assert metrics.relative_error(road, est, DT, SPEED) < 0.25  # measured 0.070
     assert metrics.correlation(road, est, DT, SPEED) > 0.9999
 
 
@@ -158,15 +159,15 @@ def test_doubling_solves_the_riccati_equation():
         assert np.abs(res).max() < 1e-7 * np.abs(p).max()
 
 
-def test_kalman_within_3_points_of_wiener(class_c):
+def test_kalman_within_a_third_of_a_point_of_wiener(class_c):
     road, _, noisy = class_c
     ew = metrics.relative_error(
         road, estimators.estimate("wiener", {"a1": noisy["a1"]}, DT, SPEED, CAR), DT, SPEED
     )
     est, info = estimators.estimate_with_info("kalman", {"a1": noisy["a1"]}, DT, SPEED, CAR)
     ek = metrics.relative_error(road, est, DT, SPEED)
-    assert np.all(np.abs(ek - ew) <= 3.0)
-    assert ek.mean() <= 8.0
+    assert np.all(np.abs(ek - ew) <= 0.35)  # measured 0.112 point at most
+    assert 5.0 <= ek.mean() <= 6.5  # measured 5.89
     assert not info["flag"].any()
 
 
@@ -180,7 +181,7 @@ def test_kalman_chunks_do_not_change_the_answer(class_c):
 def test_kalman_sinusoid_known_answer():
     road, obs = _sinusoid_case()
     est = estimators.estimate("kalman", {"a1": obs["a1"]}, DT, SPEED, CAR)
-    assert metrics.relative_error(road, est, DT, SPEED) < 1.0
+    assert metrics.relative_error(road, est, DT, SPEED) < 0.03  # measured 0.0088
 
 
 # --- ica and ica_oracle -------------------------------------------------------------------
@@ -414,3 +415,114 @@ def test_bad_options_raise():
         estimators.estimate("wiener", {"a1": obs["a1"]}, DT, SPEED, CAR, extension="periodic")
     with pytest.raises(ValueError, match="n00"):
         estimators.estimate("kalman", {"a1": obs["a1"]}, DT, SPEED, CAR, n00=0.0)
+
+
+# --- the ORACLE bound (wiener.oracle_bound: not an estimator) --------------------------
+
+
+def test_oracle_bound_is_the_full_matrix_wiener_filter():
+    """The rank-one form equals S h^H (S h h^H + diag N)^-1 Z solved bin by bin with numpy
+    (three sensors, a per-sample car), on the FFT of the same extended run."""
+    from roadest.estimators import wiener
+
+    rng = np.random.default_rng(4)
+    n = 600
+    obs = {k: rng.standard_normal((2, n)) for k in ("a1", "a2", "deflection")}
+    car = CAR.replace(m1=np.array([300.0, 450.0]), k1=np.full(2, CAR.k1), c1=np.full(2, CAR.c1),
+                      m2=np.full(2, CAR.m2), k2=np.full(2, CAR.k2))  # fmt: skip
+    N = {"a1": np.array([0.3, 0.5]), "a2": np.array([2.0, 1.0]), "deflection": 1e-6}
+    gd = np.array([2e-4, 5e-4])
+    got = wiener.oracle_bound(obs, DT, SPEED, car, gd, N, waviness=2.5)
+    centred = {k: v - v.mean(-1, keepdims=True) for k, v in obs.items()}
+    x = {k: np.concatenate([v, v[:, ::-1]], -1) for k, v in centred.items()}  # the mirror
+    nfft = scipy.fft.next_fast_len(2 * n, real=True)
+    nfft += nfft % 2
+    f = np.fft.rfftfreq(nfft, DT)
+    keys = ("a1", "a2", "deflection")
+    Z = np.stack([np.fft.rfft(x[k], nfft) for k in keys], 1)  # (samples, sensors, bins)
+    h = vehicle.frequency_response(car, f)
+    R = np.zeros((2, f.size), complex)
+    for i in range(2):
+        Nd = np.diag([np.broadcast_to(N[k], (2,))[i] for k in keys])
+        for j in range(1, f.size):
+            S = gd[i] * (f[j] / SPEED / iso8608.N0) ** -2.5 / SPEED
+            hv = np.array([h[k][i, j] for k in keys])
+            cov = S * np.outer(hv, hv.conj()) + Nd
+            R[i, j] = S * hv.conj() @ np.linalg.solve(cov, Z[i, :, j])
+    ref = np.fft.irfft(R, nfft)[:, :n]
+    np.testing.assert_allclose(got, ref, rtol=1e-8, atol=1e-10 * np.abs(ref).max())
+
+
+def _oracle_theory(car, N, dt, n, gd):
+    """Expected band-limited relative error (%) of the Wiener filter per sample, from its
+    posterior variance S N' / (S + N'), 1/N' = sum |h_k|^2 / N_k (closed form)."""
+    f = np.fft.rfftfreq(4 * n, dt)[1:]
+    h = vehicle.frequency_response(car, f)
+    den = sum(np.abs(h[k]) ** 2 / np.reshape(N[k], (-1, 1)) for k in N)
+    S = gd * (f / SPEED / iso8608.N0) ** -2.0 / SPEED
+    band = (f / SPEED >= 0.05) & (f / SPEED <= 1.0)
+    post = S / (1 + S * den)
+    return 100 * np.sqrt(post[:, band].sum(-1) / S[band].sum())
+
+
+def test_oracle_bound_reaches_its_closed_form_error():
+    """Three sensors at 9.5 dB, per-sample cars 60 % off nominal: the measured error of the
+    oracle is its closed-form expectation (measured 3.50 % against 3.37 %, 4 % apart: the
+    finite run and its ends); a1 alone on clean data is exact to 0.1 % (measured 0.11 %)."""
+    from roadest.estimators import wiener
+
+    rng = np.random.default_rng(12)
+    n = 20
+    prof = iso8608.taper(iso8608.profile("C", 140.0, DX, rng, n_profiles=n), DX, 5.0)
+    road = vehicle.road_to_time(prof, DX, SPEED, DT)
+    u = rng.uniform(-0.6, 0.6, size=(3, n))
+    car = CAR.replace(
+        m1=CAR.m1 * (1 + u[0]), k1=CAR.k1 * (1 + u[1]), c1=CAR.c1 * (1 + u[2]),
+        m2=np.full(n, CAR.m2), k2=np.full(n, CAR.k2),
+    )  # fmt: skip
+    clean = vehicle.simulate(car, road, DT).sensors()
+    obs = {k: noise.add_noise(v, 9.5, rng) for k, v in clean.items()}
+    N = {k: 2 * DT * noise.noise_std(v, 9.5) ** 2 for k, v in clean.items()}
+    gd = iso8608.GD_N0["C"]
+    err = metrics.relative_error(
+        road, wiener.oracle_bound(obs, DT, SPEED, car, gd, N), DT, SPEED, margin_m=20.0
+    )
+    theory = _oracle_theory(car, N, DT, road.shape[1], gd)
+    assert err.mean() == pytest.approx(theory.mean(), rel=0.12)
+    a1 = {"a1": noise.add_noise(clean["a1"], 90.0, rng)}
+    exact = wiener.oracle_bound(
+        a1, DT, SPEED, car, gd, {"a1": 2 * DT * noise.noise_std(clean["a1"], 90.0) ** 2}
+    )
+    assert metrics.relative_error(road, exact, DT, SPEED, margin_m=20.0).mean() < 0.3
+
+
+def test_force_response_solves_the_equations_of_motion():
+    """The response to an internal force per unit sprung mass, against numpy's solve of the
+    state-space model with the force as input (tyre damping included)."""
+    from roadest.estimators import wiener
+
+    m1, m2, k1, k2, c1, c2 = 300.0, 59.0, CAR.k1, CAR.k2, CAR.c1, 400.0
+    car = vehicle.QuarterCar(m1=m1, m2=m2, k1=k1, k2=k2, c1=c1, c2=c2)
+    A = np.array(
+        [[0, 0, 1, 0], [0, 0, 0, 1],
+         [-k1 / m1, k1 / m1, -c1 / m1, c1 / m1],
+         [k1 / m2, -(k1 + k2) / m2, c1 / m2, -(c1 + c2) / m2]]
+    )  # fmt: skip
+    B = np.array([0, 0, -1.0, m1 / m2])  # phi = F / m1: -phi on the body, m1 phi / m2 on the wheel
+    f = np.linspace(0.2, 40.0, 25)
+    got = wiener.force_response(car, f)
+    for i, fi in enumerate(f):
+        s = 2j * np.pi * fi
+        x = np.linalg.solve(s * np.eye(4) - A, B)
+        np.testing.assert_allclose(got["a1"][i], s * x[2], rtol=1e-10)
+        np.testing.assert_allclose(got["a2"][i], s * x[3], rtol=1e-10)
+        np.testing.assert_allclose(got["deflection"][i], x[0] - x[1], rtol=1e-10)
+
+
+def test_a_blind_estimator_may_not_reuse_an_oracles_fits():
+    for source in ("ica_oracle", "some_future_oracle"):
+        with pytest.raises(ValueError, match=f"blind.*oracle {source!r}"):
+            estimators.register("bad_reuse", sensors=("a1",), fit_from=source)
+    assert "bad_reuse" not in estimators.NAMES
+    estimators.register("reuse_oracle", sensors=("a1",), oracle=True, fit_from="ica_oracle")
+    assert "reuse_oracle" not in estimators.NAMES  # the decorator was not applied

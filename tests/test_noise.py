@@ -13,8 +13,10 @@ def test_measured_snr(snr_db):
     # Independent measurement: power ratio of the clean signal to the added part.
     added = noisy - clean
     measured = 10 * np.log10(np.mean(clean**2, axis=1) / np.mean(added**2, axis=1))
-    np.testing.assert_allclose(measured, snr_db, atol=0.2)
-    assert abs(np.mean(added[0])) < 0.05 * np.std(added[0])  # zero-mean white noise
+    # measured 0.025 dB off (one draw of 200 000 points scatters by 4.34 sqrt(2 / n) = 0.014 dB)
+    np.testing.assert_allclose(measured, snr_db, atol=0.06)
+    # zero-mean white noise: measured 0.0034 sigma (the mean's scatter is 1 / sqrt(n) = 0.0022)
+    assert abs(np.mean(added[0])) < 0.01 * np.std(added[0])
 
 
 def test_inf_is_unchanged_copy():
@@ -28,7 +30,8 @@ def test_per_sample_power():
     rng = np.random.default_rng(2)
     clean = np.vstack([np.ones(100_000), 10 * np.ones(100_000)])
     noisy = noise.add_noise(clean, 0.0, rng)
-    np.testing.assert_allclose(np.std(noisy - clean, axis=1), [1.0, 10.0], rtol=0.02)
+    # measured 0.0028 relative (the scatter of a std of n points: 1 / sqrt(2 n) = 0.0022)
+    np.testing.assert_allclose(np.std(noisy - clean, axis=1), [1.0, 10.0], rtol=0.008)
 
 
 @pytest.mark.parametrize("bad", [np.nan, -np.inf, "loud", None])
