@@ -186,7 +186,7 @@ def test_class_c_wiener_gives_class_and_iri_within_10_percent(tmp_path, seed):
     k = int(round(cli.MARGIN_M / dx))  # the same central stretch as the CLI
     iri_true = iri.iri(truth[k : truth.size - k], dx)
     assert 2.0 < iri_true < 30.0
-    assert result["iri_m_per_km"] == pytest.approx(iri_true, rel=0.10)
+    assert result["iri_m_per_km"] == pytest.approx(iri_true, rel=0.025)  # 0.07, 0.83, 0.41 %
     # the class of the truth over the same stretch is C too (the test checks the estimator, not luck)
     assert iso8608.classify(iso8608.fit_gd_n0(truth[k : truth.size - k], dx, cli.FIT_BAND)) == "C"
 
@@ -759,3 +759,57 @@ def test_simulate_measured_profile(tmp_path, capsys):
         "--profile",
     )
     assert not (tmp_path / "x.csv").exists()
+
+
+# --------------------------------------------------------------------------- a car that is not the nominal one
+
+OFF_CAR = vehicle.PAPER_CAR.replace(
+    m1=1.4 * vehicle.PAPER_CAR.m1, k1=0.6 * vehicle.PAPER_CAR.k1, c1=1.4 * vehicle.PAPER_CAR.c1
+)
+"""The README's "car off": m1 40 % heavier, k1 40 % softer, c1 40 % stiffer than nominal."""
+
+
+@pytest.fixture(scope="module")
+def off_recording(tmp_path_factory):
+    """340 m of class C at 15 m/s driven by OFF_CAR, 9.5 dB on every sensor (the library, not
+    ``roadest simulate``), and the true road's IRI over the stretch ``estimate`` reports."""
+    rng = np.random.default_rng(77)
+    dx = 0.05
+    road = iso8608.taper(iso8608.profile("C", 340.0, dx, rng), dx, 5.0)
+    road_t = vehicle.road_to_time(road, dx, SPEED, DT)
+    resp = vehicle.simulate(OFF_CAR, road_t, DT).sensors()
+    df = pd.DataFrame({"time": np.arange(road_t.size) * DT})
+    for s in ("a1", "a2", "deflection"):
+        df[s] = noise.add_noise(resp[s], 9.5, rng)
+    path = tmp_path_factory.mktemp("off") / "off.csv"
+    df.to_csv(path, index=False)
+    k = int(round(cli.MARGIN_M / (SPEED * DT)))
+    return path, iri.iri(road_t[k : road_t.size - k], SPEED * DT)
+
+
+def test_default_estimator_identifies_a_car_that_is_not_the_nominal(capsys, off_recording):
+    """On a recording driven by a car 40 % off the nominal one, the identified m1, k1, c1 move
+    from the nominal (where ``estimate`` starts) most of the way to the true car: returning
+    the nominal would fail. Measured: 3.1, 3.5 and 2.8 % below the true values."""
+    path, _ = off_recording
+    assert cli.main(["estimate", str(path), "--speed", str(SPEED), "--json"]) == 0
+    ident = json.loads(capsys.readouterr().out)["stretches"][0]["identified"]
+    for k in ("m1", "k1", "c1"):
+        true, nominal = getattr(OFF_CAR, k), getattr(vehicle.PAPER_CAR, k)
+        assert abs(math.log(ident[k] / true)) < 0.25 * abs(math.log(nominal / true)), k
+
+
+def test_iri_on_a_car_that_is_not_the_nominal(capsys, off_recording):
+    """``roadest estimate`` with the default nominal car on the OFF_CAR recording: the default
+    estimator's IRI within 4 % of the true road's (measured 1.31 % low), while ``wiener``,
+    which trusts the nominal car, is off by far more (measured 17.0 % low; the README: 18 to
+    25 % on its roads)."""
+    path, iri_true = off_recording
+    out = {}
+    for name in ("adaptive", "wiener"):
+        argv = ["estimate", str(path), "--speed", str(SPEED), "--estimator", name, "--json"]
+        assert cli.main(argv) == 0
+        out[name] = json.loads(capsys.readouterr().out)["iri_m_per_km"] / iri_true - 1
+    print(f"IRI error: adaptive {out['adaptive']:+.2%}, wiener {out['wiener']:+.2%}")
+    assert abs(out["adaptive"]) < 0.04
+    assert abs(out["wiener"]) > 0.1

@@ -15,11 +15,11 @@ Positions are built along a gentle curve with Vincenty's direct geodesic formula
 checks roadest.recording.wgs84_distance.
 
 Measured when these tests were written (a1, a2, deflection at 9.5 dB, ``adaptive``): on the
-drives of seeds 1 to 8, mean |IRI error| per 100 m segment 1.1 % on average (0.30 % and
-0.32 % for the seeds tested below, 3.1 % on the worst road) with the band speed, against
+drives of seeds 1 to 8, mean |IRI error| per 100 m segment 1.1 % on average (0.44 % and
+0.33 % for the seeds tested below, 3.1 % on the worst road) with the band speed, against
 4.8 % (m1 identified 11 % low) with the stretch's mean speed; the lat/lon route, with fixes
 at 10 Hz or 1 Hz held between updates, agreed with the speed column within 0.5 % per
-segment (0.42 % at most for the seed tested below).
+segment (0.094 % at most for the seed and the 10 Hz fixes tested below).
 """
 
 import json
@@ -198,7 +198,7 @@ def test_varying_speed_iri_per_segment_within_5_percent(tmp_path, capsys, seed):
     print(
         f"seed {seed}: |IRI error| per 100 m segment {np.round(err_pct, 2)}, mean {err_pct.mean():.2f} %"
     )
-    assert err_pct.mean() <= 5.0
+    assert err_pct.mean() <= 1.5  # measured 0.44 % (seed 1) and 0.33 % (seed 2)
     # the class of every segment is the truth's or a neighbour (100 m Welch fits scatter)
     for i in full:
         gd_true = iso8608.fit_gd_n0(profile[int(round(segs[i]["start_m"] / DX)) :][:2001], DX)
@@ -266,7 +266,7 @@ def test_positions_give_the_speed_column_result(drive1, tmp_path, capsys):
     for sa, sb in zip(a, b):
         assert sb["start_m"] == pytest.approx(sa["start_m"], abs=0.1)
         assert sb["end_m"] == pytest.approx(sa["end_m"], abs=0.1)
-        assert sb["iri_m_per_km"] == pytest.approx(sa["iri_m_per_km"], rel=0.01)
+        assert sb["iri_m_per_km"] == pytest.approx(sa["iri_m_per_km"], rel=0.003)  # 0.094 %
         assert sb["iso_class"] == sa["iso_class"]
     rel = [abs(sb["iri_m_per_km"] / sa["iri_m_per_km"] - 1) for sa, sb in zip(a, b)]
     print(f"lat/lon against the speed column: max IRI difference {max(rel):.3%}")
@@ -330,7 +330,7 @@ def test_a_drive_with_a_stop(tmp_path, capsys):
             edges, vals = iri.iri_segments(profile[k0:k1], DX, 100.0)
             j = int(np.argmin(np.abs(edges[:-1] + k0 * DX - s["start_m"])))
             errors.append(abs(s["iri_m_per_km"] / vals[j] - 1))
-    assert errors and np.mean(errors) < 0.05
+    assert errors and np.mean(errors) < 0.04  # measured 1.31 % (worst segment 1.90 %)
 
 
 # --------------------------------------------------------------------------- conditioning units
@@ -516,3 +516,21 @@ def test_geojson_structure():
     assert gj["features"][0]["properties"] == recs[0]
     with pytest.raises(ValueError, match="positions"):
         recording.geojson(recs, [])
+
+
+def test_positions_at_1_hz_give_the_speed_column_result(drive1, tmp_path, capsys):
+    """README ("How far to trust it"): "giving the positions at 10 Hz or 1 Hz instead of the
+    speed column changed the IRI per segment by less than 0.5 %": the 1 Hz case (the 10 Hz one
+    is test_positions_give_the_speed_column_result). Measured 0.49 % at most on this drive, at
+    the edge of that sentence: held to twice that."""
+    df, _, x = drive1
+    lat, lon, _ = gps_positions(df["time"].to_numpy(), x, rate_hz=1.0)
+    by_speed, _ = estimate_drive_json(capsys, df, tmp_path, "speed.parquet")
+    pos = df.drop(columns="speed").assign(lat=lat, lon=lon)
+    by_pos, _ = estimate_drive_json(capsys, pos, tmp_path, "pos1hz.parquet")
+    assert by_pos["recording"]["speed_source"] == "positions"
+    a, b = by_speed["segments"], by_pos["segments"]
+    assert len(a) == len(b)
+    rel = [abs(sb["iri_m_per_km"] / sa["iri_m_per_km"] - 1) for sa, sb in zip(a, b)]
+    print(f"1 Hz positions against the speed column: max IRI difference {max(rel):.3%}")
+    assert max(rel) < 0.01  # measured 0.0049
