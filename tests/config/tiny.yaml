@@ -14,7 +14,7 @@ road_method: spectral
 distribution: uniform
 sensors: [a1, a2, deflection]
 nominal_car: {m1: 372, m2: 59, k1: 36540, k2: 242000, c1: 3300}
-estimators: [wiener, ica_oracle]
+estimators: [wiener, kalman, ica_oracle, adaptive]
 headline_metric: relative_error
 band_cycles_per_m: [0.05, 1.0]
 figure_cell: {param: mkc, var_pct: 60, speed_kmh: 54, snr_db: 9.5}
