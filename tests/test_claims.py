@@ -209,3 +209,91 @@ def test_damper_oracle_bound_reaches_the_worst_sample():
     assert err[0] == pytest.approx(13.9, abs=0.3)
     est, _ = _scored("adaptive", obs, true, dt, 15.0)
     assert est[0] > 12.0 and abs(est[0] - err[0]) < 1.0  # the estimator is at the bound
+
+
+# ---------------------------------------------------------------- "What works" (docs/what_works.py)
+
+
+def test_what_works_table():
+    """Pins the README's "What works" table (class C, 15 m/s, 9.5 dB, +-p % on m1, k1, c1;
+    100 samples, ``docs/what_works.py``): the same script's ``run`` on 8 samples of its own
+    (another draw: the script draws all samples at once), each mean within 3 standard
+    errors of the difference of two independent means (this run's spread; measured on 12
+    samples, e.g. wiener 5.6, 18.2, 35.8, 58.5, adaptive 3.6, 3.6, 3.9, 4.1, ica 98.0 to 108.5,
+    ica_oracle about 97 %)."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "docs"))
+    import what_works
+
+    names = ("wiener", "kalman", "ica", "ica_oracle", "adaptive")
+    n = 8
+    results = what_works.run(list(names), n, seed=7)
+    for name in names:
+        row = dict(zip(what_works.VARIATIONS, readme_row("| 60 % |", name)))
+        for p, (readme_mean, _) in row.items():
+            err = results[name]["error"][p]
+            se = err.std(ddof=1) * np.sqrt(1 / n + 1 / 100)
+            assert abs(err.mean() - readme_mean) <= 3 * se + 0.05, (name, p, err.mean())
+
+
+# ---------------------------------------------------------------- "How far to trust it"
+
+
+def _trust_road(seed, car, tmp_path):
+    """600 m of class C at 15 m/s driven by ``car``, 9.5 dB on a1, a2 and the deflection,
+    gravity in a1 (README, "How far to trust it"): the recording's file and the true
+    profile."""
+    import pandas as pd
+
+    rng = np.random.default_rng(seed)
+    dx, dt = 0.05, 1e-3
+    profile = iso8608.taper(iso8608.profile("C", 600.0, dx, rng), dx, 5.0)
+    road_t = vehicle.road_to_time(profile, dx, 15.0, dt)
+    resp = vehicle.simulate(car, road_t, dt).sensors()
+    df = pd.DataFrame({"time": np.arange(road_t.size) * dt})
+    for s in ("a1", "a2", "deflection"):
+        df[s] = noise.add_noise(resp[s], 9.5, rng)
+    df["a1"] += 9.81
+    path = tmp_path / f"trust{seed}.parquet"
+    df.to_parquet(path, index=False)
+    return path, profile
+
+
+def _segment_errors(capsys, path, profile, estimator):
+    """|IRI error| per full 100 m segment of ``roadest estimate`` (default nominal car)
+    against the true profile's IRI over the same segments, %."""
+    import json
+
+    from roadest import cli, iri
+
+    argv = ["estimate", str(path), "--speed", "15", "--estimator", estimator, "--json"]
+    assert cli.main(argv) == 0
+    result = json.loads(capsys.readouterr().out)
+    segs = [s for s in result["segments"] if not s["flag"]]
+    dx = 0.05
+    k0 = int(round(result["segments"][0]["start_m"] / dx))
+    _, truth = iri.iri_segments(profile[k0:], dx, result["segment_m"])
+    est = np.array([s["iri_m_per_km"] for s in segs])
+    return 100 * np.abs(est / truth[: len(segs)] - 1)
+
+
+def test_how_far_to_trust_it_with_a_car_that_is_off(tmp_path, capsys):
+    """Pins the README's "How far to trust it" row "1 kHz, a1, a2, deflection" with the car
+    off (m1 40 % heavier, k1 40 % softer, c1 40 % stiffer than the nominal the command is
+    given): ``wiener`` 17.6 / 19.7 % (a bias: it trusts the wrong car), ``adaptive`` 2.0 /
+    3.0 %, on two roads of its own (the README's four are not reproducible: no script):
+    measured wiener 17.5 (worst 19.3) and adaptive 1.8 (worst 2.8) % over 10 segments. Each mean within 3
+    standard errors (the segments' spread here) of the README's."""
+    car = vehicle.PAPER_CAR.replace(
+        m1=1.4 * vehicle.PAPER_CAR.m1, k1=0.6 * vehicle.PAPER_CAR.k1, c1=1.4 * vehicle.PAPER_CAR.c1
+    )
+    errs = {"wiener": [], "adaptive": []}
+    for seed in (1, 2):
+        path, profile = _trust_road(seed, car, tmp_path)
+        for name in errs:
+            errs[name].append(_segment_errors(capsys, path, profile, name))
+    for name, readme in (("wiener", 17.6), ("adaptive", 2.0)):
+        e = np.concatenate(errs[name])
+        print(name, np.round(e, 2))
+        _assert_mean_pinned(e, readme, name)
