@@ -47,13 +47,46 @@ def install(site: Path, name: str, entry_points: dict[str, str], modules: dict[s
     return site
 
 
+PROBE = '''"""Probe estimators: record what the estimates job hands them (one JSON file per call
+in $ROADEST_PROBE_DIR) and return a flat road."""
+import json, os, uuid
+import numpy as np
+from roadest.estimators import register
+
+FIELDS = ("m1", "m2", "k1", "k2", "c1", "c2", "damper_ratio")
+
+
+def _record(name, observed, dt, speed, car, truth):
+    rec = {"name": name, "sensors": sorted(observed), "rows": len(observed["a1"]),
+           "dt": dt, "speed": speed, "car": {k: float(getattr(car, k)) for k in FIELDS},
+           "truth_is_none": truth is None,
+           "truth_sums": None if truth is None else np.sum(truth, axis=-1).tolist()}
+    path = os.path.join(os.environ["ROADEST_PROBE_DIR"], f"{uuid.uuid4().hex}.json")
+    with open(path, "w") as f:
+        json.dump(rec, f)
+    n = len(observed["a1"])
+    return np.zeros_like(observed["a1"]), {"flag": np.zeros(n, bool)}
+
+
+@register("probe", sensors=("a1",), optional=("a2", "deflection"))
+def probe(observed, dt, speed, car, truth=None):
+    return _record("probe", observed, dt, speed, car, truth)
+
+
+@register("probe_oracle", sensors=("a1",), oracle=True)
+def probe_oracle(observed, dt, speed, car, truth=None):
+    return _record("probe_oracle", observed, dt, speed, car, truth)
+'''
+"""A test-only plug-in that records what the workflow's estimates job gives an estimator."""
+
+
 @pytest.fixture(scope="module")
 def site(tmp_path_factory):
     return install(
         tmp_path_factory.mktemp("site"),
         DIST,
-        {"wheel_balance": "example_wheel_balance"},
-        {"example_wheel_balance": docs_example()},
+        {"wheel_balance": "example_wheel_balance", "probe": "example_probe"},
+        {"example_wheel_balance": docs_example(), "example_probe": PROBE},
     )
 
 
@@ -125,9 +158,16 @@ print(json.dumps({"errors": estimators.PLUGIN_ERRORS, "msg": msg, "wiener": "wie
 def test_the_plugin_runs_through_the_tiny_study(site, tmp_path):
     wd = copy_project(tmp_path / "wd")
     cfg = yaml.safe_load((ROOT / TINY).read_text())
-    cfg["estimators"] = ["wiener", "wheel_balance"]
+    cfg["estimators"] = ["wiener", "wheel_balance", "probe", "probe_oracle"]
     (wd / "plugin.yaml").write_text(yaml.safe_dump(cfg))
-    env = {**os.environ, "PYTHONPATH": str(site), "PYTHONDONTWRITEBYTECODE": "1"}
+    probe_dir = tmp_path / "probe"
+    probe_dir.mkdir()
+    env = {
+        **os.environ,
+        "PYTHONPATH": str(site),
+        "PYTHONDONTWRITEBYTECODE": "1",
+        "ROADEST_PROBE_DIR": str(probe_dir),
+    }
     args = [SNAKEMAKE, "--profile", "profiles/default", "--configfile", "plugin.yaml", "-j2"]
     proc = subprocess.run(
         [*args, "tables"], cwd=wd, capture_output=True, text=True, env=env, timeout=900
@@ -135,7 +175,8 @@ def test_the_plugin_runs_through_the_tiny_study(site, tmp_path):
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     errors = pd.read_parquet(wd / "results/tables/errors.parquet")
     rows = errors[errors.estimator == "wheel_balance"]
-    assert len(rows) == len(errors) / 2 and not rows.flag.any()
+    assert len(rows) == len(errors) / 4 and not rows.flag.any()
+    check_the_seam(wd, cfg, probe_dir)
     # the force balance needs no suspension model: a k1 or c1 60 % off leaves it near its
     # clean error (measured 2.6-3.3 % on these 30 m runs), while wiener's grows (20 % for k1);
     # m1 enters it (m1 a1 / k2), so the m and mkc cells are worse
@@ -175,3 +216,39 @@ def test_the_plugin_runs_through_the_tiny_study(site, tmp_path):
     meta = site / "example_roadest_estimators-0.1.0.dist-info/METADATA"
     meta.write_text(meta.read_text().replace("Version: 0.1.0", "Version: 0.2.0"))
     assert plan() == want
+
+
+def check_the_seam(wd: Path, cfg: dict, probe_dir: Path) -> None:
+    """What the estimates jobs handed the probes: the blind one no truth, every recorded
+    sensor, and the nominal car of the config, never a sample's true car (the responses
+    artifacts' m1, k1, c1); the oracle the true road of the truth artifacts."""
+    import numpy as np
+
+    from roadest import io
+
+    calls = [json.loads(p.read_text()) for p in probe_dir.glob("*.json")]
+    blind = [c for c in calls if c["name"] == "probe"]
+    oracle = [c for c in calls if c["name"] == "probe_oracle"]
+    n_jobs = len(list((wd / "results/data/estimates").rglob("estimator~probe/*.parquet")))
+    assert len(blind) >= n_jobs > 0 and len(oracle) >= n_jobs
+    nominal = cfg["nominal_car"]
+    true_cars = set()
+    for path in (wd / "results/data/responses").rglob("*.parquet"):
+        cols = io.read_artifact(str(path)).columns()
+        true_cars |= set(zip(cols["m1"], cols["k1"], cols["c1"]))
+    varied = {c for c in true_cars if c != (nominal["m1"], nominal["k1"], nominal["c1"])}
+    assert varied  # the study varies the car
+    for c in blind:
+        assert c["truth_is_none"], c
+        assert c["sensors"] == sorted(cfg["sensors"]), c
+        assert all(c["car"][k] == float(v) for k, v in nominal.items()), c
+        assert (c["car"]["m1"], c["car"]["k1"], c["car"]["c1"]) not in varied
+        assert c["car"]["c2"] == 0.0 and c["car"]["damper_ratio"] == 1.0  # not the real car's
+    sums = []
+    for path in (wd / "results/data/truth").rglob("*.parquet"):
+        road = io.read_artifact(str(path)).series("road", np.float32).astype(np.float64)
+        sums += list(road.sum(-1))
+    for c in oracle:
+        assert not c["truth_is_none"] and c["sensors"] == ["a1"], c
+        for s in c["truth_sums"]:
+            assert np.isclose(sums, s, rtol=1e-9, atol=0).any(), s
