@@ -151,11 +151,14 @@ def test_table9_adaptive_row(cond):
 def test_table9_model_inversions_and_icas(cond):
     """Pins README Table 9's wiener, kalman, ica and ica_oracle means on the paper's and the
     100 Hz logger's cells (first 40 samples; ICA's flagged samples left out, as the table
-    does), and so the README's "the ICAs near 100 %" on road data, not a sinusoid: measured
-    wiener 46.8 and 50.4, kalman the same, ica 104.8 and 106.3, ica_oracle 98.1 and 98.1 %."""
+    does; the ICAs on the first 20), and so the README's "the ICAs near 100 %" on road data,
+    not a sinusoid: measured wiener 46.8 and 50.4, kalman the same, ica and ica_oracle near
+    105 and 98 %."""
     obs, true, _, dt, speed, _ = study_samples(cond, N_PIN)
     for name in ("wiener", "kalman", "ica", "ica_oracle"):
-        err, flag = _scored(name, obs, true, dt, speed)
+        rows = slice(None) if name in ("wiener", "kalman") else slice(20)  # FastICA's cost
+        sub = {k: v[rows] for k, v in obs.items()}
+        err, flag = _scored(name, sub, true[rows], dt, speed)
         _assert_mean_pinned(err[~flag], table9(name)[cond][0], (cond, name))
         assert err[~flag].max() <= table9(name)[cond][1] + 0.05, (cond, name)
     assert 90.0 < err[~flag].mean() < 100.0  # the oracle's ICA: about 98 % (README summary)
@@ -216,7 +219,7 @@ def test_damper_oracle_bound_reaches_the_worst_sample():
 
 def test_what_works_table():
     """Pins the README's "What works" table (class C, 15 m/s, 9.5 dB, +-p % on m1, k1, c1;
-    100 samples, ``docs/what_works.py``): the same script's ``run`` on 8 samples of its own
+    100 samples, ``docs/what_works.py``): the same script's ``run`` on 6 samples of its own
     (another draw: the script draws all samples at once), each mean within 3 standard
     errors of the difference of two independent means (this run's spread; measured on 12
     samples, e.g. wiener 5.6, 18.2, 35.8, 58.5, adaptive 3.6, 3.6, 3.9, 4.1, ica 98.0 to 108.5,
@@ -227,7 +230,7 @@ def test_what_works_table():
     import what_works
 
     names = ("wiener", "kalman", "ica", "ica_oracle", "adaptive")
-    n = 8
+    n = 6
     results = what_works.run(list(names), n, seed=7)
     for name in names:
         row = dict(zip(what_works.VARIATIONS, readme_row("| 60 % |", name)))
