@@ -29,7 +29,7 @@ the process Snakemake started for it (shell and script, start to exit), reported
 benchmark file's figure; Snakemake's own CPU is the study's minus its children's.
 
 The in-process figures (section 4) are measured in the jobs' environment (one BLAS thread,
-``roadest.study.JOB_ENVIRONMENT``: the script re-executes itself with it); Snakemake runs with
+``roadest.design.JOB_ENVIRONMENT``: the script re-executes itself with it); Snakemake runs with
 the caller's environment.
 
 Usage: ``python benchmarks/run.py [--skip-study] [--skip-scale] [--config OVERLAY]``
@@ -641,8 +641,8 @@ def workflow_ms(est_rows: Sequence[Mapping]) -> dict[str, float]:
 STARTUP_IMPORTS = {
     "interpreter": "pass",
     "every job (roadest.io: numpy, pyarrow)": "from roadest import io",
-    "an estimates job": "import _adapter; from roadest import estimators, io, metrics, study,"
-    " vehicle; import scipy.signal, sklearn.decomposition",
+    "an estimates job": "import _adapter; from roadest import estimators, io;"
+    " from roadest.pipeline import estimation, jobs; import scipy.signal, sklearn.decomposition",
     "scipy.signal": "import scipy.signal",
     "scikit-learn": "import sklearn.decomposition",
 }
@@ -1282,7 +1282,7 @@ def _parts_lines(study: dict, imports: dict | None) -> list[str]:
         ("reading and checking the inputs", p["reading"]),
         ("the true road's band-pass (once per block, shared by the estimators)",
          p["truth_bandpass"]),
-        ("scoring every estimator (`study.sample_errors`)", p["scoring"]),
+        ("scoring every estimator (`metrics.sample_errors`)", p["scoring"]),
         ("writing the outputs", p["writing"]),
         ("the rest (after the log's last line: the interpreter's exit)", rest),
         ("**overhead: job CPU - estimating**", over),
@@ -1574,11 +1574,11 @@ the user time before optimising arithmetic."""
 
 
 def _job_environment() -> dict[str, str]:
-    """The environment of the workflow's jobs (roadest.study.JOB_ENVIRONMENT, one BLAS
+    """The environment of the workflow's jobs (roadest.design.JOB_ENVIRONMENT, one BLAS
     thread as Snakemake gives a 1-thread job), a user's own settings winning."""
-    from roadest import study
+    from roadest import design
 
-    env = {**study.JOB_ENVIRONMENT, **dict.fromkeys(THREAD_VARS, "1")}
+    env = {**design.JOB_ENVIRONMENT, **dict.fromkeys(THREAD_VARS, "1")}
     return {k: os.environ.get(k, v) for k, v in env.items()}
 
 

@@ -1,10 +1,11 @@
-"""Shared plumbing of the Snakemake adapters (scripts/make_*.py): logging and the
-library of this checkout on sys.path. Adapters hold no science: they read artifacts,
-call roadest and write artifacts."""
+"""Shared plumbing of the Snakemake adapters (scripts/make_*.py): logging, timings, reading
+an upstream artifact, and the library of this checkout on sys.path. Adapters hold no
+science: they read artifacts, call roadest and write artifacts."""
 
 from __future__ import annotations
 
 import contextlib
+import json
 import logging
 import os
 import sys
@@ -15,13 +16,46 @@ if HERE not in sys.path[:1]:
     sys.path.insert(0, HERE)
 
 
+class JobLog(logging.LoggerAdapter):
+    """The job's logger, with the CPU seconds of its parts (``parts``, filled by
+    :meth:`part`), which go into the job's timings file."""
+
+    def __init__(self, logger: logging.Logger):
+        super().__init__(logger, {})
+        self.parts: dict[str, float] = {}
+
+    @contextlib.contextmanager
+    def part(self, name: str):
+        """Add the CPU time of the ``with`` block to part ``name``."""
+        c0 = time.process_time()
+        try:
+            yield
+        finally:
+            self.parts[name] = self.parts.get(name, 0.0) + time.process_time() - c0
+
+
+def timings_path(log_path: str) -> str:
+    """The timings file beside a job's log: the same path with ``.json`` for ``.log``."""
+    return os.path.splitext(log_path)[0] + ".json"
+
+
+def write_json(path: str, data: dict) -> None:
+    """Write ``data`` as JSON under a temporary name, then rename it (never half-written)."""
+    tmp = f"{path}.{os.getpid()}.tmp"
+    with open(tmp, "w") as f:
+        json.dump(data, f, indent=1, sort_keys=True)
+    os.replace(tmp, path)
+
+
 @contextlib.contextmanager
 def logged(snakemake, name: str):
     """Log to the rule's log file; log any exception with its traceback, then re-raise.
 
     The first line gives the CPU the job's process spent before it (``start-up``: the
     interpreter, Snakemake's preamble, the adapter's imports), the last the job's wall time
-    and CPU time so far (``make bench`` reads both)."""
+    and CPU time so far. Beside the log, a JSON file (:func:`timings_path`) holds the same
+    numbers and the CPU seconds of the job's parts: ``stage``, ``wildcards``,
+    ``startup_cpu_s``, ``wall_s``, ``cpu_s``, ``parts_cpu_s`` and ``ok``."""
     logging.basicConfig(
         filename=snakemake.log[0],
         filemode="w",
@@ -29,16 +63,25 @@ def logged(snakemake, name: str):
         format="%(asctime)s %(levelname)s %(message)s",
         force=True,
     )
-    log = logging.getLogger(name)
+    log = JobLog(logging.getLogger(name))
     logging.captureWarnings(True)
     t0, startup = time.perf_counter(), time.process_time()
-    log.info("start %s: %s; start-up %.3f CPU s", name, dict(snakemake.wildcards.items()), startup)
+    wildcards = dict(snakemake.wildcards.items())
+    log.info("start %s: %s; start-up %.3f CPU s", name, wildcards, startup)
+    ok = False
     try:
         yield log
+        ok = True
     except BaseException:
         log.exception("failed")
         raise
-    log.info("done in %.3f s, %.3f CPU s", time.perf_counter() - t0, time.process_time())
+    finally:
+        wall, cpu = time.perf_counter() - t0, time.process_time()
+        if ok:
+            log.info("done in %.3f s, %.3f CPU s", wall, cpu)
+        timings = {"stage": name, "wildcards": wildcards, "startup_cpu_s": startup}
+        timings |= {"wall_s": wall, "cpu_s": cpu, "parts_cpu_s": log.parts, "ok": ok}
+        write_json(timings_path(snakemake.log[0]), timings)
 
 
 def check_written(outputs, written, what: str) -> None:
@@ -57,15 +100,18 @@ GRID_KEYS = ("sample_start", "sample_stop", "shard")
 """Metadata every artifact carries about its samples."""
 
 
-def read_roads(snakemake, n: int):
-    """The rule's roads artifact (``n`` samples), checked against the roads stage's settings."""
+def read_upstream(path: str, settings: dict, n: int, stage: str, keys=(), **kw):
+    """An upstream artifact of ``n`` samples, checked against its stage's ``settings`` (its
+    digest, :data:`GRID_KEYS` and ``keys``); ``kw`` as :func:`roadest.io.read_artifact`."""
     from roadest import io
 
-    up = snakemake.params.roads
-    return io.read_artifact(
-        snakemake.input.roads,
-        n,
-        {"config_hash": up["hash"], **expected(up, GRID_KEYS + ("dx_m", "road_class"))},
-        stage="roads",
+    meta = {"config_hash": settings["hash"], **expected(settings, GRID_KEYS + tuple(keys))}
+    return io.read_artifact(path, n, meta, stage=stage, **kw)
+
+
+def read_roads(snakemake, n: int):
+    """The rule's roads artifact (``n`` samples), checked against the roads stage's settings."""
+    return read_upstream(
+        snakemake.input.roads, snakemake.params.roads, n, "roads", ("dx_m", "road_class"),
         series=("road",),
-    )
+    )  # fmt: skip

@@ -13,7 +13,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.realpath(__file__)))  # this checkout's library first
 import _adapter  # noqa: E402
-from roadest import io, metrics, report, study  # noqa: E402
+from roadest import io, metrics, report, units  # noqa: E402
 
 
 def main(snakemake):
@@ -34,7 +34,7 @@ def main(snakemake):
                 snakemake.input[f"truth_{road}"], stage="truth", series=("road",), only=True
             )
             true = resp.series("road")[0]
-            speed = resp.meta["speed_kmh"] * study.KMH
+            speed = resp.meta["speed_kmh"] * units.KMH
             x = np.arange(true.size) * speed * dt
             keep = (x >= p.margin_m) & (x <= x[-1] - p.margin_m)
             band_true = metrics.bandpass(true, dt, speed, tuple(p.band))  # what the metric compares

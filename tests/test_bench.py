@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from roadest import config, io, study
+from roadest import config, design, io
 
 ROOT = Path(__file__).resolve().parents[1]
 HEADER = "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
@@ -227,12 +227,12 @@ def test_scale_overlay_gives_the_reduced_cells():
     conditions = ["paper", *list(base["conditions"])[:1]]
     overlay = bench.scale_overlay(base, conditions, 2000, 500, road_length_m=520)
     cfg = config.validate(config.merge(base, overlay))
-    cells = study.cells(cfg)
+    cells = design.cells(cfg)
     assert sorted(c.condition for c in cells) == sorted(conditions)
     assert {(c.road_class, c.param, c.var_pct, c.speed_kmh, c.snr_db) for c in cells} == {
         ("C", "mkc", 60.0, 54.0, 9.5)
     }
-    assert study.n_shards(cfg.n_samples, cfg.shard_size) == 4 and cfg.road_length_m == 520
+    assert design.n_shards(cfg.n_samples, cfg.shard_size) == 4 and cfg.road_length_m == 520
     with pytest.raises(ValueError, match="not conditions"):
         bench.scale_overlay(base, ["paper", "no_such"], 500, 500)
 

@@ -49,7 +49,7 @@ def test_out_of_band_errors_are_ignored(roads):
     assert np.all(metrics.relative_error(true, true + junk, DT, SPEED) < 1.0)
     # The same 5 mm inside the band is counted: about 5 mm / sqrt(2) against the road's rms.
     in_band = metrics.relative_error(true, true + _sine(0.3, n, 0.005), DT, SPEED)
-    w = metrics._window(n, DT, SPEED, metrics.DEFAULT_MARGIN_M)
+    w = metrics.central_window(n, DT, SPEED, metrics.DEFAULT_MARGIN_M)
     rms = np.std(metrics.bandpass(true, DT, SPEED)[:, w], axis=-1)
     np.testing.assert_allclose(in_band, 100 * 0.005 / np.sqrt(2) / rms, rtol=0.05)
 
@@ -78,7 +78,7 @@ def test_rms_error_ignores_means_and_counts_white_noise(roads):
     true = roads
     rng = np.random.default_rng(1)
     np.testing.assert_allclose(metrics.rms_error(true, true + 0.7, DT, SPEED), 0.0, atol=1e-9)
-    w = metrics._window(true.shape[-1], DT, SPEED, metrics.DEFAULT_MARGIN_M)
+    w = metrics.central_window(true.shape[-1], DT, SPEED, metrics.DEFAULT_MARGIN_M)
     sd = np.std(true[:, w], axis=-1)
     est = true + 0.1 * sd[:, None] * rng.standard_normal(true.shape)
     np.testing.assert_allclose(metrics.rms_error(true, est, DT, SPEED), 10.0, rtol=0.05)

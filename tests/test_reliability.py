@@ -103,11 +103,11 @@ def read_all_artifacts(wd: Path) -> int:
 def n_estimates_artifacts(cfg) -> int:
     """Estimates artifacts of a complete run: one per cell, shard and estimator run (with
     those whose fits another reuses: ica for ica_oracle)."""
-    from roadest import study
+    from roadest import settings
 
     return (
         len(study_cells(cfg))
-        * len(study.run_estimators(cfg["estimators"]))
+        * len(settings.run_estimators(cfg["estimators"]))
         * math.ceil(cfg["n_samples"] / cfg["shard_size"])
     )
 
@@ -362,7 +362,7 @@ def normal_factor(seed: int, sample: int, var_pct: float) -> tuple[float, bool]:
     """m1's factor of one sample, recomputed from the documented rule (config/README.md):
     z from SeedSequence(seed, spawn_key=(vehicle stage, sample)), factor 1 + p/300 z,
     clipped to [0.05, 1.95]."""
-    from roadest.study import STAGE_IDS
+    from roadest.seeds import STAGE_IDS
 
     z = np.random.default_rng(
         np.random.SeedSequence(seed, spawn_key=(STAGE_IDS["vehicle"], sample))
@@ -639,13 +639,16 @@ def _estimator_names():
     return list(estimators.NAMES)
 
 
-# Measured 2026-12-13, largest |batch - single| over 5 samples, road rms ~5 mm. wiener, ica
-# and kalman were batch-dependent (~1e-17 to 5e-11 m) until _spectral summed C-ordered bins;
-# adaptive was (~8e-9 m) until its Levenberg-Marquardt froze converged samples instead of
-# iterating them until the whole batch converged. adaptive still differs in the last bits
-# (~2e-18 m): elementwise transcendental functions on a batch take SIMD or scalar paths by
-# an element's position in memory. It is held to 1e-12 of the road's rms, not bit-equality.
-LAST_BITS = {"adaptive"}
+# What a batch may change in a sample's estimate: wiener, ica and kalman sum their spectral
+# bins in C order and give the same bits in any batch here, but the linear algebra behind
+# the estimators (BLAS, its kernels and thread count, SIMD or scalar paths taken by an
+# element's place in memory) is free to round differently on another machine. Measured,
+# largest |batch - single| over these 5 samples (road rms 1.4 to 3.9 mm): wiener, ica,
+# kalman 0 here; adaptive 2.1e-15 m here, 2.3e-10 m on another machine (1.7e-7 of the
+# smallest rms). Asserted: a sample's estimate does not depend on its batch to 1e-6 of its
+# road's rms, six times the largest difference measured anywhere and a hundred times below
+# the 0.01 % a relative error would have to move to show in a table.
+BATCH_RTOL = 1e-6
 
 
 @pytest.mark.parametrize("name", _estimator_names())
@@ -669,13 +672,10 @@ def test_an_estimate_does_not_depend_on_the_batch(name):
             car,
             None if truth is None else truth[i : i + 1],
         )
-        if name in LAST_BITS:
-            np.testing.assert_allclose(
-                one[0],
-                batch[i],
-                rtol=0,
-                atol=1e-12 * np.std(true[i]),
-                err_msg=f"{name}, sample {i}",
-            )
-        else:
-            np.testing.assert_array_equal(one[0], batch[i], err_msg=f"{name}, sample {i}")
+        np.testing.assert_allclose(
+            one[0],
+            batch[i],
+            rtol=0,
+            atol=BATCH_RTOL * np.std(true[i]),
+            err_msg=f"{name}, sample {i}",
+        )

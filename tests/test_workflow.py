@@ -275,7 +275,7 @@ def test_editing_one_estimator_recomputes_only_it(tiny_run):
     touches every output of a job that ran, so their times change)."""
     wd, _ = tiny_run
     cfg = load(wd / TINY)
-    from roadest import estimators, study
+    from roadest import estimators, settings
 
     def source_of(e):
         return wd / "scripts" / Path(*estimators.get(e).module.split(".")).with_suffix(".py")
@@ -287,7 +287,7 @@ def test_editing_one_estimator_recomputes_only_it(tiny_run):
 
     # A module that no other estimator of the run imports (ica imports wiener); every
     # estimator it defines is recomputed (ica.py defines ica and ica_oracle).
-    names = study.run_estimators(cfg["estimators"])
+    names = settings.run_estimators(cfg["estimators"])
     name = next(e for e in names if not any(imports(o, source_of(e).stem) for o in names if o != e))
     source = source_of(name)
     mine = {e for e in names if source_of(e) == source}

@@ -1,5 +1,5 @@
 """Realism conditions: named departures from the paper's world, in the road, the car and
-the recorder (the world beyond the paper, DESIGN.md).
+the recorder.
 
 The paper's world (condition ``"paper"``) is an ISO 8608 road of waviness w = 2, Gaussian and
 stationary; the linear quarter-car of its Table 1 with a tyre without damping; an ideal
@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from . import iso8608, vehicle
+from .units import BAND
 
 PAPER = "paper"
 """The paper's world: no departure (the condition of Tables 3 to 8)."""
@@ -146,7 +147,7 @@ def road(
     method: str = "spectral",
     taper_m: float = 0.0,
     measured: np.ndarray | None = None,
-    band: tuple[float, float] = (0.05, 1.0),
+    band: tuple[float, float] = BAND,
     events_rng: np.random.Generator | None = None,
 ) -> np.ndarray:
     """One sample's road under a condition's ``road`` part.

@@ -27,19 +27,15 @@ import types
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from . import vehicle
+from . import design, vehicle
+from .design import to_float
+from .seeds import FACTOR_BOUNDS
+from .units import KMH, SENSORS
 
 SCHEMA = Path(__file__).resolve().parents[2] / "workflow" / "schemas" / "config.schema.yaml"
 """The config's JSON schema (in the workflow's tree, beside the rules)."""
 DEFAULT = Path(__file__).resolve().parents[2] / "config" / "config.yaml"
 """The default study (the paper's), the base every overlay is merged over."""
-KMH = 1.0 / 3.6
-"""One km/h in m/s."""
-SENSORS = ("a1", "a2", "deflection")
-"""What a vehicle can record: sprung and unsprung acceleration (m/s^2), suspension travel (m)."""
-FACTOR_BOUNDS = (0.05, 1.95)
-"""A varied parameter stays within these multiples of its nominal value (``normal`` draws are
-clipped to it; see :func:`roadest.study.variation_factors`)."""
 
 
 class ConfigError(ValueError):
@@ -168,24 +164,6 @@ def check_schema(raw: Mapping, schema: str | Path = SCHEMA) -> None:
 
 
 # ---- 2. the checks a schema cannot express (shared with the command line) ---------------
-
-
-def to_float(value) -> float:
-    """A config number as a float; the strings ``"inf"``, ``"+inf"``, ``".inf"`` mean +inf.
-
-    Raises
-    ------
-    ValueError
-        If ``value`` is neither a number nor one of those strings.
-    """
-    if isinstance(value, str) and value.strip().lower() in ("inf", "+inf", ".inf", "+.inf"):
-        return math.inf
-    if isinstance(value, bool):
-        raise ValueError(f"expected a number, got {value!r}")
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"expected a number or inf, got {value!r}") from None
 
 
 def check_snr_db(value, key: str = "snr_db") -> float:
@@ -333,7 +311,7 @@ def check_estimator(name: str, sensors: Sequence[str], key: str = "estimators") 
 def check_semantics(raw: Mapping) -> None:
     """The checks the schema cannot express (the module docstring lists them), on a mapping
     that passed :func:`check_schema`; :class:`ConfigError` on the first failure."""
-    from . import iso8608, study
+    from . import iso8608
 
     for name, spec in raw["studies"].items():
         for i, v in enumerate(spec["snr_db"]):
@@ -366,9 +344,9 @@ def check_semantics(raw: Mapping) -> None:
             " the taper stays outside the evaluated window"
         )
     check_conditions(raw)
-    cells = set(study.cells(raw))
-    for road in study.road_classes(raw, condition="paper"):
-        if study.figure_cell(raw, road) not in cells:
+    cells = set(design.cells(raw))
+    for road in design.road_classes(raw, condition="paper"):
+        if design.figure_cell(raw, road) not in cells:
             raise ConfigError(
                 f"figure_cell = {dict(raw['figure_cell'])}: not a cell of the study for road"
                 f" class {road} (pick param, var_pct, speed_kmh, snr_db of a study)"
@@ -604,7 +582,7 @@ class Config(Mapping):
         )
 
     # One checked config is one object: compared and hashed by identity (the study's
-    # bookkeeping caches its settings per config).
+    # settings are cached per config).
     __eq__ = object.__eq__
     __hash__ = object.__hash__
 

@@ -24,15 +24,18 @@ from __future__ import annotations
 import numpy as np
 
 from . import _checks, iso8608
+from .units import BAND
 
-DEFAULT_BAND = (0.05, 1.0)
-"""Default comparison band, cycles/m (wavelengths 1 to 20 m)."""
+DEFAULT_BAND = BAND
+"""Default comparison band, cycles/m (wavelengths 1 to 20 m): :data:`roadest.units.BAND`."""
 DEFAULT_MARGIN_M = 20.0
 """Default margin dropped at each end of the run, m."""
 NAMES = ("relative_error", "rms_error", "gd_error", "correlation")
 
 
-def _pair(true, est) -> tuple[np.ndarray, np.ndarray]:
+def check_pair(true, est) -> tuple[np.ndarray, np.ndarray]:
+    """A true and an estimated road as float arrays of one shape, both finite; ``ValueError``
+    otherwise."""
     true = _checks.finite_signal("true", true)
     est = np.asarray(est, dtype=float)
     if est.shape != true.shape:
@@ -42,13 +45,17 @@ def _pair(true, est) -> tuple[np.ndarray, np.ndarray]:
     return true, est
 
 
-def _window(n: int, dt: float, speed: float, margin_m: float) -> slice:
+def central_window(n: int, dt: float, speed: float, margin_m: float) -> slice:
+    """The samples of a time-grid run of ``n`` steps left after dropping ``margin_m`` metres
+    at each end (``round(margin_m / (speed dt))`` steps); ``ValueError`` if fewer than 16
+    remain."""
     if not (np.isfinite(margin_m) and margin_m >= 0):
         raise ValueError(f"margin_m must be finite and >= 0 m, got {margin_m}")
     k = int(round(margin_m / (speed * dt)))
     if n - 2 * k < 16:
         raise ValueError(
-            f"a run of {n} samples ({(n - 1) * speed * dt:.1f} m) is too short for margins of {margin_m} m at each end"
+            f"margin_m = {margin_m} m at each end leaves {n - 2 * k} of {n} samples: a run of"
+            f" {(n - 1) * speed * dt:.1f} m is too short (need >= 16 samples between the margins)"
         )
     return slice(k, n - k)
 
@@ -119,18 +126,22 @@ def relative_error(
     ndarray
         Percent, one value per sample (0-D for 1-D input).
     """
-    true, est = _pair(true, est)
-    w = _window(true.shape[-1], dt, speed, margin_m)
-    return _relative(
+    true, est = check_pair(true, est)
+    w = central_window(true.shape[-1], dt, speed, margin_m)
+    return band_relative_error(
         bandpass(true, dt, speed, band)[..., w], bandpass(est, dt, speed, band)[..., w]
     )
 
 
-def _relative(bt: np.ndarray, be: np.ndarray) -> np.ndarray:
+def band_relative_error(bt: np.ndarray, be: np.ndarray) -> np.ndarray:
+    """``100 ||be - bt|| / ||bt||`` along the last axis, percent: :func:`relative_error` of
+    roads already band-passed and cut to the central window."""
     return 100.0 * np.linalg.norm(be - bt, axis=-1) / np.linalg.norm(bt, axis=-1)
 
 
-def _correlation(bt: np.ndarray, be: np.ndarray) -> np.ndarray:
+def band_correlation(bt: np.ndarray, be: np.ndarray) -> np.ndarray:
+    """Pearson correlation along the last axis: :func:`correlation` of roads already
+    band-passed and cut to the central window."""
     bt = bt - bt.mean(axis=-1, keepdims=True)
     be = be - be.mean(axis=-1, keepdims=True)
     return np.sum(bt * be, axis=-1) / np.sqrt(np.sum(bt**2, axis=-1) * np.sum(be**2, axis=-1))
@@ -138,8 +149,8 @@ def _correlation(bt: np.ndarray, be: np.ndarray) -> np.ndarray:
 
 def rms_error(true, est, dt: float, speed: float, margin_m: float = DEFAULT_MARGIN_M):
     """Relative RMS error over the full band, percent (means removed); see module docstring."""
-    true, est = _pair(true, est)
-    w = _window(true.shape[-1], dt, speed, margin_m)
+    true, est = check_pair(true, est)
+    w = central_window(true.shape[-1], dt, speed, margin_m)
     t = true[..., w] - true[..., w].mean(axis=-1, keepdims=True)
     e = est[..., w] - true[..., w]
     e = e - e.mean(axis=-1, keepdims=True)
@@ -150,8 +161,8 @@ def gd_error(
     true, est, dt: float, speed: float, band=DEFAULT_BAND, margin_m: float = DEFAULT_MARGIN_M
 ):
     """Signed relative error of the fitted Gd(n0), percent; see module docstring."""
-    true, est = _pair(true, est)
-    w = _window(true.shape[-1], dt, speed, margin_m)
+    true, est = check_pair(true, est)
+    w = central_window(true.shape[-1], dt, speed, margin_m)
     dx = speed * dt
     g_true = iso8608.fit_gd_n0(true[..., w], dx, band)
     g_est = iso8608.fit_gd_n0(est[..., w], dx, band)
@@ -162,9 +173,9 @@ def correlation(
     true, est, dt: float, speed: float, band=DEFAULT_BAND, margin_m: float = DEFAULT_MARGIN_M
 ):
     """Pearson correlation of the band-limited roads on the central window, in [-1, 1]."""
-    true, est = _pair(true, est)
-    w = _window(true.shape[-1], dt, speed, margin_m)
-    return _correlation(
+    true, est = check_pair(true, est)
+    w = central_window(true.shape[-1], dt, speed, margin_m)
+    return band_correlation(
         bandpass(true, dt, speed, band)[..., w], bandpass(est, dt, speed, band)[..., w]
     )
 
@@ -177,13 +188,121 @@ def all_metrics(
     Same definitions as the single functions; each road is band-passed once and shared by
     ``relative_error`` and ``correlation``.
     """
-    true, est = _pair(true, est)
-    w = _window(true.shape[-1], dt, speed, margin_m)
+    true, est = check_pair(true, est)
+    w = central_window(true.shape[-1], dt, speed, margin_m)
     bt = bandpass(true, dt, speed, band)[..., w]
     be = bandpass(est, dt, speed, band)[..., w]
     return {
-        "relative_error": _relative(bt, be),
+        "relative_error": band_relative_error(bt, be),
         "rms_error": rms_error(true, est, dt, speed, margin_m),
         "gd_error": gd_error(true, est, dt, speed, band, margin_m),
-        "correlation": _correlation(bt, be),
+        "correlation": band_correlation(bt, be),
+    }
+
+
+# ---- scoring a study's estimates: every metric, IRI and ISO class per sample --------------
+
+
+def iso_classes(gd_n0) -> np.ndarray:
+    """ISO 8608 class of each fitted Gd(n0), m^3; ``""`` where it is not finite and positive
+    (e.g. a flagged, all-zero estimate)."""
+    gd = np.asarray(gd_n0, dtype=float)
+    out = np.full(gd.shape, "", dtype=object)
+    ok = np.isfinite(gd) & (gd > 0)
+    if ok.any():
+        out[ok] = iso8608.classify(gd[ok])
+    return out.astype(str)
+
+
+def truth_summary(
+    true: np.ndarray, dt: float, speed: float, band: tuple[float, float], margin_m: float
+) -> dict[str, np.ndarray]:
+    """What the errors of every estimator need from the true road, computed once.
+
+    Parameters
+    ----------
+    true : ndarray
+        True road on the time grid, m, shape ``(samples, n)``.
+    dt, speed : float
+        Time step, s, and speed, m/s (spacing ``dx = speed dt``).
+    band : (float, float)
+        Metric band, cycles/m.
+    margin_m : float
+        Distance dropped at each end, m.
+
+    Returns
+    -------
+    dict
+        ``iri_true`` (m/km, :func:`roadest.iri.iri` on the central window), ``gd_true``
+        (m^3, :func:`roadest.iso8608.fit_gd_n0` over ``band`` on the central window) and
+        ``class_true`` (:func:`iso_classes` of ``gd_true``), one value per sample.
+    """
+    from . import iri  # deferred: scipy.signal and scipy.linalg cost start-up
+
+    true = np.asarray(true, dtype=float)
+    w = central_window(true.shape[-1], float(dt), float(speed), float(margin_m))
+    dx = float(speed) * float(dt)
+    gd = np.asarray(iso8608.fit_gd_n0(true[:, w], dx, tuple(band)), float).reshape(-1)
+    return {
+        "iri_true": np.asarray(iri.iri(true[:, w], dx), float).reshape(-1),
+        "gd_true": gd,
+        "class_true": iso_classes(gd),
+    }
+
+
+def sample_errors(
+    true: np.ndarray,
+    est: np.ndarray,
+    dt: float,
+    speed: float,
+    band: tuple[float, float],
+    margin_m: float,
+    truth: dict,
+    band_true: np.ndarray | None = None,
+) -> dict[str, np.ndarray]:
+    """Every metric, IRI and class of one estimator's estimates against the true roads.
+
+    The same values as :func:`all_metrics` plus :func:`roadest.iri.iri` and
+    :func:`roadest.iso8608.fit_gd_n0` of both roads on the central window, but the true
+    road's fitted Gd(n0), IRI and class come from ``truth`` (:func:`truth_summary`), and the
+    estimate's Gd(n0) is fitted once and shared by ``gd_error`` and ``class_est``.
+
+    Parameters
+    ----------
+    true, est : ndarray
+        True and estimated roads on the time grid, m, shape ``(samples, n)``.
+    dt, speed, band, margin_m
+        As in :func:`truth_summary`.
+    truth : dict
+        :func:`truth_summary` of ``true`` with the same grid, band and margin.
+    band_true : ndarray, optional
+        The band-passed true road on the central window (:func:`bandpass` of ``true``,
+        then the window), when several estimators are scored against the same roads.
+
+    Returns
+    -------
+    dict
+        ``relative_error``, ``rms_error``, ``gd_error`` (%), ``correlation``, ``iri_est``
+        (m/km), ``iri_error`` (%, signed), ``class_est``, ``class_hit``; one value per sample.
+    """
+    from . import iri
+
+    true, est = check_pair(true, est)
+    w = central_window(true.shape[-1], float(dt), float(speed), float(margin_m))
+    dx = float(speed) * float(dt)
+    bt = bandpass(true, dt, speed, band)[:, w] if band_true is None else band_true
+    be = bandpass(est, dt, speed, band)[:, w]
+    gd_est = np.asarray(iso8608.fit_gd_n0(est[:, w], dx, tuple(band)), float).reshape(-1)
+    iri_est = np.asarray(iri.iri(est[:, w], dx), float).reshape(-1)
+    gd_true, iri_true = np.asarray(truth["gd_true"], float), np.asarray(truth["iri_true"], float)
+    class_est = iso_classes(gd_est)
+    return {
+        "relative_error": band_relative_error(bt, be),
+        "rms_error": np.asarray(rms_error(true, est, dt, speed, margin_m), float),
+        "gd_error": 100.0 * (gd_est - gd_true) / gd_true,
+        "correlation": band_correlation(bt, be),
+        "iri_est": iri_est,
+        "iri_error": 100.0 * (iri_est - iri_true) / iri_true,
+        "class_est": class_est,
+        "class_hit": np.asarray(truth["class_true"]) == class_est,
     }

@@ -52,11 +52,11 @@ from collections.abc import Mapping
 import numpy as np
 
 from . import _checks
+from .units import SENSOR_UNITS, SENSORS
 
-SENSORS = ("a1", "a2", "deflection")
-"""Sensors a bias or a quantum may be given for."""
-UNITS = {"a1": "m/s^2", "a2": "m/s^2", "deflection": "m"}
-"""Unit of each sensor, and so of its bias and quantum."""
+UNITS = SENSOR_UNITS
+"""Unit of each sensor, and so of its bias and quantum (a bias or a quantum may be given for
+any of :data:`roadest.units.SENSORS`)."""
 PHASES = ("zero", "causal")
 MAX_ORDER = 10
 

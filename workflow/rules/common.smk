@@ -1,7 +1,8 @@
 # The workflow's shared part: the checked config, the study's cells, wildcards, paths and
-# input functions. What the workflow decides (the config's checks, each stage's settings and
-# digest, the library sources a stage imports) lives in the library, roadest.config and
-# roadest.study, where the command line and the tests use it too.
+# input functions. The config's checks, the study's layout and each stage's settings and
+# digest live in the library (roadest.config, roadest.design, roadest.settings), where the
+# command line and the tests use them too; the library sources each stage runs are found
+# by workflow/sources.py.
 
 import os
 import re
@@ -9,11 +10,14 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(workflow.basedir) / "scripts"))  # this checkout's library
+sys.path.insert(0, str(Path(workflow.basedir) / "workflow"))  # its build logic
 
 import roadest.config  # noqa: E402
-import roadest.study as study  # noqa: E402
+import roadest.design as design  # noqa: E402
+import roadest.settings as settings  # noqa: E402
+import sources  # noqa: E402
 
-for _key, _value in study.JOB_ENVIRONMENT.items():  # a user's own settings win
+for _key, _value in design.JOB_ENVIRONMENT.items():  # a user's own settings win
     os.environ.setdefault(_key, _value)
 
 try:
@@ -23,12 +27,12 @@ except roadest.config.ConfigError as exc:
 
 # ---- the study -------------------------------------------------------------------------
 
-CELLS = study.cells(CFG)
-CLASSES = study.road_classes(CFG)
-FIGURE_CLASSES = study.road_classes(CFG, condition="paper")  # the figures' road classes
+CELLS = design.cells(CFG)
+CLASSES = design.road_classes(CFG)
+FIGURE_CLASSES = design.road_classes(CFG, condition="paper")  # the figures' road classes
 ESTIMATORS = list(CFG.estimators)
-RUN_ESTIMATORS = study.run_estimators(ESTIMATORS)  # with those whose fits they reuse
-SHARDS = list(range(study.n_shards(CFG.n_samples, CFG.shard_size)))
+RUN_ESTIMATORS = settings.run_estimators(ESTIMATORS)  # with those whose fits they reuse
+SHARDS = list(range(design.n_shards(CFG.n_samples, CFG.shard_size)))
 
 
 def _alternatives(values):
@@ -39,9 +43,9 @@ WILDCARDS = {
     "road": _alternatives(CLASSES),
     "cond": _alternatives(["paper", *(c.condition for c in CELLS)]),
     "param": _alternatives(c.param for c in CELLS),
-    "var": _alternatives(study.fmt(c.var_pct) for c in CELLS),
-    "speed": _alternatives(study.fmt(c.speed_kmh) for c in CELLS),
-    "snr": _alternatives(study.fmt(c.snr_db) for c in CELLS),
+    "var": _alternatives(design.fmt(c.var_pct) for c in CELLS),
+    "speed": _alternatives(design.fmt(c.speed_kmh) for c in CELLS),
+    "snr": _alternatives(design.fmt(c.snr_db) for c in CELLS),
     "estimator": _alternatives(RUN_ESTIMATORS),
     "shard": _alternatives(str(s) for s in SHARDS),
 }
@@ -97,6 +101,26 @@ def all_errors():
     ]
 
 
+def all_errors_keys():
+    """What the metadata of each shard of :func:`all_errors` must hold (same order): its
+    cell, estimator and shard."""
+    return [
+        {
+            "road_class": c.road_class,
+            "condition": c.condition,
+            "param": c.param,
+            "var_pct": c.var_pct,
+            "speed_kmh": c.speed_kmh,
+            "snr_db": c.snr_db,
+            "estimator": e,
+            "shard": s,
+        }
+        for c in CELLS
+        for e in ESTIMATORS
+        for s in SHARDS
+    ]
+
+
 # ---- input functions -------------------------------------------------------------------
 
 
@@ -104,16 +128,16 @@ def lib_sources(stage):
     """The library files a stage imports (for the estimates stage, every estimator's)."""
     if stage == "estimates":
         return sorted(
-            {f for e in RUN_ESTIMATORS for f in study.stage_sources(stage, e)}
+            {f for e in RUN_ESTIMATORS for f in sources.stage_sources(stage, e)}
         )
-    return study.stage_sources(stage)
+    return sources.stage_sources(stage)
 
 
 def upstream(stage, w):
     """The artifact of an upstream ``stage`` a job reads: its path with the job's condition
     as that stage shares it (a condition that changes only the car reads the paper's roads).
     """
-    cond = study.stage_condition(CFG, w.cond, stage)
+    cond = settings.stage_condition(CFG, w.cond, stage)
     return data(stage).format(**{**keys(w), "cond": cond})
 
 
@@ -123,33 +147,35 @@ def cell_keys(w):
 
 
 def roads_settings(w):
-    return study.roads_settings(CFG, w.road, w.cond, w.shard)
+    return settings.roads_settings(CFG, w.road, w.cond, w.shard)
 
 
 def responses_settings(w):
     # (no SNR in its wildcards)
     keys_ = (w.road, w.cond, w.param, w.var, w.speed, w.shard)
-    return study.responses_settings(CFG, *keys_)
+    return settings.responses_settings(CFG, *keys_)
 
 
 def truth_settings(w):
-    return study.truth_settings(CFG, w.road, w.cond, w.speed, w.shard)
+    return settings.truth_settings(CFG, w.road, w.cond, w.speed, w.shard)
 
 
 def noisy_settings(w):
-    return study.noisy_settings(CFG, *cell_keys(w), w.shard)
+    return settings.noisy_settings(CFG, *cell_keys(w), w.shard)
 
 
 def observed_settings(w):
-    return study.observed_settings(CFG, *cell_keys(w), w.shard)
+    return settings.observed_settings(CFG, *cell_keys(w), w.shard)
 
 
 def estimates_settings(w, estimator):
-    return study.estimates_settings(CFG, *cell_keys(w), estimator, w.shard)
+    code = sources.estimator_code(estimator)  # its source files' digest
+    return settings.estimates_settings(CFG, *cell_keys(w), estimator, w.shard, code)
 
 
 def errors_settings(w, estimator):
-    return study.errors_settings(CFG, *cell_keys(w), estimator, w.shard)
+    code = sources.estimator_code(estimator)
+    return settings.errors_settings(CFG, *cell_keys(w), estimator, w.shard, code)
 
 
 def measured_profile(w):
@@ -162,7 +188,7 @@ def observed(w):
     """What the vehicle records in a cell: its noisy signals (noise, and the condition's
     recorder), or for a clean cell with the ideal recorder the responses themselves (no
     copy is stored, and no noisy job runs)."""
-    if study.observes_responses(CFG, w.cond, w.snr):
+    if settings.observes_responses(CFG, w.cond, w.snr):
         return upstream("responses", w)
     return data("noisy").format(**keys(w))
 
@@ -172,7 +198,7 @@ def figure_inputs():
     and each estimator's first estimate (examples)."""
     out = {"errors": "results/tables/errors.parquet"}
     for road in FIGURE_CLASSES:
-        w = {**study.figure_cell(CFG, road).wildcards(), "shard": 0}
+        w = {**design.figure_cell(CFG, road).wildcards(), "shard": 0}
         out[f"roads_{road}"] = data("roads").format(**w)  # the paper's condition
         out[f"truth_{road}"] = data("truth").format(**w)
         out[f"observed_{road}"] = observed(Wildcards(w))

@@ -12,5 +12,7 @@ rule errors_table:
         "results/benchmarks/errors_table.tsv"
     conda:
         "../envs/roadest.yaml"
+    params:
+        expect=all_errors_keys(),
     script:
         "../../scripts/make_errors_table.py"

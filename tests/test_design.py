@@ -1,4 +1,6 @@
-"""Tests of roadest.study: the study's cells, shards, seeds and vehicle variation draws."""
+"""Tests of the study's layout and bookkeeping: cells and shards (roadest.design), seeds and
+vehicle variation draws (roadest.seeds), each stage's settings (roadest.settings) and the
+library sources of each stage (workflow/sources.py)."""
 
 import itertools
 import json
@@ -13,7 +15,10 @@ import pytest
 import scipy.stats
 import yaml
 
-from roadest import study, vehicle
+from roadest import design, metrics, seeds, settings, vehicle
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "workflow"))
+import sources  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -24,7 +29,7 @@ def load(name="config/config.yaml"):
 
 def test_default_cells_are_the_union_of_the_studies():
     cfg = load()
-    per_study = study.study_cells(cfg)
+    per_study = design.study_cells(cfg)
     # Independent count: the product of each study's list lengths.
     for name, spec in cfg["studies"].items():
         expected = math.prod(
@@ -33,9 +38,9 @@ def test_default_cells_are_the_union_of_the_studies():
         ) * len(spec.get("conditions", ["paper"]))
         assert len(per_study[name]) == expected
     union = {c for cs in per_study.values() for c in cs}
-    assert study.cells(cfg) == sorted(union)
+    assert design.cells(cfg) == sorted(union)
     # the paper's 45 cells, and the realism study's but its paper cell (the noise study's)
-    assert len(study.cells(cfg)) == 45 + len(cfg["studies"]["realism"]["conditions"]) - 1
+    assert len(design.cells(cfg)) == 45 + len(cfg["studies"]["realism"]["conditions"]) - 1
 
 
 def test_shared_cells_are_counted_once():
@@ -45,11 +50,11 @@ def test_shared_cells_are_counted_once():
     # (A/C/E, mkc, 60, 54, inf) is now in both the speed and the noise study.
     shared = {(r, "mkc", 60.0, 54.0, math.inf, "paper") for r in "ACE"}
     shared.add(("C", "mkc", 60.0, 54.0, 9.5, "paper"))  # noise and realism
-    cells = study.cells(cfg)
+    cells = design.cells(cfg)
     keys = [(c.road_class, c.param, c.var_pct, c.speed_kmh, c.snr_db, c.condition) for c in cells]
     assert len(keys) == len(set(keys))
     assert shared <= set(keys)
-    n_total = sum(len(v) for v in study.study_cells(cfg).values())
+    n_total = sum(len(v) for v in design.study_cells(cfg).values())
     assert len(cells) == n_total - len(shared)
 
 
@@ -67,40 +72,40 @@ def test_shared_cells_are_counted_once():
     ],
 )
 def test_fmt_writes_values_as_in_the_config(value, text):
-    assert study.fmt(value) == text
-    assert study.to_float(study.fmt(value)) == study.to_float(value)
+    assert design.fmt(value) == text
+    assert design.to_float(design.fmt(value)) == design.to_float(value)
 
 
 @pytest.mark.parametrize("bad", ["abc", None, True, [1]])
 def test_to_float_rejects_non_numbers(bad):
     with pytest.raises(ValueError, match="expected a number"):
-        study.to_float(bad)
+        design.to_float(bad)
 
 
 @pytest.mark.parametrize("n, size", [(500, 50), (7, 3), (1, 1), (10, 20)])
 def test_shards_partition_the_samples(n, size):
-    k = study.n_shards(n, size)
+    k = design.n_shards(n, size)
     assert k == math.ceil(n / size)
     covered = list(
-        itertools.chain.from_iterable(range(*study.shard_range(s, n, size)) for s in range(k))
+        itertools.chain.from_iterable(range(*design.shard_range(s, n, size)) for s in range(k))
     )
     assert covered == list(range(n))
     with pytest.raises(ValueError, match="shard must be in"):
-        study.shard_range(k, n, size)
+        design.shard_range(k, n, size)
 
 
 def test_sample_rng_is_keyed_by_sample_not_by_order():
-    a = study.sample_rng(2024, "roads", (2,), 7).standard_normal(5)
+    a = seeds.sample_rng(2024, "roads", (2,), 7).standard_normal(5)
     # Drawing other samples first (another job order or shard size) changes nothing.
     for i in range(7):
-        study.sample_rng(2024, "roads", (2,), i).standard_normal(5)
-    b = study.sample_rng(2024, "roads", (2,), 7).standard_normal(5)
+        seeds.sample_rng(2024, "roads", (2,), i).standard_normal(5)
+    b = seeds.sample_rng(2024, "roads", (2,), 7).standard_normal(5)
     np.testing.assert_array_equal(a, b)
     others = [
-        study.sample_rng(2024, "roads", (2,), 8),
-        study.sample_rng(2025, "roads", (2,), 7),
-        study.sample_rng(2024, "noise", (2,), 7),
-        study.sample_rng(2024, "roads", (3,), 7),
+        seeds.sample_rng(2024, "roads", (2,), 8),
+        seeds.sample_rng(2025, "roads", (2,), 7),
+        seeds.sample_rng(2024, "noise", (2,), 7),
+        seeds.sample_rng(2024, "roads", (3,), 7),
     ]
     for rng in others:
         assert not np.array_equal(a, rng.standard_normal(5))
@@ -108,20 +113,20 @@ def test_sample_rng_is_keyed_by_sample_not_by_order():
 
 def test_sample_rng_rejects_bad_keys():
     with pytest.raises(ValueError, match="stage"):
-        study.sample_rng(1, "nope", (), 0)
+        seeds.sample_rng(1, "nope", (), 0)
     with pytest.raises(ValueError, match="non-negative"):
-        study.sample_rng(1, "roads", (-1,), 0)
+        seeds.sample_rng(1, "roads", (-1,), 0)
 
 
 def test_noise_keys_differ_per_cell_and_sensor():
-    c1 = study.Cell("C", "mkc", 60.0, 54.0, 9.5)
-    c2 = study.Cell("C", "mkc", 60.0, 54.0, 3.5)
-    keys = {study.noise_key(c, s) for c in (c1, c2) for s in ("a1", "a2", "deflection")}
+    c1 = design.Cell("C", "mkc", 60.0, 54.0, 9.5)
+    c2 = design.Cell("C", "mkc", 60.0, 54.0, 3.5)
+    keys = {seeds.noise_key(c, s) for c in (c1, c2) for s in ("a1", "a2", "deflection")}
     assert len(keys) == 6
 
 
 def test_uniform_draws_follow_u_minus_one_one():
-    u = study.standard_draws(7, np.arange(3000), "uniform")
+    u = seeds.standard_draws(7, np.arange(3000), "uniform")
     assert u.shape == (3000, 3)
     for j in range(3):
         assert scipy.stats.kstest(u[:, j], scipy.stats.uniform(loc=-1, scale=2).cdf).pvalue > 1e-3
@@ -132,38 +137,38 @@ def test_uniform_draws_follow_u_minus_one_one():
 
 def test_common_random_numbers_across_variations():
     samples = np.arange(200)
-    draws = study.standard_draws(11, samples, "uniform")
-    f20, b20 = study.variation_factors(draws, "m", 20, "uniform")
-    f60, b60 = study.variation_factors(draws, "m", 60, "uniform")
+    draws = seeds.standard_draws(11, samples, "uniform")
+    f20, b20 = seeds.variation_factors(draws, "m", 20, "uniform")
+    f60, b60 = seeds.variation_factors(draws, "m", 60, "uniform")
     # Same u at 20 and 60 %: the deviations scale by exactly 3.
     np.testing.assert_allclose(f60["m1"] - 1, 3 * (f20["m1"] - 1), rtol=1e-12)
     assert np.all(np.abs(f60["m1"] - 1) <= 0.6) and not b60.any() and not b20.any()
     np.testing.assert_array_equal(f60["k1"], 1.0)
     np.testing.assert_array_equal(f60["c1"], 1.0)
     # The same draws in every cell, also when drawn for a subset of the samples.
-    np.testing.assert_array_equal(study.standard_draws(11, samples[50:60], "uniform"), draws[50:60])
+    np.testing.assert_array_equal(seeds.standard_draws(11, samples[50:60], "uniform"), draws[50:60])
 
 
 def test_each_parameter_set_varies_its_fields():
-    draws = study.standard_draws(3, np.arange(50), "uniform")
-    for param, fields in study.PARAM_FIELDS.items():
-        f, _ = study.variation_factors(draws, param, 40, "uniform")
-        for name in study.VARIED:
+    draws = seeds.standard_draws(3, np.arange(50), "uniform")
+    for param, fields in seeds.PARAM_FIELDS.items():
+        f, _ = seeds.variation_factors(draws, param, 40, "uniform")
+        for name in seeds.VARIED:
             varies = not np.all(f[name] == 1.0)
             assert varies == (name in fields), (param, name)
-    f, _ = study.variation_factors(draws, "mkc", 40, "uniform")
-    k, _ = study.variation_factors(draws, "k", 40, "uniform")
+    f, _ = seeds.variation_factors(draws, "mkc", 40, "uniform")
+    k, _ = seeds.variation_factors(draws, "k", 40, "uniform")
     np.testing.assert_array_equal(f["k1"], k["k1"])  # mkc's k1 is the k cell's k1
 
 
 def test_normal_draws_are_three_sigma_and_bounded():
-    z = study.standard_draws(5, np.arange(4000), "normal")
+    z = seeds.standard_draws(5, np.arange(4000), "normal")
     assert scipy.stats.kstest(z[:, 0], scipy.stats.norm.cdf).pvalue > 1e-3
-    f, bounded = study.variation_factors(z, "mkc", 99, "normal")
-    raw = {name: 1 + 0.33 * z[:, j] for j, name in enumerate(study.VARIED)}
+    f, bounded = seeds.variation_factors(z, "mkc", 99, "normal")
+    raw = {name: 1 + 0.33 * z[:, j] for j, name in enumerate(seeds.VARIED)}
     outside = np.zeros(len(z), bool)
-    for name in study.VARIED:
-        lo, hi = study.FACTOR_BOUNDS
+    for name in seeds.VARIED:
+        lo, hi = seeds.FACTOR_BOUNDS
         assert np.all((f[name] >= lo) & (f[name] <= hi))
         outside |= (raw[name] < lo) | (raw[name] > hi)
         inside = (raw[name] >= lo) & (raw[name] <= hi)
@@ -177,15 +182,15 @@ def test_normal_draws_are_three_sigma_and_bounded():
 def test_variation_rejects_bad_input():
     draws = np.zeros((2, 3))
     with pytest.raises(ValueError, match="param"):
-        study.variation_factors(draws, "x", 10, "uniform")
+        seeds.variation_factors(draws, "x", 10, "uniform")
     with pytest.raises(ValueError, match=r"\[0, 100\)"):
-        study.variation_factors(draws, "m", 100, "uniform")
+        seeds.variation_factors(draws, "m", 100, "uniform")
     with pytest.raises(ValueError, match="distribution"):
-        study.variation_factors(draws, "m", 10, "beta")
+        seeds.variation_factors(draws, "m", 10, "beta")
 
 
 def test_vehicles_keep_the_unvaried_fields_nominal():
-    car, bounded = study.vehicles(vehicle.PAPER_CAR, 2024, np.arange(20), "mkc", 60, "uniform")
+    car, bounded = seeds.vehicles(vehicle.PAPER_CAR, 2024, np.arange(20), "mkc", 60, "uniform")
     assert car.n_samples == 20 and not bounded.any()
     np.testing.assert_array_equal(car.m2, vehicle.PAPER_CAR.m2)
     np.testing.assert_array_equal(car.k2, vehicle.PAPER_CAR.k2)
@@ -195,9 +200,9 @@ def test_vehicles_keep_the_unvaried_fields_nominal():
 
 
 def test_digest_is_stable_and_sensitive():
-    a = study.digest("roads", {"x": 1.0, "y": [1, 2]})
-    assert a == study.digest("roads", {"y": [1, 2], "x": 1.0})
-    assert a != study.digest("roads", {"x": 1.5, "y": [1, 2]})
+    a = settings.digest("roads", {"x": 1.0, "y": [1, 2]})
+    assert a == settings.digest("roads", {"y": [1, 2], "x": 1.0})
+    assert a != settings.digest("roads", {"x": 1.5, "y": [1, 2]})
 
 
 def _roads_and_estimates(n=6, speed=15.0, dt=1e-3):
@@ -226,9 +231,9 @@ def test_sample_errors_match_the_metric_functions_applied_directly():
 
     true, est, speed, dt = _roads_and_estimates()
     band, margin = (0.05, 1.0), 10.0
-    truth = study.truth_summary(true, dt, speed, band, margin)
+    truth = metrics.truth_summary(true, dt, speed, band, margin)
     with np.errstate(divide="ignore", invalid="ignore"):
-        got = study.sample_errors(true, est, dt, speed, band, margin, truth)
+        got = metrics.sample_errors(true, est, dt, speed, band, margin, truth)
         want = metrics.all_metrics(true, est, dt, speed, band, margin)
     k = int(round(margin / (speed * dt)))
     w = slice(k, true.shape[1] - k)
@@ -254,13 +259,17 @@ def test_sample_errors_match_the_metric_functions_applied_directly():
 
 
 def test_central_window_drops_the_margin_and_rejects_too_short_runs():
-    w = study.central_window(1001, 1e-3, 10.0, 2.0)  # 2 m at 1 cm per step: 200 steps
+    w = metrics.central_window(1001, 1e-3, 10.0, 2.0)  # 2 m at 1 cm per step: 200 steps
     assert (w.start, w.stop) == (200, 801)
     with pytest.raises(ValueError, match="margin_m"):
-        study.central_window(100, 1e-3, 10.0, 0.5)
+        metrics.central_window(100, 1e-3, 10.0, 0.5)
 
 
 # ---- each stage's settings and digest, and the library sources of each stage -------------
+
+
+CODE = "0123456789abcdef"
+"""A code digest, as the workflow gives the estimates' settings."""
 
 
 def _tiny(**changes):
@@ -281,21 +290,23 @@ def test_stage_settings_chain_their_digests():
 
     def digests(cfg):
         return {
-            "roads": study.roads_settings(cfg, "C", "paper", 0)["hash"],
-            "responses": study.responses_settings(cfg, "C", "paper", *keys[1:4], 0)["hash"],
-            "truth": study.truth_settings(cfg, "C", "paper", "54", 0)["hash"],
-            "noisy": study.noisy_settings(cfg, "C", "paper", *keys[1:], 0)["hash"],
-            "estimates": study.estimates_settings(cfg, "C", "paper", *keys[1:], "wiener", 0)[
+            "roads": settings.roads_settings(cfg, "C", "paper", 0)["hash"],
+            "responses": settings.responses_settings(cfg, "C", "paper", *keys[1:4], 0)["hash"],
+            "truth": settings.truth_settings(cfg, "C", "paper", "54", 0)["hash"],
+            "noisy": settings.noisy_settings(cfg, "C", "paper", *keys[1:], 0)["hash"],
+            "estimates": settings.estimates_settings(
+                cfg, "C", "paper", *keys[1:], "wiener", 0, CODE
+            )["hash"],
+            "errors": settings.errors_settings(cfg, "C", "paper", *keys[1:], "wiener", 0, CODE)[
                 "hash"
             ],
-            "errors": study.errors_settings(cfg, "C", "paper", *keys[1:], "wiener", 0)["hash"],
         }
 
     a, b, c = digests(base), digests(moved), digests(heavier)
     assert {k for k in a if a[k] != b[k]} == {"truth", "errors"}
     assert {k for k in a if a[k] != c[k]} == {"responses", "noisy", "estimates", "errors"}
-    noisy = study.noisy_settings(base, "C", "paper", *keys[1:], 0)
-    up = study.responses_settings(base, "C", "paper", *keys[1:4], 0)
+    noisy = settings.noisy_settings(base, "C", "paper", *keys[1:], 0)
+    up = settings.responses_settings(base, "C", "paper", *keys[1:4], 0)
     assert noisy["upstream_hash"] == up["hash"]
     assert noisy["sample_start"] == 0 and noisy["sample_stop"] == 2
 
@@ -304,27 +315,27 @@ def test_stage_settings_do_not_depend_on_key_order():
     car = {"m1": 372, "m2": 59, "k1": 36540, "k2": 242000, "c1": 3300}
     a = _tiny(nominal_car=car)
     b = _tiny(nominal_car=dict(reversed(list(car.items()))))
-    keys = ("C", "paper", "mkc", "60", "54", "9.5", "wiener", 0)
-    assert study.estimates_settings(a, *keys) == study.estimates_settings(b, *keys)
-    assert json.dumps(study.estimates_settings(a, *keys))  # plain JSON: lists, dicts
+    keys = ("C", "paper", "mkc", "60", "54", "9.5", "wiener", 0, CODE)
+    assert settings.estimates_settings(a, *keys) == settings.estimates_settings(b, *keys)
+    assert json.dumps(settings.estimates_settings(a, *keys))  # plain JSON: lists, dicts
 
 
 def test_stage_sources_follow_the_imports():
     """The files a stage runs, found from the sources' syntax trees, checked here against
     what Python itself imports: for every stage, the modules its adapter names
-    (``from roadest import ...``), imported in a fresh interpreter, load only declared files."""
-    est = study.stage_sources("estimates", "wiener")
+    (``from roadest... import ...``), imported in a fresh interpreter, load only declared files."""
+    est = sources.stage_sources("estimates", "wiener")
     assert "scripts/roadest/estimators/wiener.py" in est
     assert "scripts/roadest/estimators/kalman.py" not in est
     assert "scripts/roadest/metrics.py" in est and "scripts/_adapter.py" in est
-    ica = study.stage_sources("estimates", "ica")
+    ica = sources.stage_sources("estimates", "ica")
     assert "scripts/roadest/estimators/wiener.py" in ica  # ica's blind reference
     assert "scripts/roadest/report/figures.py" not in est
-    for stage in study.STAGES:
+    for stage in sources.STAGES:
         adapter = (ROOT / "scripts" / f"make_{stage}.py").read_text()
-        names = re.search(r"^from roadest import ([\w, ]+)", adapter, re.M).group(1)
+        lines = re.findall(r"^from roadest[\w.]* import [\w, ]+", adapter, re.M)
         code = (
-            f"import sys, json; from roadest import {names};"
+            f"import sys, json; {'; '.join(lines)};"
             "print(json.dumps([getattr(m, '__file__', None) for n, m in sys.modules.items()"
             " if n.split('.')[0] == 'roadest']))"
         )
@@ -335,12 +346,12 @@ def test_stage_sources_follow_the_imports():
         if stage == "estimates":  # the registry loads every estimator; the job runs them all
             from roadest import estimators
 
-            sources = {f for e in estimators.NAMES for f in study.stage_sources(stage, e)}
+            declared = {f for e in estimators.NAMES for f in sources.stage_sources(stage, e)}
         else:
-            sources = set(study.stage_sources(stage))
-        assert imported <= sources, (stage, imported - sources)
+            declared = set(sources.stage_sources(stage))
+        assert imported <= declared, (stage, imported - declared)
     with pytest.raises(ValueError, match="stage must be one of"):
-        study.stage_sources("nowhere")
+        sources.stage_sources("nowhere")
 
 
 def test_conditions_share_the_stages_they_do_not_change():
@@ -349,7 +360,7 @@ def test_conditions_share_the_stages_they_do_not_change():
     and shares the paper's others; its settings carry its spec, a measured profile's digest."""
     cfg = _tiny()
     share = {
-        (cond, stage): study.stage_condition(cfg, cond, stage)
+        (cond, stage): settings.stage_condition(cfg, cond, stage)
         for cond in ("paper", "iso_w3", "damper_1to3", "logger_100hz")
         for stage in ("roads", "responses", "truth", "noisy")
     }
@@ -360,15 +371,15 @@ def test_conditions_share_the_stages_they_do_not_change():
     assert share[("logger_100hz", "truth")] == share[("logger_100hz", "noisy")] == "logger_100hz"
     assert {v for (c, _), v in share.items() if c == "paper"} == {"paper"}
     keys = ("C", "logger_100hz", "mkc", "60", "54", "9.5", 0)
-    noisy = study.noisy_settings(cfg, *keys)
+    noisy = settings.noisy_settings(cfg, *keys)
     assert noisy["dt"] == 0.01 and noisy["dt_simulation"] == 0.001
     assert noisy["condition_spec"] == {"recorder": {"rate_hz": 100}}
-    assert study.truth_settings(cfg, "C", "logger_100hz", "54", 0)["dt"] == 0.01
-    assert not study.observes_responses(cfg, "logger_100hz", "inf")  # recorded, not observed
-    assert study.observes_responses(cfg, "damper_1to3", "inf")
-    car = study.responses_settings(cfg, "C", "damper_1to3", "mkc", "60", "54", 0)
+    assert settings.truth_settings(cfg, "C", "logger_100hz", "54", 0)["dt"] == 0.01
+    assert not settings.observes_responses(cfg, "logger_100hz", "inf")  # recorded, not observed
+    assert settings.observes_responses(cfg, "damper_1to3", "inf")
+    car = settings.responses_settings(cfg, "C", "damper_1to3", "mkc", "60", "54", 0)
     assert car["condition_spec"] == {"car": {"damper_ratio": 3}}
-    assert car["upstream_hash"] == study.roads_settings(cfg, "C", "paper", 0)["hash"]
+    assert car["upstream_hash"] == settings.roads_settings(cfg, "C", "paper", 0)["hash"]
     prof = ROOT / "tests/config/profiles/short.csv"
     raw = yaml.safe_load((ROOT / "tests/config/tiny.yaml").read_text())
     realism = {**raw["studies"]["realism"], "conditions": ["paper", "m"]}
@@ -378,5 +389,5 @@ def test_conditions_share_the_stages_they_do_not_change():
         conditions={"m": {"road": {"profile": str(prof)}}},
         studies={**raw["studies"], "realism": realism},
     )
-    roads = study.roads_settings(measured, "C", "m", 0)
+    roads = settings.roads_settings(measured, "C", "m", 0)
     assert len(roads["condition_spec"]["road"]["profile_sha256"]) == 16

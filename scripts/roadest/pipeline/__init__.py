@@ -1,0 +1,52 @@
+"""The study's pipeline: the simulation chain and the estimation of a shard, on typed,
+read-only job settings.
+
+- :mod:`~roadest.pipeline.jobs`: each stage's job settings (:class:`RoadsJob`,
+  :class:`ResponsesJob`, :class:`TruthJob`, :class:`NoisyJob`, :class:`EstimatesJob`);
+- :mod:`~roadest.pipeline.simulation`: roads, true cars and responses, true roads, recorded
+  signals, and :func:`simulate`, a cell's samples as the workflow's artifacts hold them;
+- :mod:`~roadest.pipeline.estimation`: :func:`estimate_shard` and what the estimates job
+  writes of it.
+
+The names are loaded on first use, so a stage's job imports only the part it runs.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+_EXPORTS = {
+    "jobs": ("Samples", "RoadsJob", "ResponsesJob", "TruthJob", "NoisyJob", "EstimatesJob"),
+    "simulation": (
+        "roads",
+        "true_cars",
+        "responses",
+        "true_roads",
+        "recorded",
+        "run_steps",
+        "simulate",
+        "Simulation",
+    ),
+    "estimation": (
+        "estimate_shard",
+        "estimate_block",
+        "EstimatorResult",
+        "estimates_columns",
+        "errors_columns",
+        "stored_fits",
+        "block_fits",
+        "up_to_date",
+    ),
+}
+_WHERE = {name: mod for mod, names in _EXPORTS.items() for name in names}
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str):
+    if name in _WHERE:
+        return getattr(importlib.import_module(f"{__name__}.{_WHERE[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *__all__])

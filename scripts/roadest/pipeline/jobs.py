@@ -1,0 +1,198 @@
+"""Typed, read-only settings of each stage's job, made from the stage's settings mapping
+(:mod:`roadest.settings`, the form that is hashed, passed by the workflow and stored in an
+artifact's metadata) in one place, so no caller rebuilds cars or cells from strings."""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+from collections.abc import Mapping
+
+import numpy as np
+
+from ..design import Cell
+from ..units import BAND, KMH
+from ..vehicle import QuarterCar
+
+
+def _plain(value):
+    """A plain deep copy of a settings value (dicts and lists), as the library reads it."""
+    if isinstance(value, Mapping):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _part(settings: Mapping, part: str) -> Mapping:
+    """One part (road, car, recorder) of a settings' condition spec, read-only."""
+    spec = settings.get("condition_spec", {}).get(part, {})
+    return types.MappingProxyType(_plain(spec))
+
+
+@dataclasses.dataclass(frozen=True)
+class Samples:
+    """A shard's samples: indices ``[start, stop)`` of shard ``shard``."""
+
+    shard: int
+    start: int
+    stop: int
+
+    @classmethod
+    def of(cls, settings: Mapping) -> Samples:
+        """The samples a stage's settings name."""
+        return cls(
+            int(settings["shard"]), int(settings["sample_start"]), int(settings["sample_stop"])
+        )
+
+    @property
+    def n(self) -> int:
+        """Number of samples."""
+        return self.stop - self.start
+
+    def indices(self) -> np.ndarray:
+        """The sample indices, int64."""
+        return np.arange(self.start, self.stop, dtype=np.int64)
+
+
+@dataclasses.dataclass(frozen=True)
+class RoadsJob:
+    """The roads of one class and condition: spatial profiles of ``length_m`` at ``dx_m``."""
+
+    road_class: str
+    condition: str
+    road: Mapping
+    seed: int
+    method: str
+    dx_m: float
+    length_m: float
+    taper_m: float
+    band: tuple[float, float]
+    samples: Samples
+
+    @classmethod
+    def of(cls, s: Mapping) -> RoadsJob:
+        """The job of :func:`roadest.settings.roads_settings`."""
+        band = tuple(float(b) for b in s.get("band_cycles_per_m", BAND))
+        return cls(
+            s["road_class"], s["condition"], _part(s, "road"), int(s["seed"]), s["method"],
+            float(s["dx_m"]), float(s["length_m"]), float(s["taper_m"]), band, Samples.of(s),
+        )  # fmt: skip
+
+
+@dataclasses.dataclass(frozen=True)
+class ResponsesJob:
+    """The clean responses of one (road, condition, parameter set, variation, speed)."""
+
+    road_class: str
+    condition: str
+    param: str
+    var_pct: float
+    speed_kmh: float
+    seed: int
+    distribution: str
+    nominal_car: QuarterCar
+    car: Mapping
+    dt: float
+    dx_m: float
+    sensors: tuple[str, ...]
+    samples: Samples
+
+    @classmethod
+    def of(cls, s: Mapping) -> ResponsesJob:
+        """The job of :func:`roadest.settings.responses_settings`."""
+        return cls(
+            s["road_class"], s["condition"], s["param"], float(s["var_pct"]),
+            float(s["speed_kmh"]), int(s["seed"]), s["distribution"],
+            QuarterCar(**s["nominal_car"]), _part(s, "car"), float(s["dt"]), float(s["dx_m"]),
+            tuple(s["sensors"]), Samples.of(s),
+        )  # fmt: skip
+
+    @property
+    def speed(self) -> float:
+        """Speed, m/s."""
+        return self.speed_kmh * KMH
+
+
+@dataclasses.dataclass(frozen=True)
+class TruthJob:
+    """The true road of one (class, condition, speed) on the recorded time grid."""
+
+    speed_kmh: float
+    dt: float
+    dt_simulation: float
+    dx_m: float
+    band: tuple[float, float]
+    margin_m: float
+    samples: Samples
+
+    @classmethod
+    def of(cls, s: Mapping) -> TruthJob:
+        """The job of :func:`roadest.settings.truth_settings`."""
+        return cls(
+            float(s["speed_kmh"]), float(s["dt"]), float(s["dt_simulation"]), float(s["dx_m"]),
+            tuple(float(b) for b in s["band_cycles_per_m"]), float(s["margin_m"]), Samples.of(s),
+        )  # fmt: skip
+
+    @property
+    def speed(self) -> float:
+        """Speed, m/s."""
+        return self.speed_kmh * KMH
+
+
+@dataclasses.dataclass(frozen=True)
+class NoisyJob:
+    """What one cell's logger records of the clean responses, with sensor noise."""
+
+    cell: Cell
+    seed: int
+    recorder: Mapping
+    dt: float
+    dt_simulation: float
+    sensors: tuple[str, ...]
+    samples: Samples
+
+    @classmethod
+    def of(cls, s: Mapping) -> NoisyJob:
+        """The job of :func:`roadest.settings.noisy_settings` (the noise of sample ``i`` is
+        the same in every condition: the cell's condition is not in its seed key)."""
+        cell = Cell(s["road_class"], s["param"], s["var_pct"], s["speed_kmh"], s["snr_db"])
+        return cls(
+            cell, int(s["seed"]), _part(s, "recorder"), float(s["dt"]),
+            float(s["dt_simulation"]), tuple(s["sensors"]), Samples.of(s),
+        )  # fmt: skip
+
+
+@dataclasses.dataclass(frozen=True)
+class EstimatesJob:
+    """Every estimator to run on one cell's shard, and how they are scored."""
+
+    cell: Cell
+    estimators: tuple[str, ...]
+    nominal_car: QuarterCar
+    sensors: tuple[str, ...]
+    dt: float
+    band: tuple[float, float]
+    margin_m: float
+    samples: Samples
+
+    @classmethod
+    def of(cls, estimates: Mapping, errors: Mapping) -> EstimatesJob:
+        """The job of the estimates and errors settings of every estimator (name -> the
+        mapping of :func:`roadest.settings.estimates_settings`, and of ``errors_settings``)."""
+        names = tuple(estimates)
+        s, e = estimates[names[0]], errors[names[0]]
+        cell = Cell(
+            s["road_class"], s["param"], float(s["var_pct"]), float(s["speed_kmh"]),
+            float(s["snr_db"]), s["condition"],
+        )  # fmt: skip
+        return cls(
+            cell, names, QuarterCar(**s["nominal_car"]), tuple(s["sensors"]), float(e["dt"]),
+            tuple(float(b) for b in e["band_cycles_per_m"]), float(e["margin_m"]),
+            Samples.of(s),
+        )  # fmt: skip
+
+    @property
+    def speed(self) -> float:
+        """Speed, m/s."""
+        return self.cell.speed_kmh * KMH
