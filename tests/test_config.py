@@ -139,3 +139,31 @@ def test_shared_checks():
     assert config.check_dt(0.9 * bound, [vehicle.PAPER_CAR]) == pytest.approx(0.9 * bound)
     with pytest.raises(config.ConfigError, match="must be <="):
         config.check_dt(1.1 * bound, [vehicle.PAPER_CAR])
+
+
+REPORT_INPUTS = [
+    # what the report's tables and figures rely on, checked once here (the report does not
+    # check the config again): (id, change, words of the one error line)
+    ("empty speeds", lambda c: c["studies"]["speed"].update(speeds_kmh=[]), ["speeds_kmh"]),
+    (
+        "condition twice",
+        lambda c: c["studies"]["realism"].update(conditions=["paper", "paper"]),
+        ["studies.realism.conditions"],
+    ),
+    ("no condition", lambda c: c["studies"]["realism"].update(conditions=[]), ["conditions"]),
+    (
+        "description not text",
+        lambda c: c["conditions"]["iso_w3"].update(description=3),
+        ["conditions.iso_w3.description", "3"],
+    ),
+]
+
+
+@pytest.mark.parametrize("name, change, words", REPORT_INPUTS, ids=[r[0] for r in REPORT_INPUTS])
+def test_the_config_check_covers_what_the_report_reads(name, change, words):
+    cfg = tiny()
+    change(cfg)
+    with pytest.raises(config.ConfigError) as exc:
+        config.validate(cfg)
+    for w in words:
+        assert w in str(exc.value), (w, str(exc.value))

@@ -332,8 +332,6 @@ def test_bad_input(synthetic, tmp_path):
         report.write_tables(missing, STUDIES, str(tmp_path))
     with pytest.raises(ValueError, match="studies"):
         report.write_tables(errors, {"uncertainty": STUDIES["uncertainty"]}, str(tmp_path))
-    with pytest.raises(ValueError, match="speeds_kmh"):
-        report.study_cells({**STUDIES["speed"], "speeds_kmh": []}, "speed")
     with pytest.raises(ValueError, match="duplicate"):
         report.summarize(pd.concat([errors, errors.iloc[:1]]))
     mixed = errors.copy()
@@ -690,22 +688,12 @@ def test_study_selection_is_condition_aware(synthetic, realism, tmp_path):
 
 def test_realism_bad_input(realism, tmp_path):
     studies = {**STUDIES, "realism": REALISM}
-    with pytest.raises(
-        ValueError, match=r"conditions\['events'\]\['description'\] must be a string"
-    ):
-        report.write_tables(
-            realism, studies, str(tmp_path), conditions={"events": {"description": 3}}
-        )
     with pytest.raises(ValueError, match=r"studies\['noise'\]\['conditions'\] must be \[paper\]"):
         report.write_tables(
             realism,
             {**studies, "noise": {**STUDIES["noise"], "conditions": ["iso_w1.5"]}},
             str(tmp_path),
         )
-    with pytest.raises(ValueError, match="conditions.*twice"):
-        report.study_cells({**REALISM, "conditions": ["paper", "paper"]}, "realism")
-    with pytest.raises(ValueError, match="conditions.*non-empty list"):
-        report.study_cells({**REALISM, "conditions": []}, "realism")
 
 
 def test_realism_figure(realism, samples, tables9, tmp_path):

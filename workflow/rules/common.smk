@@ -25,6 +25,8 @@ try:
 except roadest.config.ConfigError as exc:
     sys.exit(f"Config error: {exc}")  # one line, no traceback, before any job runs
 
+CHECKED = CFG.to_dict()  # the checked config as plain data, for the report's rules
+
 # ---- the study -------------------------------------------------------------------------
 
 CELLS = design.cells(CFG)

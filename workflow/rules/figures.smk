@@ -1,7 +1,7 @@
 FIGURES = (
     ["fig4_observed", "fig5_profiles", "fig_road_psd", "fig_convergence"]
-    + [f"fig_errors_{name}" for name in config["studies"]]
-    + (["fig_realism"] if "realism" in config["studies"] else [])
+    + [f"fig_errors_{name}" for name in CFG.studies]
+    + (["fig_realism"] if "realism" in CFG.studies else [])
 )
 
 
@@ -29,12 +29,12 @@ rule figures:
     conda:
         "../envs/roadest.yaml"
     params:
-        studies=config["studies"],
-        conditions=config.get("conditions", {}),
-        headline_metric=config["headline_metric"],
-        band=config["band_cycles_per_m"],
+        studies=CHECKED["studies"],
+        conditions=CHECKED.get("conditions", {}),
+        headline_metric=CFG.headline_metric,
+        band=list(CFG.band_cycles_per_m),
         classes=FIGURE_CLASSES,
         estimators=ESTIMATORS,
-        margin_m=config["margin_m"],
+        margin_m=CFG.margin_m,
     script:
         "../../scripts/make_figures.py"

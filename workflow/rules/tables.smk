@@ -1,4 +1,4 @@
-TABLE_NUMBERS = list(range(3, 9)) + ([9] if "realism" in config["studies"] else [])
+TABLE_NUMBERS = list(range(3, 9)) + ([9] if "realism" in CFG.studies else [])
 
 
 rule tables:
@@ -29,9 +29,9 @@ rule tables:
     conda:
         "../envs/roadest.yaml"
     params:
-        studies=config["studies"],
-        conditions=config.get("conditions", {}),
-        headline_metric=config["headline_metric"],
-        band=config["band_cycles_per_m"],
+        studies=CHECKED["studies"],
+        conditions=CHECKED.get("conditions", {}),
+        headline_metric=CFG.headline_metric,
+        band=list(CFG.band_cycles_per_m),
     script:
         "../../scripts/make_tables.py"

@@ -41,8 +41,8 @@ from .captions import (
     ORACLE_LABEL,
     PARAM_LABELS,
     caption,
-    check_conditions,
     condition_label,
+    condition_specs,
     estimator_label,
     format_key,
 )
@@ -103,7 +103,7 @@ __all__ = [
     "STUDIES",
     "STUDY_KEYS",
     "caption",
-    "check_conditions",
+    "condition_specs",
     "condition_label",
     "conditions_of",
     "default_convergence_cells",

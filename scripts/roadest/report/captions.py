@@ -60,44 +60,15 @@ def format_key(key: str, value) -> str:
     return str(value)
 
 
-def check_conditions(conditions: Mapping | None) -> dict[str, dict]:
-    """The config's ``conditions`` mapping, checked: name -> spec with an optional description.
-
-    Parameters
-    ----------
-    conditions : mapping or None
-        ``config["conditions"]``: condition name -> mapping (its ``description``, a string,
-        is optional; other keys are the condition's settings and are not read here). ``None``
-        is an empty mapping.
-
-    Returns
-    -------
-    dict
-        Name (str) -> spec (dict).
-    """
-    if conditions is None:
-        return {}
-    if not isinstance(conditions, Mapping):
-        raise ValueError(
-            f"conditions must be a mapping of condition name -> settings, got {type(conditions).__name__}"
-        )
-    out = {}
-    for name, spec in conditions.items():
-        spec = {} if spec is None else spec
-        if not isinstance(spec, Mapping):
-            raise ValueError(
-                f"conditions[{name!r}] must be a mapping (e.g. {{description: ..., road: ...}}), got {spec!r}"
-            )
-        desc = spec.get("description")
-        if desc is not None and not isinstance(desc, str):
-            raise ValueError(f"conditions[{name!r}]['description'] must be a string, got {desc!r}")
-        out[str(name)] = dict(spec)
-    return out
+def condition_specs(conditions: Mapping | None) -> dict[str, dict]:
+    """A checked config's ``conditions`` (:func:`roadest.config.validate` checks them) as
+    name -> spec, each with an optional ``description``; ``None`` is an empty mapping."""
+    return {str(k): dict(v or {}) for k, v in (conditions or {}).items()}
 
 
 def condition_label(name: str, conditions: Mapping | None = None) -> str:
     """A condition as a caption shows it: ``name (description)``, or its name without one."""
-    desc = check_conditions(conditions).get(str(name), {}).get("description")
+    desc = condition_specs(conditions).get(str(name), {}).get("description")
     return f"{name} ({desc.strip()})" if desc and desc.strip() else str(name)
 
 

@@ -26,8 +26,8 @@ from .captions import (
     ORACLE_LABEL,
     PARAM_LABELS,
     _is_oracle,
-    check_conditions,
     condition_label,
+    condition_specs,
     estimator_label,
     format_key,
 )
@@ -504,7 +504,7 @@ def fig_realism(
         metric can be).
     """
     _check_errors(errors, metric)
-    descriptions = check_conditions(conditions)
+    descriptions = condition_specs(conditions)
     cells = study_cells(study, name)
     table = realism_table(summarize(select_study(errors, study, name), metric), cells)
     labels = table.index.get_level_values("estimator")
@@ -641,7 +641,7 @@ def write_figures(
         raise ValueError(
             f"samples lacks {', '.join(missing)}; it must hold observed, profiles and roads"
         )
-    conditions = check_conditions(conditions)
+    conditions = condition_specs(conditions)
     if band is None:
         band = tuple(errors.attrs.get("band_cycles_per_m", metrics.DEFAULT_BAND))
     figures = {

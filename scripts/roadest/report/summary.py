@@ -108,30 +108,16 @@ def study_conditions(study: Mapping, name: str = "study") -> list[str]:
     Parameters
     ----------
     study : mapping
-        One study of ``config["studies"]``.
+        One study of a checked config's ``studies`` (:func:`roadest.config.validate`).
     name : str
-        The study's name, for error messages.
+        The study's name (callers pass it; the config's checks already named it).
 
     Returns
     -------
     list of str
         Condition names in config order.
     """
-    if not isinstance(study, Mapping):
-        raise ValueError(
-            f"studies[{name!r}] must be a mapping with keys {', '.join(STUDY_KEYS.values())}"
-        )
-    if "conditions" not in study:
-        return [PAPER_CONDITION]
-    values = study["conditions"]
-    if not isinstance(values, Sequence) or isinstance(values, str) or len(values) == 0:
-        raise ValueError(
-            f"studies[{name!r}]['conditions'] must be a non-empty list of condition names, got {values!r}"
-        )
-    names = [str(v) for v in values]
-    if len(set(names)) < len(names):
-        raise ValueError(f"studies[{name!r}]['conditions'] lists a condition twice: {names!r}")
-    return names
+    return [str(v) for v in study.get("conditions", [PAPER_CONDITION])]
 
 
 def study_cells(study: Mapping, name: str = "study") -> pd.DataFrame:
@@ -140,11 +126,11 @@ def study_cells(study: Mapping, name: str = "study") -> pd.DataFrame:
     Parameters
     ----------
     study : mapping
-        ``{road_classes, parameters, variations_pct (percent), speeds_kmh (km/h), snr_db (dB,
-        inf for clean)}``, each a non-empty list, and optionally ``conditions`` (names of
-        realism conditions).
+        One study of a checked config's ``studies`` (:func:`roadest.config.validate` checks
+        its lists): ``{road_classes, parameters, variations_pct (percent), speeds_kmh (km/h),
+        snr_db (dB, inf for clean)}`` and optionally ``conditions`` (realism conditions).
     name : str
-        The study's name, for error messages.
+        The study's name (callers pass it; the config's checks already named it).
 
     Returns
     -------
@@ -153,27 +139,16 @@ def study_cells(study: Mapping, name: str = "study") -> pd.DataFrame:
         ``condition`` (the last, fastest-varying key) if the study lists ``conditions``; a
         study without that list is at condition ``"paper"`` only.
     """
-    if not isinstance(study, Mapping):
-        raise ValueError(
-            f"studies[{name!r}] must be a mapping with keys {', '.join(STUDY_KEYS.values())}"
-        )
-    lists = []
-    for key, cfg in STUDY_KEYS.items():
-        values = study.get(cfg)
-        if not isinstance(values, Sequence) or isinstance(values, str) or len(values) == 0:
-            raise ValueError(f"studies[{name!r}][{cfg!r}] must be a non-empty list, got {values!r}")
-        if key in ("road_class", "param"):
-            lists.append([str(v) for v in values])
-        else:
-            try:
-                lists.append([float(v) for v in values])
-            except (TypeError, ValueError):
-                raise ValueError(
-                    f"studies[{name!r}][{cfg!r}] must hold numbers (inf allowed), got {values!r}"
-                ) from None
+    from ..design import to_float
+
+    lists = [
+        [str(v) for v in study[cfg]] if key in ("road_class", "param") else
+        [to_float(v) for v in study[cfg]]
+        for key, cfg in STUDY_KEYS.items()
+    ]  # fmt: skip
     columns = list(CELL_KEYS)
     if "conditions" in study:
-        lists.append(study_conditions(study, name))
+        lists.append(study_conditions(study))
         columns.append(CONDITION)
     return pd.DataFrame(list(itertools.product(*lists)), columns=columns)
 
@@ -187,7 +162,7 @@ def select_study(errors: pd.DataFrame, study: Mapping, name: str = "study") -> p
     Raises ``ValueError`` if a (cell, condition, estimator) of the study has no rows: a table
     with a silently missing cell would look complete.
     """
-    cells = study_cells(study, name)
+    cells = study_cells(study)
     if CONDITION not in cells.columns:
         cells = cells.assign(**{CONDITION: PAPER_CONDITION})
     keys = [*CELL_KEYS, CONDITION]

@@ -18,8 +18,8 @@ from . import paper
 from .captions import (
     PARAM_LABELS,
     caption,
-    check_conditions,
     condition_label,
+    condition_specs,
     estimator_label,
     format_key,
 )
@@ -442,7 +442,7 @@ def write_tables(
         raise ValueError(f"studies must be config['studies'] with keys {', '.join(STUDIES)}")
     for name in STUDIES:
         _check_paper_study(studies, name)
-    conditions = check_conditions(conditions)
+    conditions = condition_specs(conditions)
     if band is None:
         from .. import metrics  # only here: the tables job passes its band
 
