@@ -12,7 +12,7 @@
    what is wrong; the tables are not rebuilt from it.
 5. Non-physical draws: with ``distribution: normal`` and a 99 % variation, the clipped
    draws (recomputed here from ``numpy.random.SeedSequence`` and the documented rule, not
-   with roadest.study) are the ones marked ``bounded``, and the tables count them.
+   with roadest.seeds) are the ones marked ``bounded``, and the tables count them.
 6. Numerical faults: an estimator that returns NaN for one sample gets that sample flagged
    and zeroed (library level), and the tables count it and leave it out of every statistic
    (library and workflow level).

@@ -31,7 +31,8 @@ CHECKED = CFG.to_dict()  # the checked config as plain data, for the report's ru
 
 CELLS = design.cells(CFG)
 CLASSES = design.road_classes(CFG)
-FIGURE_CLASSES = design.road_classes(CFG, condition="paper")  # the figures' road classes
+# the figures' road classes
+FIGURE_CLASSES = design.road_classes(CFG, condition="paper")
 ESTIMATORS = list(CFG.estimators)
 RUN_ESTIMATORS = settings.run_estimators(ESTIMATORS)  # with those whose fits they reuse
 SHARDS = list(range(design.n_shards(CFG.n_samples, CFG.shard_size)))
