@@ -317,3 +317,39 @@ def test_editing_one_estimator_recomputes_only_it(tiny_run):
         pd.testing.assert_frame_equal(pd.read_parquet(f), old, check_exact=True)
     # and with the source restored, its next run recomputes them again (nothing else)
     assert planned(wd, TINY) == want
+
+
+@pytest.mark.slow
+def test_simulate_gives_the_numbers_the_artifacts_hold(tiny_run):
+    """roadest.pipeline.simulate, outside Snakemake, for sample indices in any order, gives
+    exactly (bit for bit) the roads, responses, true cars, true roads and observed signals the
+    workflow stored for those samples."""
+    from roadest import config, design, settings
+    from roadest import io as rio
+    from roadest.pipeline import simulate
+
+    wd, _ = tiny_run
+    cfg = config.load([wd / TINY])
+    cells = [c for c in design.cells(cfg) if np.isfinite(c.snr_db)][:2]
+    for cell in cells:
+        n = settings.shard_settings(cfg, 0)["sample_stop"]
+        sim = simulate(cfg, cell, list(range(n))[::-1])
+        w = cell.wildcards()
+        resp_cond = settings.stage_condition(cfg, cell.condition, "responses")
+        cell_path = "param~{param}/var~{var}/speed~{speed}".format(**w)
+        data = wd / "results/data"
+        resp = rio.read_artifact(
+            str(data / f"responses/road~{w['road']}/cond~{resp_cond}/{cell_path}/shard~0.parquet"),
+            stage="responses",
+        )
+        noisy = rio.read_artifact(
+            str(
+                data
+                / f"noisy/road~{w['road']}/cond~{w['cond']}/{cell_path}/snr~{w['snr']}/shard~0.parquet"
+            ),
+            stage="noisy",
+        )
+        for k in cfg.sensors:
+            np.testing.assert_array_equal(sim.responses[k][::-1], resp.series(k, np.float32))
+            np.testing.assert_array_equal(sim.observed[k][::-1], noisy.series(k, np.float32))
+        np.testing.assert_array_equal(np.asarray(sim.car.m1)[::-1], resp.columns()["m1"])
