@@ -36,6 +36,8 @@ _EXPORTS = {
         "stored_fits",
         "block_fits",
         "up_to_date",
+        "to_estimate",
+        "artifacts",
     ),
 }
 _WHERE = {name: mod for mod, names in _EXPORTS.items() for name in names}
