@@ -2,8 +2,8 @@
 
 Where a README number comes from the full study (500 samples per cell), the test draws the
 *first* samples of the same cell with the workflow's own seeds and library calls
-(:func:`study_samples` does what the roads, responses, truth and noisy stages do for one
-sample), so those samples are the study's own: their mean must be within a few standard
+(:func:`study_samples`: :func:`roadest.pipeline.simulate`, what the roads, responses, truth
+and noisy stages store), so those samples are the study's own: their mean must be within a few standard
 errors (the spread measured on these samples) of the README's mean, and their max cannot
 exceed the README's max. Where a number comes from a docs script, the test runs that script's
 function on fewer samples. Each test names the README sentence it pins.
@@ -19,12 +19,13 @@ import pytest
 from roadest import (
     conditions,
     config,
+    design,
     estimators,
     iso8608,
     metrics,
     noise,
+    pipeline,
     recorder,
-    study,
     vehicle,
 )
 from roadest.estimators import wiener
@@ -33,46 +34,19 @@ CFG = config.load([])
 
 
 def study_samples(cond: str, samples, cfg=CFG):
-    """The samples ``samples`` (indices, or a count: the first ones) of a study's realism cell under condition ``cond``
-    (class C, m1, k1, c1 +-60 %, 54 km/h, 9.5 dB): what its noisy stage records, the true
-    road at the recorded instants, the true cars, the recording's step and the clean
-    recorded signals. The same calls as scripts/make_roads.py, make_responses.py,
-    make_truth.py and make_noisy.py, without the float32 storage."""
-    spec = conditions.spec_of(cfg.conditions, cond)
-    road_spec, car_spec = spec.get("road", {}), spec.get("car", {})
-    rec_spec = spec.get("recorder", {})
-    cell = study.Cell("C", "mkc", 60.0, 54.0, 9.5)
-    speed = 54.0 * study.KMH
+    """The samples ``samples`` (indices, or a count: the first ones) of a study's realism cell
+    under condition ``cond`` (class C, m1, k1, c1 +-60 %, 54 km/h, 9.5 dB), as the workflow's
+    artifacts hold them (:func:`roadest.pipeline.simulate`): what its noisy stage records, the
+    true road at the recorded instants, the true cars, the recording's step, the speed and
+    the clean signals as the condition's logger records them."""
     samples = np.arange(samples) if np.ndim(samples) == 0 else np.asarray(samples)
-    key = study.road_key("C")
-    profiles = np.array(
-        [
-            conditions.road(
-                road_spec,
-                "C",
-                cfg.road_length_m + 2 * cfg.margin_m,
-                cfg.dx_m,
-                study.sample_rng(cfg.seed, "roads", key, int(i)),
-                method=cfg.road_method,
-                taper_m=cfg.taper_m,
-            )  # fmt: skip
-            for i in samples
-        ]
+    sim = pipeline.simulate(cfg, design.Cell("C", "mkc", 60.0, 54.0, 9.5, cond), samples)
+    rec_spec = conditions.spec_of(cfg.conditions, cond).get("recorder", {})
+    clean, _ = conditions.record(
+        {k: v.astype(float) for k, v in sim.responses.items()}, cfg.dt, rec_spec
     )
-    car, _ = study.vehicles(cfg.nominal_car, cfg.seed, samples, "mkc", 60.0, cfg.distribution)
-    car = conditions.true_car(car, car_spec)
-    road_sim = vehicle.road_to_time(profiles, cfg.dx_m, speed, cfg.dt)
-    clean = vehicle.simulate(car, road_sim, cfg.dt).sensors()
-    recorded, dt = conditions.record(clean, cfg.dt, rec_spec)
-    true = conditions.recorded_road(profiles, cfg.dx_m, speed, cfg.dt, dt)
-    obs = {}
-    for s, x in recorded.items():
-        rows = []
-        for row, i in enumerate(samples):
-            rng = study.sample_rng(cfg.seed, "noise", study.noise_key(cell, s), int(i))
-            rows.append(noise.add_noise(x[row], 9.5, rng))
-        obs[s] = np.array(rows)
-    return obs, true, car, dt, speed, recorded
+    obs = {k: v.astype(float) for k, v in sim.observed.items()}
+    return obs, sim.true_road.astype(float), sim.car, sim.dt, sim.speed, clean
 
 
 # ---------------------------------------------------------------------------- the README
