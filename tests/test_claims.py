@@ -188,19 +188,19 @@ def test_damper_oracle_bound_reaches_the_worst_sample():
     assert est[0] > 12.0 and abs(est[0] - err[0]) < 1.0  # the estimator is at the bound
 
 
-# ---------------------------------------------------------------- "What works" (docs/what_works.py)
+# ---------------------------------------------------------- "What works" (experiments/what_works.py)
 
 
 def test_what_works_table():
     """Pins the README's "What works" table (class C, 15 m/s, 9.5 dB, +-p % on m1, k1, c1;
-    100 samples, ``docs/what_works.py``): the same script's ``run`` on 6 samples of its own
+    100 samples, ``experiments/what_works.py``): the same script's ``run`` on 6 samples of its own
     (another draw: the script draws all samples at once), each mean within 3 standard
     errors of the difference of two independent means (this run's spread; measured on 12
     samples, e.g. wiener 5.6, 18.2, 35.8, 58.5, adaptive 3.6, 3.6, 3.9, 4.1, ica 98.0 to 108.5,
     ica_oracle about 97 %)."""
     import sys
 
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "docs"))
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "experiments"))
     import what_works
 
     names = ("wiener", "kalman", "ica", "ica_oracle", "adaptive")

@@ -42,7 +42,8 @@ def test_the_default_and_the_tiny_config_pass():
         default.studies["realism"].conditions[0] == "paper" and "damper_1to3" in default.conditions
     )
     small = config.load([TINY])
-    assert small.n_samples == 2 and small.estimators == ("wiener", "ica_oracle")
+    listed = yaml.safe_load(TINY.read_text())["estimators"]
+    assert small.n_samples == 2 and small.estimators == tuple(listed)
 
 
 def test_overlays_merge_like_configfile(tmp_path):
