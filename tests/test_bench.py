@@ -394,7 +394,10 @@ def test_cli_section_with_and_without_calibrate():
     text = "\n".join(readme_cli.cli_lines({**cli, "calibrate": cal}))
     assert "| `roadest calibrate drive1.csv drive2.csv` | 4.00 | 3.50 |" in text
     assert "not timed" not in text
-    assert cli_timings.calibrate_args([Path("a.csv"), Path("b.csv")])[0] == "calibrate"
+    args = cli_timings.calibrate_args([Path("a.csv"), Path("b.csv")], Path("r.csv"), Path("c.yaml"))
+    assert args[:3] == ["calibrate", "a.csv", "b.csv"] and args[3:] == [
+        "--reference", "r.csv", "--out", "c.yaml"
+    ]  # fmt: skip
 
 
 def test_has_command_asks_this_checkouts_roadest():

@@ -1,6 +1,6 @@
 """The ``roadest`` command's timings (section 6): fresh processes running ``roadest
-simulate``, ``estimate`` and ``iri`` on 700 m drives, as a pavement engineer runs them, and a
-separate place for ``roadest calibrate`` on two drives (timed once the command exists)."""
+simulate``, ``estimate`` and ``iri`` on 700 m drives, as a pavement engineer runs them, and
+``roadest calibrate`` on two 700 m half-car drives over a reference profile."""
 
 from __future__ import annotations
 
@@ -73,7 +73,7 @@ def make_drives(work: Path) -> list[Path]:
 
 def bench_cli(work: Path, repeats: int = 3) -> dict:
     """Section 6: ``roadest simulate``, ``estimate`` and ``iri`` on :data:`DRIVE_M` m, and
-    :func:`bench_calibrate` (None until the command exists)."""
+    :func:`bench_calibrate`."""
     drives = make_drives(work)
     speed = ["--speed-kmh", f"{DRIVE_SPEED_KMH:g}"]  # the recordings have no speed column
     sim = ["simulate", "--class", "C", "--speed-kmh", f"{DRIVE_SPEED_KMH:g}", "--length"]
@@ -88,20 +88,55 @@ def bench_cli(work: Path, repeats: int = 3) -> dict:
 
 
 # ---- roadest calibrate ------------------------------------------------------------------
-# The command is to come. Once it exists, calibrate_args gives its command line on the two
-# drives (adjust it to the command's options) and section 6 shows its timing; until then
-# the README says it was not timed.
+
+CAL_SPEEDS = (12.0, 18.0)
+"""Speeds of the two calibration drives, m/s (a calibration is fitted across speeds)."""
+CAL_RATE_HZ = 100.0
+"""The calibration drives' logger rate, Hz (a phone's)."""
+CAL_DT = 1e-3
+"""Time step of the half-car simulation, s (recorded at :data:`CAL_RATE_HZ`)."""
+CAL_START_M = 30.0
+"""Where the front axle is at each drive's first row, m along the reference."""
 
 
-def calibrate_args(drives: Sequence[Path]) -> list[str]:
-    """The command line of ``roadest calibrate`` on the timed drives (recorded at
-    :data:`DRIVE_SPEED_KMH`)."""
-    return ["calibrate", *(str(d) for d in drives), "--speed-kmh", f"{DRIVE_SPEED_KMH:g}"]
+def make_calibration_drives(work: Path) -> tuple[list[Path], Path]:
+    """Two :data:`DRIVE_M` m drives of :data:`roadest.halfcar.SEDAN`'s phone (``a1``, gravity
+    removed, a ``speed`` column), simulated with :func:`roadest.halfcar.simulate` at
+    :data:`CAL_SPEEDS` and recorded at :data:`CAL_RATE_HZ`, over a class C reference profile
+    written as CSV (``distance_m``, ``elevation_m``) long enough to hold them."""
+    from roadest import halfcar, iso8608, recorder
+
+    work.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(DRIVE_SEEDS[0])
+    length = CAL_START_M + DRIVE_M + 30.0
+    prof = iso8608.taper(iso8608.profile("C", length, DX, rng), DX, 5.0)
+    ref = work / "reference.csv"
+    x = np.arange(prof.size) * DX
+    pd.DataFrame({"distance_m": x, "elevation_m": prof}).to_csv(ref, index=False)
+    drives = []
+    for v in CAL_SPEEDS:
+        t = np.arange(int(DRIVE_M / v / CAL_DT)) * CAL_DT
+        res = halfcar.simulate(halfcar.SEDAN, prof, DX, CAL_START_M + v * t, CAL_DT)
+        rec, dt = recorder.record({"a1": res.phone}, CAL_DT, rate_hz=CAL_RATE_HZ)
+        a1 = rec["a1"] + 0.02 * rng.standard_normal(rec["a1"].size)
+        out = work / f"cal{v:g}.csv"
+        pd.DataFrame({"time": np.arange(a1.size) * dt, "a1": a1, "speed": v}).to_csv(
+            out, index=False
+        )
+        drives.append(out)
+    return drives, ref
 
 
-def bench_calibrate(work: Path, drives: Sequence[Path], repeats: int = 3) -> dict | None:
-    """``roadest calibrate`` on two :data:`DRIVE_M` m drives (:func:`time_command`), or None
-    if this checkout's ``roadest`` has no ``calibrate`` command yet."""
-    if not has_command("calibrate"):
-        return None
-    return time_command(calibrate_args(drives[:2]), work, repeats)
+def calibrate_args(drives: Sequence[Path], reference: Path, out: Path) -> list[str]:
+    """The command line of ``roadest calibrate`` on the calibration drives: a half-car fitted
+    on the ``reference`` profile, written to ``out``."""
+    return ["calibrate", *(str(d) for d in drives), "--reference", str(reference),
+            "--out", str(out)]  # fmt: skip
+
+
+def bench_calibrate(work: Path, drives: Sequence[Path] | None = None, repeats: int = 3) -> dict:
+    """``roadest calibrate`` on two :data:`DRIVE_M` m drives (:func:`make_calibration_drives`;
+    ``drives`` is not used: the timed estimate drives carry no reference profile)."""
+    cal_drives, ref = make_calibration_drives(work / "calibrate")
+    return time_command(calibrate_args(cal_drives, ref, work / "calibrate" / "cal.yaml"),
+                        work, repeats)  # fmt: skip

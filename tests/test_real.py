@@ -1,0 +1,157 @@
+"""Real phone drives through the ``roadest`` command with its default estimator.
+
+The drives are the cut phyphox exports of ``tests/data/phyphox-gyor`` (an iPhone in a car
+around Gyor, MIT; README there). No profile was measured on them, so the checks are what a
+user expects of any drive, each against something outside the estimate: the same street
+driven again (the second pass is a separate drive, matched to sections cut from the first
+pass's own GPS track); the same export at half the rate (the rows averaged in pairs, as a
+logger at 49.8 Hz would record it); the author's labels (q1 the best surface, q2 damaged);
+the physical ranges of a car (``roadest.vehicle.PHYSICAL_RANGES``, from vehicle dynamics
+texts). The helpers (finding the passes, cutting the sections and the exports, averaging
+the rows) are experiments/real_drives.py's, which measures the same on the whole exports.
+
+Targets the drives do not reach are ``xfail(strict=True)`` with the measured value: they
+fail the suite when they start to hold, so the README's numbers get updated.
+"""
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+from roadest import vehicle
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "tests" / "data" / "phyphox-gyor"
+
+
+def _load_real_drives():
+    spec = importlib.util.spec_from_file_location(
+        "real_drives", ROOT / "experiments" / "real_drives.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+rd = _load_real_drives()
+
+
+@pytest.fixture(scope="module")
+def default_reports():
+    """``roadest estimate RUN.zip --json`` (the default estimator) of each copy."""
+    return {run: rd.run_cli(["estimate", DATA / f"{run}.zip"]) for run in ("q1_00", "q2_01")}
+
+
+@pytest.fixture(scope="module")
+def street(tmp_path_factory):
+    """Both passes of q1_00 and q2_01 over the street each drives twice, per section."""
+    return {
+        run: rd.same_street(DATA / f"{run}.zip", tmp_path_factory.mktemp(run))
+        for run in ("q1_00", "q2_01")
+    }
+
+
+def test_every_run_uses_the_phone_default(default_reports):
+    for rep in default_reports.values():
+        assert rep["estimator"] == "wiener"  # a1 alone: drive.DEFAULT_ESTIMATORS["a1"]
+        assert rep["recording"]["rate_hz"] == pytest.approx(99.6, abs=0.1)
+
+
+@pytest.mark.parametrize("run", ["q1_00", "q2_01"])
+def test_same_street_both_passes_matched(street, run):
+    s = street[run]
+    (a0, a1), (b0, b1) = s["passes"]
+    assert a1 < b0  # two passes, one after the other
+    assert s["sections"] >= 8  # q1_00 8, q2_01 16 sections of 100 m
+    # the first pass covers the sections cut from its own track, the return pass (the other
+    # way: match_drive accepts a section's reverse direction) nearly all of them; each of
+    # q2_01's passes stops once on the street, which leaves sections covered < 90 %
+    for covered in s["covered"]:
+        assert len(covered) >= s["sections"] - 3  # measured: q1_00 8 / 8, q2_01 13 / 15
+    compared = s["compare"]["sections"]
+    assert {c["id"] for c in compared} == set(s["iri"][0])  # every section in both drives
+    assert all(c["n"] == 2 for c in compared)
+
+
+@pytest.mark.parametrize("run", ["q1_00", "q2_01"])
+def test_same_street_iri_per_section_within_what_was_measured(street, run):
+    # roadest compare's mean |IRI difference| per section, % of the mean: measured 24.6 %
+    # (q1_00's copy) and 24.4 % (q2_01); on the whole q1_00 another street, 11.9 %
+    # (experiments/real_drives.py). The passes run in opposite directions, so in
+    # different lanes: on the copies the roughness at 5 m resolution does not correlate
+    # between the passes at any shift up to 80 m (|r| < 0.22).
+    assert street[run]["mad_pct"] <= 30.0
+
+
+@pytest.mark.xfail(strict=True, reason="measured 24.6 % (q1_00), 24.4 % (q2_01) per section")
+@pytest.mark.parametrize("run", ["q1_00", "q2_01"])
+def test_same_street_iri_per_section_target(street, run):
+    assert street[run]["mad_pct"] <= 7.0
+
+
+@pytest.fixture(scope="module")
+def halved(tmp_path_factory, default_reports):
+    out = {}
+    for run in ("q1_00", "q2_01", "test_00"):
+        rep = default_reports.get(run)
+        out[run] = rd.rate_halved(DATA / f"{run}.zip", tmp_path_factory.mktemp(run), rep)
+    return out
+
+
+# mean |IRI(49.8 Hz) - IRI(99.6 Hz)| / IRI per 100 m segment, %: measured / tolerance
+HALVED = {"q2_01": (4.7, 5.0), "test_00": (3.4, 5.0), "q1_00": (13.5, 15.0)}
+
+
+@pytest.mark.parametrize("run", sorted(HALVED))
+def test_rate_halved_iri_per_100_m(halved, run):
+    h = halved[run]
+    assert h["rates"][0] == pytest.approx(99.6, abs=0.1)
+    assert h["rates"][1] == pytest.approx(49.8, abs=0.1)
+    assert h["segments"] >= 8  # test_00 8, q1_00 30, q2_01 38 segments in both
+    measured, tolerance = HALVED[run]
+    # q2_01, test_00: the target (5 %); q1_00 a little above the measured value (its
+    # segments above about 21 m/s, where the IRI's shortest wavelengths reach the top of
+    # the band at 49.8 Hz, come out up to 39 % higher at the lower rate)
+    assert h["mean_pct"] <= tolerance, f"measured {measured} % when written"
+
+
+@pytest.mark.xfail(strict=True, reason="measured 13.5 % per 100 m on q1_00's copy")
+def test_rate_halved_q1_00_target(halved):
+    assert halved["q1_00"]["mean_pct"] <= 5.0
+
+
+def test_good_route_smoother_than_damaged(default_reports):
+    # the author's labels: q1 best quality surface, q2 significant damages; measured
+    # 1.26 m/km against 3.00 m/km
+    assert default_reports["q1_00"]["iri_m_per_km"] < default_reports["q2_01"]["iri_m_per_km"]
+
+
+@pytest.fixture(scope="module")
+def adaptive_stretches():
+    return {
+        run: rd.car_check(rd.run_cli(["estimate", DATA / f"{run}.zip", "--estimator", "adaptive"]))
+        for run in ("q1_00", "q2_01", "test_00")
+    }
+
+
+def test_adaptive_car_within_physics_or_fallback(adaptive_stretches):
+    car = vehicle.PAPER_CAR
+    for run, stretches in adaptive_stretches.items():
+        assert stretches, run
+        for st in stretches:
+            if st["at_bound"]:
+                # a search on a bound is reported with its fallback, the nominal car
+                assert st["bound"] and "m1" in st["fallback"], (run, st)
+                assert st["m1"] == pytest.approx(car.m1, rel=1e-9)
+            else:
+                assert st["physical"], (run, st)
+    # measured on the copies: 5 of 7 stretches on a bound, two cars identified
+    assert sum(not s["at_bound"] for v in adaptive_stretches.values() for s in v) >= 1
+
+
+@pytest.mark.xfail(strict=True, reason="measured spread 63 % (m1), 49 % (body frequency)")
+def test_adaptive_same_car_across_runs(adaptive_stretches):
+    every = [s for v in adaptive_stretches.values() for s in v]
+    for key in ("m1", "body_frequency_hz", "damping_ratio"):
+        assert rd.spread_pct([s[key] for s in every]) <= 20.0, key
