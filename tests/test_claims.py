@@ -11,6 +11,7 @@ function on fewer samples. Each test names the README sentence it pins.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +27,6 @@ from roadest import (
     noise,
     pipeline,
     recorder,
-    vehicle,
 )
 from roadest.estimators import wiener
 
@@ -61,7 +61,7 @@ CONDITIONS = (
 
 def readme_row(header_word: str, estimator: str) -> list[tuple[float, float]]:
     """The ``mean / max`` cells of ``estimator``'s row in the README table whose header line
-    holds ``header_word``."""
+    holds ``header_word`` (the first two decimal numbers of each cell)."""
     lines = README.splitlines()
     start = next(i for i, ln in enumerate(lines) if ln.startswith("|") and header_word in ln)
     for ln in lines[start + 2 :]:
@@ -69,7 +69,7 @@ def readme_row(header_word: str, estimator: str) -> list[tuple[float, float]]:
             break
         cells = [c.strip() for c in ln.strip("|").split("|")]
         if cells[0].removesuffix(" (oracle)") == estimator:
-            return [tuple(float(v) for v in c.split("/")) for c in cells[1:]]
+            return [tuple(float(v) for v in re.findall(r"\d+\.\d+", c)[:2]) for c in cells[1:]]
     raise AssertionError(f"no row {estimator!r} in the README table with {header_word!r}")
 
 
@@ -217,60 +217,32 @@ def test_what_works_table():
 # ---------------------------------------------------------------- "How far to trust it"
 
 
-def _trust_road(seed, car, tmp_path):
-    """600 m of class C at 15 m/s driven by ``car``, 9.5 dB on a1, a2 and the deflection,
-    gravity in a1 (README, "How far to trust it"): the recording's file and the true
-    profile."""
-    import pandas as pd
-
-    rng = np.random.default_rng(seed)
-    dx, dt = 0.05, 1e-3
-    profile = iso8608.taper(iso8608.profile("C", 600.0, dx, rng), dx, 5.0)
-    road_t = vehicle.road_to_time(profile, dx, 15.0, dt)
-    resp = vehicle.simulate(car, road_t, dt).sensors()
-    df = pd.DataFrame({"time": np.arange(road_t.size) * dt})
-    for s in ("a1", "a2", "deflection"):
-        df[s] = noise.add_noise(resp[s], 9.5, rng)
-    df["a1"] += 9.81
-    path = tmp_path / f"trust{seed}.parquet"
-    df.to_parquet(path, index=False)
-    return path, profile
-
-
-def _segment_errors(capsys, path, profile, estimator):
-    """|IRI error| per full 100 m segment of ``roadest estimate`` (default nominal car)
-    against the true profile's IRI over the same segments, %."""
-    import json
-
-    from roadest import cli, iri
-
-    argv = ["estimate", str(path), "--speed", "15", "--estimator", estimator, "--json"]
-    assert cli.main(argv) == 0
-    result = json.loads(capsys.readouterr().out)
-    segs = [s for s in result["segments"] if not s["flag"]]
-    dx = 0.05
-    k0 = int(round(result["segments"][0]["start_m"] / dx))
-    _, truth = iri.iri_segments(profile[k0:], dx, result["segment_m"])
-    est = np.array([s["iri_m_per_km"] for s in segs])
-    return 100 * np.abs(est / truth[: len(segs)] - 1)
-
-
-def test_how_far_to_trust_it_with_a_car_that_is_off(tmp_path, capsys):
+def test_how_far_to_trust_it_with_a_car_that_is_off():
     """Pins the README's "How far to trust it" row "1 kHz, a1, a2, deflection" with the car
     off (m1 40 % heavier, k1 40 % softer, c1 40 % stiffer than the nominal the command is
-    given): ``wiener`` 17.6 / 19.7 % (a bias: it trusts the wrong car), ``adaptive`` 2.0 /
-    3.0 %, on two roads of its own (the README's four are not reproducible: no script):
-    measured wiener 17.5 (worst 19.3) and adaptive 1.8 (worst 2.8) % over 10 segments. Each mean within 3
-    standard errors (the segments' spread here) of the README's."""
-    car = vehicle.PAPER_CAR.replace(
-        m1=1.4 * vehicle.PAPER_CAR.m1, k1=0.6 * vehicle.PAPER_CAR.k1, c1=1.4 * vehicle.PAPER_CAR.c1
+    given), made by ``experiments/how_far.py`` on four roads: the same script's functions on
+    the first two of them, each mean within 3 standard errors (these segments' spread) of
+    the README's (measured here: wiener 18.2, adaptive 3.0 %)."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "experiments"))
+    import how_far
+
+    rate, sensors = how_far.RECORDINGS["1 kHz, a1, a2, deflection"]
+    row = dict(
+        zip(
+            ("default", "wiener", "wiener_off", "adaptive_off"),
+            readme_row("car off |", "1 kHz, a1, a2, deflection"),
+        )
     )
-    errs = {"wiener": [], "adaptive": []}
-    for seed in (1, 2):
-        path, profile = _trust_road(seed, car, tmp_path)
-        for name in errs:
-            errs[name].append(_segment_errors(capsys, path, profile, name))
-    for name, readme in (("wiener", 17.6), ("adaptive", 2.0)):
-        e = np.concatenate(errs[name])
+    for name, readme in (("wiener", row["wiener_off"][0]), ("adaptive", row["adaptive_off"][0])):
+        e = np.concatenate(
+            [
+                how_far.segment_errors(
+                    *how_far.recording_of(seed, how_far.OFF, rate, sensors), name
+                )[0]
+                for seed in (1, 2)
+            ]
+        )
         print(name, np.round(e, 2))
         _assert_mean_pinned(e, readme, name)
