@@ -330,10 +330,10 @@ def test_event_mask_finds_a_pothole_and_nothing_on_a_stationary_road():
 
 
 def test_m1_shows_as_the_damping_of_the_wheel_hop():
-    """docs/adaptive.md ("Tried in session 4"): with k1/m1 and c1/m1 held, m1 x 0.6 raises the
-    deflection's response to the road by 4.4 dB at the wheel hop (10.4 Hz) and by less than
-    0.6 dB below 4 Hz, so m1 is read from the road's spectrum around the wheel hop. Checked
-    on the equations of motion (state space), the paper's car."""
+    """docs/adaptive.md ("Why: the measurements behind the failures"): with k1/m1 and c1/m1 held, m1
+    x 0.6 raises the deflection's response to the road by 4.4 dB at the wheel hop (10.4 Hz) and by
+    less than 0.6 dB below 4 Hz, so m1 is read from the road's spectrum around the wheel hop.
+    Checked on the equations of motion (state space), the paper's car."""
     car = vehicle.PAPER_CAR
     f = np.array([0.5, 1.0, 1.4, 2.0, 3.0, 3.9, 10.4])
     p, q = car.k1 / car.m1, car.c1 / car.m1
@@ -599,8 +599,9 @@ def test_bad_options_raise(option, value):
 
 
 def test_a_100_hz_logger_at_9_5_db_is_beyond_the_realism_target():
-    """Issue 14's target (mean <= 6 %) for a 100 Hz logger at 9.5 dB per sensor is below what
-    the true car gives, and ``adaptive`` is near that bound (docs/adaptive.md, Table 9).
+    """The realism target (mean <= 6 %, docs/adaptive.md) for a 100 Hz logger at 9.5 dB per
+    sensor is below what the true car gives, and ``adaptive`` is near that bound
+    (docs/adaptive.md, Table 9).
 
     ORACLE reference, not an estimator, and none of adaptive's code:
     :func:`roadest.estimators.wiener.oracle_bound`, the multichannel Wiener filter with each

@@ -168,7 +168,8 @@ def test_logger_oracle_bound_and_adaptive_near_it():
     above it on them (0.58 on all 500; the paired spread gives a standard error of 0.08)."""
     err, obs, true, dt = _oracle("logger_100hz", N_PIN)
     _assert_mean_pinned(err, 10.8, "oracle bound")
-    assert err.mean() > 6.0  # issue 14's target is out of reach of any estimator
+    # the realism target (mean <= 6 %, docs/adaptive.md) is out of reach of any estimator
+    assert err.mean() > 6.0
     est, flag = _scored("adaptive", obs, true, dt, 15.0)
     gap = est - err
     assert not flag.any()

@@ -462,7 +462,7 @@ def test_margin_and_band_documented_values():
     assert math.isclose(iri.BASE_M, 0.25)
 
 
-# --------------------------------------------------------------------------- issue 15: errors, nothing written
+# ------------------------------------------------------- bad input: one error line, nothing written
 
 
 OUTPUTS = ("out.csv", "report.csv", "plot.png")
@@ -616,7 +616,7 @@ def test_console_script_error_is_one_line_and_exit_1(tmp_path, recording):
     assert not (tmp_path / "r.csv").exists()
 
 
-# --------------------------------------------------------------------------- issue 14: the default estimator
+# --------------------------------------------------------------------------- the default estimator
 
 
 def test_default_estimator_is_adaptive_and_says_what_it_identified(tmp_path, capsys, recording):

@@ -1,5 +1,6 @@
-"""Estimators wiener, kalman, ica and ica_oracle: known answers, the issue's accuracy bars,
-batch behaviour and failure handling. References are closed forms, scipy, or the true road."""
+"""Estimators wiener, kalman, ica and ica_oracle: known answers, the accuracy bars of
+docs/estimators.md, batch behaviour and failure handling. References are closed forms, scipy, or the
+true road."""
 
 import warnings
 

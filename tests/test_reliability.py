@@ -1,4 +1,4 @@
-"""Reliability of the workflow (issue 5), shown on the tiny config.
+"""Reliability of the workflow, shown on the tiny config.
 
 1. Validation: bad configs stop before any job runs, with one line naming the key and the
    allowed range, and no traceback.
