@@ -1,17 +1,21 @@
 """Measure the ``adaptive`` estimator's goal table (docs/adaptive.md).
 
-Every cell: class C roads (ISO 8608, spectral method, dx = 0.05 m, first 5 m tapered), 140 m
-runs, dt = 1e-3 s, metrics on the central 100 m (margin_m = 20) in the default band
-(0.05 to 1 cycles/m); m1, k1 and c1 each drawn uniformly within +-var % of the paper's car;
-white noise at the cell's SNR on every recorded sensor. Common random numbers: every cell
-uses the same roads, the same vehicle draws (scaled by var) and the same noise seeds.
+Every cell is a cell of the study drawn as its workflow draws it
+(:func:`roadest.pipeline.simulate` on the default config, with the cell's seed and road
+method): class C roads (ISO 8608, dx = 0.05 m, first 5 m tapered), 140 m runs, dt = 1e-3 s,
+metrics on the central 100 m (margin_m = 20) in the default band (0.05 to 1 cycles/m); the
+varied parameters of m1, k1 and c1 drawn uniformly within +-var % of the paper's car; white
+noise at the cell's SNR on every recorded sensor. Common random numbers: every cell uses the
+same roads, the same vehicle draws (scaled by var) and the same noise seeds.
 
 Per cell it reports, over the samples: the band-limited relative error of ``adaptive``
 (mean, 95th percentile, max), of the nominal ``wiener`` estimator, and of a reference that
-is *not* an estimator: the same multichannel Wiener filter given the true vehicle (an
+is *not* an estimator: :func:`roadest.estimators.wiener.oracle_bound`, the multichannel
+Wiener filter given the true vehicle, the road's true spectrum and the true noise PSDs (an
 oracle bound on what identification can reach; it uses the truth and is labelled so), the
 RMS relative errors of the identified m1, k1/m1 and c1/m1, the flag count, and the cost of
-``adaptive`` per sample (best of three calls on a batch of 50 samples, wall clock and CPU time).
+``adaptive`` per sample (best of three calls on a batch of 50 samples, wall clock and CPU
+time).
 
 With ``--realism`` it runs instead the realism bench: an independent simulation
 (no roadest simulator: its own road synthesis, a nonlinear quarter car with an asymmetric
@@ -23,22 +27,31 @@ Usage::
     .venv/bin/python experiments/adaptive_study.py            # every cell, 500 samples
     .venv/bin/python experiments/adaptive_study.py --samples 50 --cells goal a1
     .venv/bin/python experiments/adaptive_study.py --realism --samples 100 --seed 3 [--liftoff]
-    .venv/bin/python experiments/adaptive_study.py --study-bound benchmarks/work/study/results
+    .venv/bin/python experiments/adaptive_study.py --study-bound --samples 500
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import time
-from pathlib import Path
 
 import numpy as np
 
-from roadest import config, estimators, io, iso8608, metrics, noise, vehicle
-from roadest.estimators import _adaptive_filter as filt
-from roadest.estimators import _adaptive_ident as ident
-from roadest.estimators import adaptive
+from roadest import (
+    conditions,
+    config,
+    design,
+    estimators,
+    iso8608,
+    metrics,
+    noise,
+    pipeline,
+    recorder,
+    vehicle,
+)
+from roadest.estimators import wiener
 
 DT = 1e-3
 DX = 0.05
@@ -86,68 +99,75 @@ CELLS = [
 ]
 
 
-def recordings(cell: Cell, n: int, seed: int, chunk: int = 100):
-    """Roads on the time grid, true per-sample cars and noisy recordings of one cell."""
-    speed = cell.speed_kmh / 3.6
-    rng_road = np.random.default_rng(np.random.SeedSequence([seed, 1]))
-    rng_car = np.random.default_rng(np.random.SeedSequence([seed, 2]))
-    rng_noise = np.random.default_rng(np.random.SeedSequence([seed, 3]))
-    prof = iso8608.profile("C", LENGTH_M, DX, rng_road, method=cell.road_method, n_profiles=n)
-    prof = iso8608.taper(prof, DX, TAPER_M)
-    road = vehicle.road_to_time(prof, DX, speed, DT)
-    nom = vehicle.PAPER_CAR
-    u = rng_car.uniform(-1.0, 1.0, size=(3, n))
-    fields = {
-        k: getattr(nom, k) * (1.0 + (cell.var_pct / 100.0 if k[0] in cell.params else 0.0) * u[i])
-        for i, k in enumerate(("m1", "k1", "c1"))
-    }
-    car = nom.replace(
-        m2=np.full(n, nom.m2 * cell.m2_factor), k2=np.full(n, nom.k2 * cell.k2_factor), **fields
+def study_config(seed: int, cell: Cell) -> config.Config:
+    """The default study's configuration with the cell's seed, road method and (outside the
+    model) true unsprung mass and tyre stiffness: the study's nominal car scaled, while the
+    estimators are given the paper's car."""
+    raw = config.read_yaml(config.DEFAULT)
+    raw["seed"] = int(seed)
+    raw["road_method"] = cell.road_method
+    if cell.road_method != "spectral":  # the other method models w = 2 only
+        keep = [c for c, s in raw["conditions"].items() if "waviness" not in s.get("road", {})]
+        raw["conditions"] = {c: raw["conditions"][c] for c in keep}
+        realism = raw["studies"]["realism"]
+        realism["conditions"] = [c for c in realism["conditions"] if c in keep or c == "paper"]
+    car = dict(raw["nominal_car"])
+    car["m2"] *= cell.m2_factor
+    car["k2"] *= cell.k2_factor
+    raw["nominal_car"] = car
+    return config.validate(raw)
+
+
+def recordings(cell: Cell, n: int, seed: int, condition: str = "paper"):
+    """One cell's first ``n`` samples as the study's workflow draws them
+    (:func:`roadest.pipeline.simulate`, class C, 140 m runs, the default config with
+    :func:`study_config`'s changes): the true road on the recorded grid, the true cars, the
+    recorded sensors of the cell, the speed, the step and the clean signals as recorded."""
+    cfg = study_config(seed, cell)
+    sim = pipeline.simulate(
+        cfg,
+        design.Cell("C", cell.params, cell.var_pct, cell.speed_kmh, cell.snr_db, condition),
+        np.arange(n),
     )
-    obs = {s: np.empty_like(road) for s in ALL}
-    for a in range(0, n, chunk):
-        sl = slice(a, a + chunk)
-        part = car.take(sl)
-        for s, x in vehicle.simulate(part, road[sl], DT).sensors().items():
-            obs[s][sl] = x
-    obs = {
-        s: noise.add_noise(obs[s], cell.snr_db, rng_noise) for s in ALL
-    }  # same draws in every cell
-    return road, car, {s: obs[s] for s in cell.sensors}, speed
+    spec = conditions.spec_of(cfg.conditions, condition).get("recorder", {})
+    clean, _ = conditions.record(
+        {k: v.astype(float) for k, v in sim.responses.items()}, cfg.dt, spec
+    )
+    obs = {s: sim.observed[s].astype(float) for s in cell.sensors}
+    return sim.true_road.astype(float), sim.car, obs, sim.speed, sim.dt, clean
 
 
-def true_vehicle_bound(
+def oracle(
     obs: dict,
+    clean: dict,
+    snr_db: float,
     dt: float,
     speed: float,
-    info: dict,
-    m1,
-    k1,
-    c1,
-    m2: float,
-    k2: float,
-    c2=0.0,
-    force: np.ndarray | None = None,
+    car,
+    *,
+    gd_n0: float = iso8608.GD_N0["C"],
+    waviness: float = 2.0,
+    gain=None,
+    force=None,
+    noise_dt: float | None = None,
 ) -> np.ndarray:
-    """ORACLE reference: the multichannel Wiener filter given the true m1, k1, c1 (and c2).
-
-    Noise PSDs and the road prior are the ones the estimator itself used (the noise estimate
-    from the recording, the fitted Gd(n0), waviness and curvature); only the vehicle is
-    taken from the truth. Per-sample ``m1``, ``k1``, ``c1``, ``c2`` (shape ``(samples,)``);
-    ``m2``, ``k2`` the nominal car's. ``force``: the true internal force of a nonlinear
-    suspension per unit sprung mass, m/s^2, ``(samples, n)`` on the recording's grid, whose
-    response is removed (for an asymmetric damper, ``delta |d'|``).
+    """ORACLE reference, not an estimator: :func:`roadest.estimators.wiener.oracle_bound`
+    given the true car ``car``, the road's true spectrum (``gd_n0``, ``waviness``) and the
+    true white-noise PSDs, ``2 dt sigma^2`` with sigma from ``snr_db`` against each clean
+    signal's power (``noise_dt``: the step the noise was added at, default ``dt``; a clean
+    cell gets float32's rounding, 6e-8 of the signal's rms). None of adaptive's code.
     """
-    Z, f = ident.spectra(obs, dt)
-    fit = (f >= adaptive.FIT_LOW_HZ) & (
-        f <= min(iso8608.ISO_BAND[1] * speed, adaptive.FIT_TOP / dt)
-    )
-    N = ident.noise_psds(obs, Z, f, dt, speed, fit)
-    beta = np.column_stack([np.log(info["gd_n0"]), info["waviness"], info["curvature"]])
-    grid = filt.Grid(obs, dt, speed, warp=False)
-    phi = None if force is None else grid.spectrum(force)
-    R, _ = filt.posterior(grid, N, m1, k1 / m1, c1 / m1, m2, k2, c2, beta, "convex", phi)
-    return grid.series(R)
+    h = dt if noise_dt is None else noise_dt
+    N = {}
+    for s in obs:
+        sig = clean[s]
+        sd = (
+            noise.noise_std(sig, snr_db) if np.isfinite(snr_db)
+            else 6e-8 * np.sqrt(np.mean(sig**2, axis=-1))
+        )  # fmt: skip
+        N[s] = 2 * h * np.asarray(sd) ** 2
+    return wiener.oracle_bound(obs, dt, speed, car, gd_n0, N, waviness=waviness, gain=gain,
+                               force=force)  # fmt: skip
 
 
 def batch_cost(obs: dict, speed: float, repeats: int = 3) -> tuple[float, float]:
@@ -167,23 +187,17 @@ def batch_cost(obs: dict, speed: float, repeats: int = 3) -> tuple[float, float]
 
 
 def run_cell(cell: Cell, n: int, seed: int) -> dict:
-    road, car, obs, speed = recordings(cell, n, seed)
+    road, car, obs, speed, dt, clean = recordings(cell, n, seed)
     nominal = vehicle.PAPER_CAR
-    est, info = estimators.estimate_with_info("adaptive", obs, DT, speed, nominal)
+    est, info = estimators.estimate_with_info("adaptive", obs, dt, speed, nominal)
     cost = batch_cost({s: x[:50] for s, x in obs.items()}, speed)
-    err = metrics.relative_error(road, est, DT, speed, margin_m=MARGIN_M)
+    err = metrics.relative_error(road, est, dt, speed, margin_m=MARGIN_M)
     err_w = metrics.relative_error(
-        road, estimators.estimate("wiener", obs, DT, speed, nominal), DT, speed, margin_m=MARGIN_M
+        road, estimators.estimate("wiener", obs, dt, speed, nominal), dt, speed, margin_m=MARGIN_M
     )
-    err_b = metrics.relative_error(
-        road,
-        true_vehicle_bound(
-            obs, DT, speed, info, car.m1, car.k1, car.c1, float(car.m2[0]), float(car.k2[0])
-        ),
-        DT,
-        speed,
-        margin_m=MARGIN_M,
-    )
+    waviness = 2.0  # the ISO 8608 law of both road methods
+    bound = oracle(obs, clean, cell.snr_db, dt, speed, car, waviness=waviness)
+    err_b = metrics.relative_error(road, bound, dt, speed, margin_m=MARGIN_M)
 
     def rms(a, b):
         return float(100.0 * np.sqrt(np.mean((a / b - 1.0) ** 2)))
@@ -387,6 +401,15 @@ def _logger(sig, rate, dt=DT):
     return sps.sosfiltfilt(sos, sig, axis=-1)[:, :: int(round(1 / (rate * dt)))]
 
 
+def _logger_gain(f, rate, dt=DT):
+    """The response of :func:`_logger`'s zero-phase filter (forward and back) at ``f`` Hz,
+    ``|H(f)|^2``."""
+    from scipy import signal as sps
+
+    sos = sps.butter(4, 0.4 * rate, fs=1 / dt, output="sos")
+    return np.abs(sps.sosfreqz(sos, worN=np.asarray(f, float), fs=1 / dt)[1]) ** 2
+
+
 def _noise(sig, snr_db, rng):
     sigma = np.sqrt(np.mean(sig**2, -1) / 10 ** (snr_db / 10))
     return sig + sigma[:, None] * rng.standard_normal(sig.shape)
@@ -417,7 +440,9 @@ the deflection, class C level, 15 m/s, m1, k1, c1 +-60 % unless 'nominal car')."
 
 
 def realism_recordings(cond: str, n: int, seed: int, liftoff: bool) -> dict:
-    """One condition of :data:`REALISM`: truth, observed sensors, dt, true cars, air time."""
+    """One condition of :data:`REALISM`: truth, observed sensors, dt, true cars, air time,
+    the clean signals the noise was set against (``reference``, at step ``noise_dt``) and the
+    logger's power gain ``gain(f)`` (None without a logger)."""
     spec = dict(road="iso", w=2.0, c2=0.0, ratio=1.0, rate=None, var=0.6)
     spec.update(REALISM[cond])
     rr, rc, rn = (np.random.default_rng(s) for s in np.random.SeedSequence([seed, 14]).spawn(3))
@@ -443,31 +468,48 @@ def realism_recordings(cond: str, n: int, seed: int, liftoff: bool) -> dict:
     car.update(ratio=np.full(n, spec["ratio"]), liftoff=liftoff)
     clean, air = _simulate(car, road, roadd, h)
     truth, dt = road[:, :: 2 * SUB], DT
+    reference, noise_dt, gain = clean, DT, None
     if spec["rate"]:
         step = int(round(1 / (spec["rate"] * DT)))
         if spec.get("noise_first"):
             noisy = {s: _noise(clean[s], 9.5, rn) for s in ALL}
             obs = {s: _logger(noisy[s], spec["rate"]) for s in ALL}
         else:
-            obs = {s: _noise(_logger(clean[s], spec["rate"]), 9.5, rn) for s in ALL}
+            reference = {s: _logger(clean[s], spec["rate"]) for s in ALL}
+            obs = {s: _noise(reference[s], 9.5, rn) for s in ALL}
+            noise_dt = DT * step
         truth, dt = truth[:, ::step], DT * step
+        gain = functools.partial(_logger_gain, rate=spec["rate"])
     else:
         obs = {s: _noise(clean[s], 9.5, rn) for s in ALL}
-    return dict(truth=truth, obs=obs, dt=dt, car=car, air=air)
+    return dict(
+        truth=truth, obs=obs, dt=dt, car=car, air=air, reference=reference, noise_dt=noise_dt,
+        gain=gain, clean=clean, w=spec["w"] if spec["road"] == "iso" else 2.0,
+    )  # fmt: skip
 
 
 def run_realism(cond: str, n: int, seed: int, liftoff: bool) -> dict:
-    """adaptive, wiener and the ORACLE true-vehicle bound (the estimator's own noise and road
-    prior with the true m1, k1, c1, c2) on one bench condition."""
+    """adaptive, wiener and the ORACLE true-vehicle bound (:func:`oracle`: the true m1, k1,
+    c1, c2, the damper's true force, the logger's filter, the true noise PSDs, in band, and
+    class C's ISO 8608 spectrum of the condition's waviness, w = 2 for the roads that follow
+    no single law) on one bench condition."""
     d = realism_recordings(cond, n, seed, liftoff)
     obs, dt, car = d["obs"], d["dt"], d["car"]
     nominal = vehicle.PAPER_CAR
     t0 = time.process_time()
     est, info = estimators.estimate_with_info("adaptive", obs, dt, SIM_SPEED, nominal)
     cpu = (time.process_time() - t0) / n
-    bound = true_vehicle_bound(
-        obs, dt, SIM_SPEED, info, car["m1"], car["k1"], car["c1"], nominal.m2, nominal.k2,
-        car["c2"],
+    true_car = nominal.replace(
+        m1=car["m1"], k1=car["k1"], c1=car["c1"], m2=car["m2"], k2=car["k2"], c2=car["c2"]
+    )
+    force = None
+    if np.any(car["ratio"] != 1.0):  # delta |d'|, delta = c1 (r - 1) / (r + 1) / m1
+        r = car["ratio"]
+        rate = np.abs(np.gradient(d["clean"]["deflection"], dt, axis=-1))
+        force = (car["c1"] * (r - 1) / (r + 1) / car["m1"])[:, None] * rate
+    bound = oracle(
+        obs, d["reference"], 9.5, dt, SIM_SPEED, true_car, gd_n0=GD_C, waviness=d["w"],
+        gain=d["gain"], force=force, noise_dt=d["noise_dt"],
     )  # fmt: skip
 
     def score(x):
@@ -502,62 +544,56 @@ BOUND_CAR_KEYS = ("c2", "damper_ratio")
 an asymmetric damper, whose true force is removed."""
 
 
-def study_bound(results: Path, shard: int = 0) -> list[dict]:
-    """ORACLE: :func:`true_vehicle_bound` on a finished default study's stored samples.
+def study_bound(n: int) -> list[dict]:
+    """ORACLE: :func:`oracle` on the default study's realism cells (class C, m1, k1 and c1
+    +-60 %, 54 km/h, 9.5 dB), their first ``n`` samples as the workflow draws them
+    (:func:`roadest.pipeline.simulate`), beside ``adaptive`` on the same samples, both over
+    the samples adaptive does not flag (as Table 9).
 
-    For each condition of the realism study whose car is linear (the paper's, or with tyre
-    damping) or has an asymmetric damper (whose true force, from the true deflection's rate,
-    is removed: the filter is then given everything but the road), on the study's cell (class C, m1, k1 and c1 +-60 %, 54 km/h, 9.5 dB; shard
-    ``shard``): the true vehicle from the responses artifact, adaptive's noise floors and
-    fitted road prior from its estimates artifact, scored against the truth artifact; beside
-    adaptive's own errors of the same samples (the errors artifact), both over the samples
-    adaptive did not flag (as Table 9).
+    For each condition whose road follows one ISO 8608 law (its waviness given to the
+    oracle) and whose car is linear (the paper's, or with tyre damping) or has an
+    asymmetric damper (whose true force, from the true deflection's rate, is removed: the
+    filter is then given everything but the road); a logger's anti-alias filter is given as
+    :func:`roadest.recorder.antialias_response`.
     """
     cfg = config.load([])
-    spec, car = cfg.studies["realism"], cfg.nominal_car
-    cell = "road~C/cond~{}/param~mkc/var~60/speed~54"
     rows = []
-    for cond in spec.conditions:
-        car_keys = dict((cfg.conditions.get(cond) or {}).get("car", {}))
-        if set(car_keys) - set(BOUND_CAR_KEYS):
-            continue  # another nonlinear car: no bound here
-        c = cell.format(cond)
-
-        def stored(stage, rel, c=c, cond=cond):  # a stage the condition does not change
-            path = results / "data" / stage / rel.format(c) / f"shard~{shard}.parquet"
-            if not path.exists():
-                path = Path(str(path).replace(f"cond~{cond}/", "cond~paper/"))
-            return io.read_artifact(str(path))
-
-        noisy = stored("noisy", "{}/snr~9.5")
-        responses = stored("responses", "{}")
-        resp = responses.columns()
-        true = stored("truth", "road~C/cond~" + cond + "/speed~54").series("road")
-        est = stored("estimates", "{}/snr~9.5/estimator~adaptive").columns()
-        errors = stored("errors", "{}/snr~9.5/estimator~adaptive").columns()
-        ok = ~errors["flag"]  # as Table 9: adaptive's flagged samples left out of both
-        err = errors["relative_error"][ok]
-        dt, speed = float(noisy.meta["dt"]), float(noisy.meta["speed_kmh"]) / 3.6
-        obs = {k: noisy.series(k) for k in ("a1", "a2", "deflection")}
-        info = {k: est[f"info_{k}"] for k in ("gd_n0", "waviness", "curvature")}
-        force = None
+    for cond in cfg.studies["realism"].conditions:
+        spec = conditions.spec_of(cfg.conditions, cond)
+        car_keys = dict(spec.get("car", {}))
+        if set(car_keys) - set(BOUND_CAR_KEYS) or set(spec.get("road", {})) - {"waviness"}:
+            continue  # a nonlinear car or a road off the ISO law: no bound here
+        cell = design.Cell("C", "mkc", 60.0, 54.0, 9.5, cond)
+        sim = pipeline.simulate(cfg, cell, np.arange(n))
+        rec = spec.get("recorder", {})
+        clean, _ = conditions.record(
+            {k: v.astype(float) for k, v in sim.responses.items()}, cfg.dt, rec
+        )
+        obs = {k: v.astype(float) for k, v in sim.observed.items()}
+        true, dt, speed, car = sim.true_road.astype(float), sim.dt, sim.speed, sim.car
+        gain = force = None
+        if "rate_hz" in rec:
+            gain = functools.partial(
+                recorder.antialias_response, dt=cfg.dt, rate_hz=float(rec["rate_hz"])
+            )
         if "damper_ratio" in car_keys:  # delta |d'|, delta = (c_r - c_c) / (2 m1), true d'
             r = float(car_keys["damper_ratio"])
-            rate = np.abs(np.gradient(responses.series("deflection"), dt, axis=-1))
-            force = (resp["c1"] * (r - 1) / (r + 1) / resp["m1"])[:, None] * rate
-        bound = true_vehicle_bound(
-            obs, dt, speed, info, resp["m1"], resp["k1"], resp["c1"], car.m2, car.k2,
-            float(car_keys.get("c2", 0.0)), force,
-        )  # fmt: skip
-        e = metrics.relative_error(true, bound, dt, speed)[ok]
+            rate = np.abs(np.gradient(clean["deflection"], dt, axis=-1))
+            force = (car.c1 * (r - 1) / (r + 1) / car.m1)[:, None] * rate
+        waviness = float(spec.get("road", {}).get("waviness", 2.0))
+        bound = oracle(obs, clean, 9.5, dt, speed, car, waviness=waviness, gain=gain, force=force)
+        e = metrics.relative_error(true, bound, dt, speed, margin_m=cfg.margin_m)
+        est, info = estimators.estimate_with_info("adaptive", obs, dt, speed, cfg.nominal_car)
+        err = metrics.relative_error(true, est, dt, speed, margin_m=cfg.margin_m)
+        ok = ~info["flag"]
         rows.append(
             {
                 "condition": cond,
-                "samples": len(e),
-                "bound mean %": float(np.mean(e)),
-                "bound max %": float(np.max(e)),
-                "adaptive mean %": float(np.nanmean(err)),
-                "adaptive max %": float(np.nanmax(err)),
+                "samples": int(ok.sum()),
+                "bound mean % (oracle)": float(np.mean(e[ok])),
+                "bound max %": float(np.max(e[ok])),
+                "adaptive mean %": float(np.mean(err[ok])),
+                "adaptive max %": float(np.max(err[ok])),
             }
         )
     return rows
@@ -591,16 +627,15 @@ def main() -> None:
     parser.add_argument("--liftoff", action="store_true", help="bench: the tyre may leave the road")
     parser.add_argument(
         "--study-bound",
-        type=Path,
-        metavar="RESULTS",
-        help="ORACLE: the true-vehicle bound on a finished default study's stored samples"
-        " (its results/ directory, e.g. benchmarks/work/study/results) instead",
+        action="store_true",
+        help="ORACLE: the true-vehicle bound on the default study's realism cells (their first"
+        " --samples samples, drawn as the workflow draws them) instead",
     )
     args = parser.parse_args()
     rows = []
-    if args.study_bound is not None:
-        rows = study_bound(args.study_bound)
-        print(f"ORACLE true-vehicle bound on the stored samples of {args.study_bound}")
+    if args.study_bound:
+        rows = study_bound(args.samples)
+        print(f"ORACLE true-vehicle bound on the study's first {args.samples} samples per cell")
         print(markdown(rows))
         return
     if args.realism is not None:
