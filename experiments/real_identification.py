@@ -16,10 +16,13 @@ Three measurements (docs/adaptive.md, "Physical ranges and the car's prior"):
     5.6 above (no measured profile is shipped; this mimics the one described in
     docs/adaptive.md), 140 m at 15 m/s, 9.5 dB on a1, a2 and the deflection; the nominal car
     and the car +-60 % off on m1, k1, c1; ``adaptive`` with its default prior and with a
-    user's prior, ``wiener``, and the ORACLE true-vehicle filter.
+    user's prior, ``wiener``, and the ORACLE true-vehicle filter
+    (:func:`roadest.estimators.wiener.oracle_bound` given the true car and noise and class
+    C's level with w = 2: the road's bend is not given).
 ``paper``
     The paper's cell (class C, m1, k1, c1 +-60 %, 54 km/h, 9.5 dB, a1 + a2 + deflection), by
-    experiments/adaptive_study.py's ``recordings``: mean and max band-limited error.
+    experiments/adaptive_study.py's ``recordings`` (the study's own samples,
+    :func:`roadest.pipeline.simulate`): mean and max band-limited error.
 
 Usage::
 
@@ -130,7 +133,8 @@ def bent_psd(gd=256e-6, w_low=1.3, w_high=5.6, n_break=0.3):
 
 
 def bent_recordings(n: int, seed: int, var: float):
-    """The bench's recordings on the bent road: truth, observed, dt, true cars."""
+    """The bench's recordings on the bent road: truth, observed, dt, true cars, clean
+    signals."""
     b = _bench()
     rr, rc, rn = (np.random.default_rng(s) for s in np.random.SeedSequence([seed, 41]).spawn(3))
     h = b.DT / b.SUB
@@ -148,7 +152,7 @@ def bent_recordings(n: int, seed: int, var: float):
     car.update(ratio=np.ones(n), liftoff=False)
     clean, _ = b._simulate(car, road, roadd, h)
     obs = {s: b._noise(clean[s], 9.5, rn) for s in b.ALL}
-    return road[:, :: 2 * b.SUB], obs, b.DT, car
+    return road[:, :: 2 * b.SUB], obs, b.DT, car, clean
 
 
 def run_bent(n: int, seed: int, option_sets: dict) -> list[dict]:
@@ -156,7 +160,7 @@ def run_bent(n: int, seed: int, option_sets: dict) -> list[dict]:
     nom = vehicle.PAPER_CAR
     out = []
     for var in (0.0, 0.6):
-        truth, obs, dt, car = bent_recordings(n, seed, var)
+        truth, obs, dt, car, clean = bent_recordings(n, seed, var)
         v = b.SIM_SPEED
 
         def score(x, truth=truth, dt=dt, v=v):
@@ -164,11 +168,11 @@ def run_bent(n: int, seed: int, option_sets: dict) -> list[dict]:
             return float(e.mean()), float(e.max())
 
         w = score(estimators.estimate("wiener", obs, dt, v, nom))
+        # ORACLE: the true car and noise, class C's level with w = 2 (the road bends)
+        true_car = nom.replace(m1=car["m1"], k1=car["k1"], c1=car["c1"], m2=car["m2"], k2=car["k2"])
+        bound = b.oracle(obs, clean, 9.5, dt, v, true_car)
         for label, opts in option_sets.items():
             est, info = estimators.estimate_with_info("adaptive", obs, dt, v, nom, **opts)
-            bound = b.true_vehicle_bound(
-                obs, dt, v, info, car["m1"], car["k1"], car["c1"], nom.m2, nom.k2, car["c2"]
-            )
             rec = {"var %": 100 * var, "adaptive options": label}
             rec["adaptive mean / max %"] = score(est)
             rec["wiener mean / max %"] = w
@@ -183,11 +187,11 @@ def run_bent(n: int, seed: int, option_sets: dict) -> list[dict]:
 
 def run_paper(n: int, seed: int, options: dict) -> dict:
     b = _bench()
-    road, car, obs, speed = b.recordings(b.Cell("goal"), n, seed)
+    road, car, obs, speed, dt, _ = b.recordings(b.Cell("goal"), n, seed)
     est, info = estimators.estimate_with_info(
-        "adaptive", obs, b.DT, speed, vehicle.PAPER_CAR, **options
+        "adaptive", obs, dt, speed, vehicle.PAPER_CAR, **options
     )
-    e = metrics.relative_error(road, est, b.DT, speed, margin_m=b.MARGIN_M)
+    e = metrics.relative_error(road, est, dt, speed, margin_m=b.MARGIN_M)
     rec = {
         "samples": n,
         "mean %": float(e.mean()),

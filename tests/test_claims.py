@@ -160,12 +160,12 @@ def _oracle(cond, samples):
 
 
 def test_logger_oracle_bound_and_adaptive_near_it():
-    """Pins the README's "the same filter given the true car (an oracle) gets 10.8 / 24.4 %
-    on these very samples" and "adaptive within 1.5 points of it": the independent oracle
-    (true car, spectrum and noise; measured 10.76 / 24.25 % on all 500 samples, sample 88
-    the worst; the README's figures came from adaptive's own filter given the true car, 0.15
-    point apart on the max) on the first 40 samples (10.32 % mean), and adaptive 0.48 point
-    above it on them (0.58 on all 500; the paired spread gives a standard error of 0.08)."""
+    """Pins the README's "the multichannel Wiener filter given the true car, the road's
+    spectrum and the noise (an oracle, `wiener.oracle_bound`) gets 10.8 / 24.3 % on these very
+    samples" and "adaptive within 1.5 points of it": the oracle (measured 10.76 / 24.25 % on
+    all 500 samples, sample 88 the worst) on the first 40 samples (10.32 % mean), and adaptive
+    0.48 point above it on them (0.58 on all 500; the paired spread gives a standard error of
+    0.08)."""
     err, obs, true, dt = _oracle("logger_100hz", N_PIN)
     _assert_mean_pinned(err, 10.8, "oracle bound")
     # the realism target (mean <= 6 %, docs/adaptive.md) is out of reach of any estimator
@@ -175,33 +175,34 @@ def test_logger_oracle_bound_and_adaptive_near_it():
     assert not flag.any()
     assert 0.0 < gap.mean() < 1.5, gap.mean()
     worst, _, _, _ = _oracle("logger_100hz", [88])
-    assert worst[0] == pytest.approx(24.4, abs=0.3)  # measured 24.25
+    assert worst[0] == pytest.approx(24.3, abs=0.3)  # measured 24.25
 
 
 def test_damper_oracle_bound_reaches_the_worst_sample():
-    """Pins the README's "with the damper, so does an oracle given the true car and the
-    damper's true force: 13.9 %": on the damper 1:3 cell's worst sample (441, adaptive's
-    14.08 %), the independent oracle with the damper's true force removed gets 13.79 %
-    (its max over all 500 samples; the README's 13.9 came from adaptive's own filter)."""
+    """Pins the README's "with the damper, so does an oracle, the multichannel Wiener filter
+    given the true car, the road's spectrum, the noise and the damper's true force,
+    `wiener.oracle_bound`: 13.8 %": on the damper 1:3 cell's worst sample (441, adaptive's
+    14.08 %), the oracle with the damper's true force removed gets 13.79 % (its max over all
+    500 samples)."""
     err, obs, true, dt = _oracle("damper_1to3", [WORST["damper_1to3"]])
-    assert err[0] == pytest.approx(13.9, abs=0.3)
+    assert err[0] == pytest.approx(13.8, abs=0.3)  # measured 13.79
     est, _ = _scored("adaptive", obs, true, dt, 15.0)
     assert est[0] > 12.0 and abs(est[0] - err[0]) < 1.0  # the estimator is at the bound
 
 
-# ---------------------------------------------------------------- "What works" (docs/what_works.py)
+# ---------------------------------------------------------------- "What works" (experiments/what_works.py)
 
 
 def test_what_works_table():
     """Pins the README's "What works" table (class C, 15 m/s, 9.5 dB, +-p % on m1, k1, c1;
-    100 samples, ``docs/what_works.py``): the same script's ``run`` on 6 samples of its own
+    100 samples, ``experiments/what_works.py``): the same script's ``run`` on 6 samples of its own
     (another draw: the script draws all samples at once), each mean within 3 standard
     errors of the difference of two independent means (this run's spread; measured on 12
     samples, e.g. wiener 5.6, 18.2, 35.8, 58.5, adaptive 3.6, 3.6, 3.9, 4.1, ica 98.0 to 108.5,
     ica_oracle about 97 %)."""
     import sys
 
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "docs"))
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "experiments"))
     import what_works
 
     names = ("wiener", "kalman", "ica", "ica_oracle", "adaptive")

@@ -520,9 +520,9 @@ def test_geojson_structure():
 
 def test_positions_at_1_hz_give_the_speed_column_result(drive1, tmp_path, capsys):
     """README ("How far to trust it"): "giving the positions at 10 Hz or 1 Hz instead of the
-    speed column changed the IRI per segment by less than 0.5 %": the 1 Hz case (the 10 Hz one
-    is test_positions_give_the_speed_column_result). Measured 0.49 % at most on this drive, at
-    the edge of that sentence: held to twice that."""
+    speed column changed the IRI per segment by 0.5 % at most (0.49 % at 1 Hz)": the 1 Hz case
+    (the 10 Hz one is test_positions_give_the_speed_column_result). Measured 0.49 % at most on
+    this drive: held to twice that."""
     df, _, x = drive1
     lat, lon, _ = gps_positions(df["time"].to_numpy(), x, rate_hz=1.0)
     by_speed, _ = estimate_drive_json(capsys, df, tmp_path, "speed.parquet")
