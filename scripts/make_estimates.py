@@ -18,39 +18,8 @@ import scipy.signal  # noqa: F401  scoring's band-pass: loaded with the job, not
 
 sys.path.insert(0, os.path.dirname(os.path.realpath(__file__)))  # this checkout's library first
 import _adapter  # noqa: E402
-from roadest import estimators, io  # noqa: E402
+from roadest import io  # noqa: E402
 from roadest.pipeline import estimation, jobs  # noqa: E402
-
-
-def read(snakemake, job, todo, paths):
-    """The observed signals the estimators to run read (float32 views), the true road, the
-    samples, the true cars, the true road's summary and the stored fits they reuse."""
-    p, i, n = snakemake.params, snakemake.input, job.samples.n
-    clean = i.observed == i.responses  # a clean cell with the ideal recorder
-    used = tuple(k for k in job.sensors if any(k in estimators.get(e).uses for e in todo))
-    keys, stage = ("dt", "speed_kmh"), "responses" if clean else "noisy"
-    obs = _adapter.read_upstream(
-        i.observed,
-        p.observed,
-        n,
-        stage,
-        keys + (() if clean else ("snr_db",)),
-        series=used,
-        only=True,
-    )
-    resp = obs if clean else _adapter.read_upstream(i.responses, p.responses, n, stage="responses", keys=("speed_kmh",), only=True)  # fmt: skip
-    keys += ("band_cycles_per_m", "margin_m")
-    truth = _adapter.read_upstream(i.truth, p.truth, n, "truth", keys, series=("road",), only=True)
-    fits = {  # the fits an estimator to run reuses, from one that is up to date
-        src: io.read_artifact(paths[src]["estimates"], n, {"config_hash": p.settings[src]["hash"]})
-        for src in {estimators.get(e).fit_from for e in todo} - {None, *todo}
-    }
-    arts = [obs, resp, truth, *fits.values()]
-    if any(not np.array_equal(a.columns()["sample"], obs.columns()["sample"]) for a in arts):
-        raise ValueError(f"{i.observed}, {i.responses}, {i.truth}: not the same samples")
-    observed = {k: obs.series(k, np.float32) for k in used}
-    fits = {k: estimation.stored_fits(a.columns()) for k, a in fits.items()}
-    return observed, truth.series("road", np.float32), obs.columns(), resp.columns(), truth.columns(), fits  # fmt: skip
 
 
 def main(snakemake):
@@ -64,7 +33,11 @@ def main(snakemake):
         if not todo:
             return
         with log.part("reading"):
-            observed, true, samples, cars, truth, fits = read(snakemake, job, todo, paths)
+            i = snakemake.input
+            inputs = {"observed": i.observed, "responses": i.responses, "truth": i.truth}
+            upstream = {"observed": p.observed, "responses": p.responses, "truth": p.truth}
+            read = estimation.read_inputs(job, todo, inputs, upstream, p.settings, paths)
+            observed, true, samples, cars, truth, fits = read
         results, cpu = estimation.estimate_shard(job, todo, observed, true, samples, truth, fits)
         log.parts |= cpu
         with log.part("writing"):

@@ -306,3 +306,72 @@ def artifacts(
         "examples": (first, {**meta, "stage": "examples"}, {"road": result.example}),
         "errors": (cols, emeta, None),
     }
+
+
+def read_inputs(job: EstimatesJob, todo, inputs, upstream, settings, paths) -> tuple:
+    """What the estimates job reads: the observed signals the estimators to run use, the
+    true road, and the samples, true cars, true road's summary and stored fits beside them.
+
+    Parameters
+    ----------
+    job : EstimatesJob
+        The job's settings.
+    todo : sequence of str
+        The estimators to run (:func:`to_estimate`).
+    inputs : mapping
+        ``observed``, ``responses`` and ``truth`` -> artifact path (``observed`` equal to
+        ``responses`` for a clean cell with the ideal recorder).
+    upstream : mapping
+        The same keys -> the settings of the stage that wrote the artifact (its ``hash``,
+        ``sample_start``, ``sample_stop``, ``shard`` and the keys checked here).
+    settings : mapping
+        Estimator -> its estimates settings (its ``hash``, which a stored fit must carry).
+    paths : mapping
+        Estimator -> ``{"estimates": path, ...}``, where the fits reused are stored.
+
+    Returns
+    -------
+    observed : dict
+        Sensor -> ``(samples, steps)`` float32 (read-only views).
+    true : ndarray
+        The true road on the recorded grid, float32, m.
+    samples, cars, truth : dict
+        The columns of the observed, responses and truth artifacts.
+    fits : dict
+        Estimator -> :func:`stored_fits` of an up-to-date estimator another one reuses.
+
+    Raises
+    ------
+    ValueError
+        An artifact's metadata does not match its stage's settings, or the artifacts do
+        not hold the same samples.
+    """
+    from .. import io
+
+    n, grid = job.samples.n, ("sample_start", "sample_stop", "shard")
+
+    def read(key, stage, keys, **kw):
+        s = upstream[key]
+        meta = {"config_hash": s["hash"], **{k: s[k] for k in grid + tuple(keys)}}
+        return io.read_artifact(inputs[key], n, meta, stage=stage, only=True, **kw)
+
+    clean = inputs["observed"] == inputs["responses"]  # a clean cell, the ideal recorder
+    used = tuple(k for k in job.sensors if any(k in estimators.get(e).uses for e in todo))
+    keys, stage = ("dt", "speed_kmh"), "responses" if clean else "noisy"
+    obs = read("observed", stage, keys + (() if clean else ("snr_db",)), series=used)
+    resp = obs if clean else read("responses", "responses", ("speed_kmh",))
+    truth = read("truth", "truth", keys + ("band_cycles_per_m", "margin_m"), series=("road",))
+    stored = {  # the fits an estimator to run reuses, from one that is up to date
+        src: io.read_artifact(paths[src]["estimates"], n, {"config_hash": settings[src]["hash"]})
+        for src in {estimators.get(e).fit_from for e in todo} - {None, *todo}
+    }
+    sample = obs.columns()["sample"]
+    others = (resp, truth, *stored.values())
+    if any(not np.array_equal(a.columns()["sample"], sample) for a in others):
+        raise ValueError(
+            f"{inputs['observed']}, {inputs['responses']}, {inputs['truth']}: not the same samples"
+        )
+    observed = {k: obs.series(k, np.float32) for k in used}
+    fits = {k: stored_fits(a.columns()) for k, a in stored.items()}
+    true = truth.series("road", np.float32)
+    return observed, true, obs.columns(), resp.columns(), truth.columns(), fits
