@@ -20,7 +20,7 @@ def main(snakemake):
         roads = _adapter.read_roads(snakemake, job.samples.n)
         samples = roads.columns()["sample"]
         car, bounded = simulation.true_cars(job, samples)
-        series = simulation.responses(job, car, roads.series("road", np.float32))
+        series = simulation.responses(job, car, roads.series("road", np.float32), samples)
         frame = {"sample": samples, "shard": np.full(job.samples.n, job.samples.shard, np.int64)}
         frame |= {k: np.asarray(getattr(car, k), float) for k in ("m1", "k1", "c1")}
         frame["bounded"] = bounded

@@ -422,10 +422,7 @@ def check_conditions(raw: Mapping) -> None:
                     f" run needs {run_m:g} m (road_length_m + 2 margin_m)"
                 )
         if spec.get("car"):
-            try:
-                cond.true_car(nominal, spec["car"])
-            except ValueError as exc:
-                raise ConfigError(f"{key}.car: {exc}") from None
+            check_car_condition(spec["car"], nominal, raw, f"{key}.car")
         rec = spec.get("recorder", {})
         rate = rec.get("rate_hz")
         if rate is not None and name in top_kmh:
@@ -445,6 +442,56 @@ def check_conditions(raw: Mapping) -> None:
                 recorder.check_settings(dt, raw["sensors"], **rec)
             except ValueError as exc:
                 raise ConfigError(f"{key}.recorder: {exc}") from None
+
+
+def check_car_condition(car: Mapping, nominal: vehicle.QuarterCar, raw: Mapping, key: str) -> None:
+    """A condition's ``car`` part: the quarter-car's departures (:func:`roadest.conditions.
+    true_car`), or a half-car (``model: halfcar``): its fields valid (:func:`roadest.
+    conditions.half_car`), no quarter-car field, ``dt`` within a tenth of the fastest mode of
+    its most extreme variation, and every estimator able to run on ``a1`` alone."""
+    from . import conditions as cond
+    from . import estimators, halfcar
+
+    if not cond.is_half_car(car):
+        extra = sorted(k for k in ("preset",) + tuple(f.name for f in dataclasses.fields(halfcar.HalfCar)) if k in car)
+        if extra:
+            raise ConfigError(f"{key}: {', '.join(extra)} describe a half-car: add model: halfcar")
+        try:
+            cond.true_car(nominal, car)
+        except ValueError as exc:
+            raise ConfigError(f"{key}: {exc}") from None
+        return
+    try:
+        base = cond.half_car(car)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{key}: {exc}") from None
+    pmax = max(to_float(v) for sp in raw["studies"].values() for v in sp["variations_pct"])
+    lo, hi = (1 - pmax / 100, 1 + pmax / 100) if raw["distribution"] == "uniform" else FACTOR_BOUNDS
+    stiff = base.replace(
+        m_body=base.m_body * lo, i_pitch=base.i_pitch * lo,
+        k_front=base.k_front * hi, k_rear=base.k_rear * hi,
+    )  # fmt: skip
+    limit = halfcar.max_stable_dt(stiff)
+    if raw["dt"] > limit:
+        raise ConfigError(
+            f"dt = {raw['dt']} s: must be <= {limit:.3g} s for {key} (a tenth of the fastest mode"
+            " of its lightest, stiffest half-car)"
+        )
+    for name in [*raw["estimators"], *extra_estimators(raw)]:
+        need = [s for s in estimators.get(name).sensors if s not in cond.HALF_CAR_SENSORS]
+        if need:
+            raise ConfigError(
+                f"{key}: a half-car records a1 only; estimator {name!r} needs {', '.join(need)}"
+            )
+
+
+def extra_estimators(raw: Mapping) -> list[str]:
+    """The estimators some study adds to ``estimators`` for its own cells (its
+    ``extra_estimators``), in first-seen order."""
+    out: list[str] = []
+    for spec in raw["studies"].values():
+        out += [e for e in spec.get("extra_estimators", []) if e not in out]
+    return out
 
 
 # ---- the read-only view -----------------------------------------------------------------

@@ -81,6 +81,13 @@ def recorded_dt(cfg: Mapping, cond: str) -> float:
     return conditions.recorded_dt(cfg["dt"], spec)
 
 
+def sensors(cfg: Mapping, cond: str) -> list[str]:
+    """The sensors condition ``cond`` records: the config's ``sensors``, or for a half-car
+    condition the phone's ``a1`` only (:func:`roadest.conditions.sensors_of`)."""
+    car = conditions.spec_of(cfg.get("conditions"), cond).get("car", {})
+    return list(conditions.sensors_of(car, cfg["sensors"]))
+
+
 @functools.cache
 def roads_settings(cfg: Mapping, road: str, cond: str, shard) -> dict:
     """Settings of the roads of one class, condition and shard (spatial profiles); ``cond``
@@ -130,7 +137,7 @@ def responses_settings(cfg: Mapping, road: str, cond: str, param: str, var, spee
             "nominal_car": dict(cfg["nominal_car"]),
             "dt": cfg["dt"],
             "dx_m": cfg["dx_m"],
-            "sensors": list(cfg["sensors"]),
+            "sensors": sensors(cfg, cond),
             **shard_settings(cfg, shard),
         },
         roads_settings(cfg, road, cond, shard)["hash"],
@@ -174,7 +181,7 @@ def noisy_settings(cfg: Mapping, road: str, cond: str, param: str, var, speed, s
             "dt": recorded_dt(cfg, cond),
             "dt_simulation": cfg["dt"],
             "snr_db": to_float(snr),
-            "sensors": list(cfg["sensors"]),
+            "sensors": sensors(cfg, cond),
             **shard_settings(cfg, shard),
         },
         up["hash"],
@@ -216,7 +223,7 @@ def estimates_settings(
             "estimator": estimator,
             "code": code,
             "oracle": estimators.is_oracle(estimator),
-            "sensors": list(cfg["sensors"]),
+            "sensors": sensors(cfg, cond),
             "nominal_car": dict(cfg["nominal_car"]),
             "responses_hash": responses_settings(cfg, road, cond, param, var, speed, shard)["hash"],
             **({"plugin": plugin} if plugin else {}),

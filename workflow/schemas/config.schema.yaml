@@ -156,11 +156,68 @@ $defs:
             description: "one of class (scale the profile to the cell's road class), none (its own elevations)"
             enum: [class, none]
       car:
-        description: "the real car's departures: c2, damper_ratio, k3, bump_stop_m, k_bump, lift_off"
+        description: "the real car's departures: c2, damper_ratio, k3, bump_stop_m, k_bump, lift_off; or a half-car: model halfcar, preset, and HalfCar fields (roadest.halfcar)"
         type: object
         additionalProperties: false
         minProperties: 1
         properties:
+          model:
+            description: "halfcar (roadest.halfcar: pitch plane, a phone on a holder; records a1 only)"
+            enum: [halfcar]
+          preset:
+            description: "the half-car the fields override: sedan"
+            enum: [sedan]
+          m_body:
+            $ref: "#/$defs/positive"
+            description: "the half-car's m_body in kg, > 0"
+          i_pitch:
+            $ref: "#/$defs/positive"
+            description: "the half-car's i_pitch in kg m^2, > 0"
+          a:
+            $ref: "#/$defs/positive"
+            description: "the half-car's a in m, > 0"
+          b:
+            $ref: "#/$defs/positive"
+            description: "the half-car's b in m, > 0"
+          k_front:
+            $ref: "#/$defs/positive"
+            description: "the half-car's k_front in N/m, > 0"
+          c_front:
+            $ref: "#/$defs/positive"
+            description: "the half-car's c_front in N s/m, > 0"
+          k_rear:
+            $ref: "#/$defs/positive"
+            description: "the half-car's k_rear in N/m, > 0"
+          c_rear:
+            $ref: "#/$defs/positive"
+            description: "the half-car's c_rear in N s/m, > 0"
+          k_tyre_front:
+            $ref: "#/$defs/positive"
+            description: "the half-car's k_tyre_front in N/m, > 0"
+          k_tyre_rear:
+            $ref: "#/$defs/positive"
+            description: "the half-car's k_tyre_rear in N/m, > 0"
+          m_wheel_front:
+            $ref: "#/$defs/positive"
+            description: "the half-car's m_wheel_front in kg, > 0"
+          m_wheel_rear:
+            $ref: "#/$defs/positive"
+            description: "the half-car's m_wheel_rear in kg, > 0"
+          c_tyre_front:
+            $ref: "#/$defs/nonnegative"
+            description: "the half-car's c_tyre_front in N s/m, >= 0"
+          c_tyre_rear:
+            $ref: "#/$defs/nonnegative"
+            description: "the half-car's c_tyre_rear in N s/m, >= 0"
+          x_phone:
+            description: "the phone's position from the centre of gravity in m, positive forward (within 1 m beyond either axle)"
+            type: number
+          holder_hz:
+            description: "the holder's natural frequency in Hz, 0.5 to 200, or null (a rigid mount)"
+            type: [number, "null"]
+          holder_zeta:
+            $ref: "#/$defs/positive"
+            description: "the holder's damping ratio, in (0, 2]"
           c2:
             $ref: "#/$defs/nonnegative"
             description: "the tyre damping in N s/m, >= 0"

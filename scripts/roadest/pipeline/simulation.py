@@ -14,7 +14,7 @@ import dataclasses
 
 import numpy as np
 
-from .. import conditions, metrics, noise, seeds, vehicle
+from .. import conditions, halfcar, metrics, noise, seeds, vehicle
 from ..design import Cell, block_rows
 from .jobs import NoisyJob, ResponsesJob, RoadsJob, TruthJob
 
@@ -62,8 +62,32 @@ def true_cars(job: ResponsesJob, samples) -> tuple[vehicle.QuarterCar, np.ndarra
     return conditions.true_car(car, job.car), bounded
 
 
-def responses(job: ResponsesJob, car: vehicle.QuarterCar, profiles) -> dict[str, np.ndarray]:
-    """The clean responses of the true vehicles ``car`` over the stored ``profiles``.
+def true_half_cars(job: ResponsesJob, samples) -> list:
+    """The true half-cars of some samples of a half-car condition: its nominal half-car with
+    the cell's variation factors (the quarter-car cells' draws, :func:`roadest.conditions.
+    true_half_cars`)."""
+    draws = seeds.standard_draws(job.seed, samples, job.distribution)
+    factors, _ = seeds.variation_factors(draws, job.param, job.var_pct, job.distribution)
+    return conditions.true_half_cars(job.car, factors)
+
+
+def half_car_phone(car, profile: np.ndarray, dx: float, speed: float, dt: float) -> np.ndarray:
+    """The phone's vertical acceleration (m/s^2) of a half-car driven at ``speed`` over a
+    profile (``x = j dx``), on the quarter-car's time grid (:func:`roadest.vehicle.
+    road_to_time`: the front axle at ``speed t``; the rear wheel meets the road's first height
+    until it reaches the profile), :func:`roadest.halfcar.simulate`."""
+    span = (profile.size - 1) * dx
+    steps = int(np.floor(span / speed / dt * (1 + 1e-12))) + 1  # as road_to_time's grid
+    distance = np.minimum(np.arange(steps) * (speed * dt), span)
+    return halfcar.simulate(car, profile, dx, distance, dt).phone
+
+
+def responses(
+    job: ResponsesJob, car: vehicle.QuarterCar, profiles, samples=None
+) -> dict[str, np.ndarray]:
+    """The clean responses of the true vehicles ``car`` over the stored ``profiles``; for a
+    half-car condition, the phone's acceleration as ``a1`` of the true half-cars of
+    ``samples`` (:func:`true_half_cars`).
 
     Returns
     -------
@@ -71,6 +95,13 @@ def responses(job: ResponsesJob, car: vehicle.QuarterCar, profiles) -> dict[str,
         Sensor of ``job.sensors`` -> ``(samples, steps)`` float32 (m/s^2, or m).
     """
     n = profiles.shape[0]
+    if conditions.is_half_car(job.car):
+        cars = true_half_cars(job, samples)
+        rows = [
+            half_car_phone(c, np.asarray(p, np.float64), job.dx_m, job.speed, job.dt)
+            for c, p in zip(cars, profiles)
+        ]
+        return {"a1": np.array(rows, np.float32)}
     series = {}
     block = block_rows(run_steps(profiles.shape[-1], job.dx_m, job.speed, job.dt))
     for i in range(0, n, block):
@@ -210,7 +241,7 @@ def simulate(cfg, cell: Cell, samples) -> Simulation:
     road = roads(RoadsJob.of(settings.roads_settings(cfg, r, c, 0)), samples).astype(np.float32)
     rjob = ResponsesJob.of(settings.responses_settings(cfg, r, c, p, v, s, 0))
     car, bounded = true_cars(rjob, samples)
-    clean = responses(rjob, car, road)
+    clean = responses(rjob, car, road, samples)
     tjob = TruthJob.of(settings.truth_settings(cfg, r, c, s, 0))
     true_road, truth = true_roads(tjob, road)
     if settings.observes_responses(cfg, c, snr):
