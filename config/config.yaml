@@ -21,7 +21,9 @@ studies:
   speed:       {road_classes: [A, C, E], parameters: [mkc], variations_pct: [60], speeds_kmh: [20, 50, 100], snr_db: [inf]}
   noise:       {road_classes: [A, C, E], parameters: [mkc], variations_pct: [60], speeds_kmh: [54], snr_db: [0.9, 3.5, 9.5]}
   realism:     {road_classes: [C], parameters: [mkc], variations_pct: [60], speeds_kmh: [54], snr_db: [9.5],
-                conditions: [paper, iso_w1.5, iso_w2.5, iso_w3, events, tyre_damping, damper_1to3, logger_100hz]}
+                conditions: [paper, iso_w1.5, iso_w2.5, iso_w3, events, tyre_damping, damper_1to3, logger_100hz,
+                             phone_dashboard, phone_floor],
+                extra_estimators: {calibrated: [paper, phone_dashboard, phone_floor]}}
 # The world beyond the paper: roads, cars and loggers the estimators' model did not generate.
 # "paper" (the paper's world: ISO road w = 2, the linear car of Table 1, an ideal 1 kHz
 # recorder) is implicit; each condition changes its road, car or recorder (config/README.md).
@@ -35,3 +37,7 @@ conditions:
   tyre_damping: {description: "tyre damping c2 = 300 N s/m", car: {c2: 300}}
   damper_1to3:  {description: "a damper 1:3 compression:rebound", car: {damper_ratio: 3}}
   logger_100hz: {description: "a 100 Hz logger (4th-order anti-alias filter at 40 Hz)", recorder: {rate_hz: 100}}
+  phone_dashboard: {description: "a half-car (sedan), phone 0.9 m ahead of the centre of gravity on a 12 Hz holder",
+                    car: {model: halfcar, preset: sedan, x_phone: 0.9, holder_hz: 12, holder_zeta: 0.1}}
+  phone_floor:  {description: "a half-car (sedan), phone on the floor 0.3 m behind the centre of gravity, rigid mount",
+                 car: {model: halfcar, preset: sedan, x_phone: -0.3, holder_hz: null}}

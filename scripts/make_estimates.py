@@ -19,7 +19,7 @@ import scipy.signal  # noqa: F401  scoring's band-pass: loaded with the job, not
 sys.path.insert(0, os.path.dirname(os.path.realpath(__file__)))  # this checkout's library first
 import _adapter  # noqa: E402
 from roadest import estimators, io  # noqa: E402
-from roadest.pipeline import estimation, jobs  # noqa: E402
+from roadest.pipeline import estimation, jobs, simulation  # noqa: E402
 
 
 def read(snakemake, job, todo, paths):
@@ -65,7 +65,19 @@ def main(snakemake):
             return
         with log.part("reading"):
             observed, true, samples, cars, truth, fits = read(snakemake, job, todo, paths)
-        results, cpu = estimation.estimate_shard(job, todo, observed, true, samples, truth, fits)
+        refs = None
+        if any(estimators.get(e).reference for e in todo):
+            rjob = jobs.ResponsesJob.of(p.responses)
+            clean = snakemake.input.observed == snakemake.input.responses
+            rec = {} if clean else dict(jobs.NoisyJob.of(p.observed).recorder)
+            idx = samples["sample"]
+
+            def refs(rows):
+                return simulation.references(rjob, rec, job.cell.snr_db, idx[rows])
+
+        results, cpu = estimation.estimate_shard(
+            job, todo, observed, true, samples, truth, fits, refs
+        )
         log.parts |= cpu
         with log.part("writing"):
             for e, r in results.items():

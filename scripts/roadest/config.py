@@ -344,6 +344,7 @@ def check_semantics(raw: Mapping) -> None:
             f"taper_m = {raw['taper_m']} m: must be <= margin_m ({raw['margin_m']} m), so"
             " the taper stays outside the evaluated window"
         )
+    check_extra_estimators(raw)
     check_conditions(raw)
     cells = set(design.cells(raw))
     for road in design.road_classes(raw, condition="paper"):
@@ -490,8 +491,25 @@ def extra_estimators(raw: Mapping) -> list[str]:
     ``extra_estimators``), in first-seen order."""
     out: list[str] = []
     for spec in raw["studies"].values():
-        out += [e for e in spec.get("extra_estimators", []) if e not in out]
+        out += [e for e in design.extra_estimators(spec) if e not in out]
     return out
+
+
+def check_extra_estimators(raw: Mapping) -> None:
+    """Each study's ``extra_estimators``: registered, sensors recorded, not already in
+    ``estimators``, on conditions of that study."""
+    for sname, spec in raw["studies"].items():
+        conds = spec.get("conditions", ["paper"])
+        for name, on in design.extra_estimators(spec).items():
+            key = f"studies.{sname}.extra_estimators.{name}"
+            check_estimator(name, raw["sensors"], key)
+            if name in raw["estimators"]:
+                raise ConfigError(f"{key}: already in estimators (every cell runs it)")
+            for c in on:
+                if c not in conds:
+                    raise ConfigError(
+                        f"{key}: {c!r} is not a condition of the study; its conditions: {', '.join(conds)}"
+                    )
 
 
 # ---- the read-only view -----------------------------------------------------------------

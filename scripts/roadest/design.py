@@ -151,6 +151,23 @@ def cells(config: Mapping) -> list[Cell]:
     return sorted({c for cs in study_cells(config).values() for c in cs})
 
 
+def extra_estimators(spec: Mapping) -> dict[str, list[str]]:
+    """A study's ``extra_estimators``: estimator -> the study's conditions whose cells run it
+    besides the config's ``estimators`` (``{}`` when it names none)."""
+    return {e: list(c) for e, c in (spec.get("extra_estimators") or {}).items()}
+
+
+def cell_estimators(config: Mapping, cell: Cell) -> list[str]:
+    """The estimators scored in a cell: the config's ``estimators``, then those a study
+    holding the cell adds for its condition (:func:`extra_estimators`)."""
+    out = list(config["estimators"])
+    for name, cs in study_cells(config).items():
+        if cell in cs:
+            extra = extra_estimators(config["studies"][name])
+            out += [e for e, conds in extra.items() if cell.condition in conds and e not in out]
+    return out
+
+
 def road_classes(config: Mapping, condition: str | None = None) -> list[str]:
     """The distinct road classes of the study (of its cells of one ``condition``), sorted."""
     return sorted(

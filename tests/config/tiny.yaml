@@ -23,9 +23,11 @@ studies:
   speed:       {road_classes: [C], parameters: [mkc], variations_pct: [60], speeds_kmh: [50, 100], snr_db: [inf]}
   noise:       {road_classes: [C], parameters: [mkc], variations_pct: [60], speeds_kmh: [54], snr_db: [3.5, 9.5]}
   realism:     {road_classes: [C], parameters: [mkc], variations_pct: [60], speeds_kmh: [54], snr_db: [9.5],
-                conditions: [paper, iso_w3, events, damper_1to3, logger_100hz]}
+                conditions: [paper, iso_w3, events, damper_1to3, logger_100hz, phone_dashboard],
+                extra_estimators: {calibrated: [paper, phone_dashboard]}}
 conditions:
   iso_w3:       {road: {waviness: 3.0}}
   events:       {description: "a pothole and a hump", road: {events: [{kind: pothole, at_m: 20, length_m: 0.6, depth_m: 0.03}, {kind: hump, at_m: 32, length_m: 3.7, height_m: 0.05}]}}
   damper_1to3:  {car: {damper_ratio: 3}}
   logger_100hz: {recorder: {rate_hz: 100}}
+  phone_dashboard: {car: {model: halfcar, preset: sedan, x_phone: 0.9, holder_hz: 12, holder_zeta: 0.1}}

@@ -35,6 +35,8 @@ CLASSES = design.road_classes(CFG)
 FIGURE_CLASSES = design.road_classes(CFG, condition="paper")
 ESTIMATORS = list(CFG.estimators)
 RUN_ESTIMATORS = settings.run_estimators(ESTIMATORS)  # with those whose fits they reuse
+# estimators some study adds for some of its cells (extra_estimators): one job each per shard
+EXTRA_ESTIMATORS = [e for e in roadest.config.extra_estimators(CFG) if e not in RUN_ESTIMATORS]
 SHARDS = list(range(design.n_shards(CFG.n_samples, CFG.shard_size)))
 
 
@@ -49,7 +51,7 @@ WILDCARDS = {
     "var": _alternatives(design.fmt(c.var_pct) for c in CELLS),
     "speed": _alternatives(design.fmt(c.speed_kmh) for c in CELLS),
     "snr": _alternatives(design.fmt(c.snr_db) for c in CELLS),
-    "estimator": _alternatives(RUN_ESTIMATORS),
+    "estimator": _alternatives(RUN_ESTIMATORS + EXTRA_ESTIMATORS),
     "shard": _alternatives(str(s) for s in SHARDS),
 }
 
@@ -99,7 +101,7 @@ def all_errors():
     return [
         data("errors").format(**c.wildcards(), estimator=e, shard=s)
         for c in CELLS
-        for e in ESTIMATORS
+        for e in design.cell_estimators(CFG, c)
         for s in SHARDS
     ]
 
@@ -119,7 +121,7 @@ def all_errors_keys():
             "shard": s,
         }
         for c in CELLS
-        for e in ESTIMATORS
+        for e in design.cell_estimators(CFG, c)
         for s in SHARDS
     ]
 
@@ -129,10 +131,9 @@ def all_errors_keys():
 
 def lib_sources(stage):
     """The library files a stage imports (for the estimates stage, every estimator's)."""
-    if stage == "estimates":
-        return sorted(
-            {f for e in RUN_ESTIMATORS for f in sources.stage_sources(stage, e)}
-        )
+    if stage in ("estimates", "estimates_extra"):
+        names = RUN_ESTIMATORS if stage == "estimates" else EXTRA_ESTIMATORS
+        return sorted({f for e in names for f in sources.stage_sources("estimates", e)})
     return sources.stage_sources(stage)
 
 

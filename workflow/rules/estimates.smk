@@ -30,3 +30,36 @@ rule estimates:
         truth=truth_settings,
     script:
         "../../scripts/make_estimates.py"
+
+
+rule estimates_extra:
+    """One estimator that a study adds for some of its cells (``extra_estimators``) on one
+    shard of such a cell, scored in the same job, as rule estimates does for the config's
+    estimators (the same adapter, outputs and caching)."""
+    input:
+        observed=observed,
+        responses=lambda w: upstream("responses", w),
+        truth=lambda w: upstream("truth", w),
+        lib=lib_sources("estimates_extra"),
+        adapter="scripts/make_estimates.py",
+    output:
+        errors=[update(data("errors"))],
+        estimates=[update(data("estimates"))],
+        examples=[update(data("examples"))],
+    wildcard_constraints:
+        estimator=_alternatives(EXTRA_ESTIMATORS) if EXTRA_ESTIMATORS else "(?!)",
+    log:
+        f"results/logs/estimates_extra/{PATHS['estimates']}.log",
+    benchmark:
+        f"results/benchmarks/estimates_extra/{PATHS['estimates']}.tsv"
+    conda:
+        "../envs/roadest.yaml"
+    params:
+        estimators=lambda w: [w.estimator],
+        settings=lambda w: {w.estimator: estimates_settings(w, w.estimator)},
+        errors=lambda w: {w.estimator: errors_settings(w, w.estimator)},
+        observed=observed_settings,
+        responses=responses_settings,
+        truth=truth_settings,
+    script:
+        "../../scripts/make_estimates.py"

@@ -79,6 +79,16 @@ $defs:
         uniqueItems: true
         items:
           $ref: "#/$defs/snr"
+      extra_estimators:
+        description: "estimators scored in this study's cells besides estimators: a mapping of an estimator to the list of this study's conditions whose cells run it"
+        type: object
+        additionalProperties:
+          description: "a non-empty list of distinct conditions of this study"
+          type: array
+          minItems: 1
+          uniqueItems: true
+          items:
+            type: string
       conditions:
         description: "a non-empty list of distinct condition names: paper, or keys of conditions"
         type: array

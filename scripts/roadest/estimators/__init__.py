@@ -67,6 +67,10 @@ class Estimator:
     plugin : str or None
         ``"distribution==version"`` of the installed package that registered it through the
         ``roadest.estimators`` entry-point group; None for roadest's own.
+    reference : bool
+        True if it takes the option ``reference``: per sample, a calibration drive of the
+        sample's own car over a known reference road that is not the scored one
+        (:mod:`roadest.reference`), which the study makes and passes (it is no oracle).
     """
 
     name: str
@@ -77,6 +81,7 @@ class Estimator:
     uses: tuple[str, ...] = ()
     fit_from: str | None = None
     plugin: str | None = None
+    reference: bool = False
 
 
 REGISTRY: dict[str, Estimator] = {}
@@ -94,6 +99,7 @@ def register(
     oracle: bool = False,
     optional: tuple[str, ...] = (),
     fit_from: str | None = None,
+    reference: bool = False,
 ):
     """Decorator that registers an estimator function under ``name``: it needs ``sensors``,
     uses the ``optional`` ones when they are recorded, and accepts the fits of estimator
@@ -123,7 +129,8 @@ def register(
                 f" {func.__module__} must choose another name"
             )
         REGISTRY[name] = Estimator(
-            name, func, tuple(sensors), oracle, func.__module__, uses, fit_from, _LOADING[-1]
+            name, func, tuple(sensors), oracle, func.__module__, uses, fit_from, _LOADING[-1],
+            reference,
         )
         if name not in NAMES:
             NAMES.append(name)
@@ -249,11 +256,16 @@ def estimate_with_info(
         bad = {k: v.shape for k, v in fit.items() if v.ndim == 0 or v.shape[0] != n_rows}
         if bad:
             raise ValueError(f"fit must hold one row per sample ({n_rows}); got shapes {bad}")
+    ref = options.pop("reference", None)
+    if ref is not None and not est.reference:
+        raise ValueError(f"estimator {name!r} takes no reference drives (option 'reference')")
     roads, infos = [], []
     for i0 in range(0, n_rows, CHUNK):  # bounded memory whatever the batch size
         part = slice(i0, i0 + CHUNK)
         if fit is not None:
             options["fit"] = {k: v[part] for k, v in fit.items()}
+        if ref is not None:
+            options["reference"] = {k: np.asarray(v)[part] for k, v in ref.items()}
         road, info = est.func(
             {s: a[part] for s, a in rows.items()},
             dt,

@@ -46,7 +46,9 @@ class EstimatorResult:
     scoring_cpu_s: float
 
 
-def estimate_block(name: str, observed, dt: float, speed: float, car, truth, fit=None):
+def estimate_block(
+    name: str, observed, dt: float, speed: float, car, truth, fit=None, reference=None
+):
     """``estimators.estimate_with_info`` on a block of samples (``fit``: another estimator's
     per-sample fits to reuse, or None); a block that raises is retried sample by sample, and
     a sample that still raises is flagged (zero road, not converged).
@@ -59,6 +61,8 @@ def estimate_block(name: str, observed, dt: float, speed: float, car, truth, fit
         The estimator's per-sample info (``flag`` and ``converged`` at least).
     """
     opt = {} if fit is None else {"fit": fit}
+    if reference is not None:
+        opt["reference"] = reference
     try:
         return estimators.estimate_with_info(name, observed, dt, speed, car, truth, **opt)
     except FAILURES as exc:
@@ -69,6 +73,8 @@ def estimate_block(name: str, observed, dt: float, speed: float, car, truth, fit
     for j in range(n):
         one = slice(j, j + 1)
         opt = {} if fit is None else {"fit": {k: v[one] for k, v in fit.items()}}
+        if reference is not None:
+            opt["reference"] = {k: v[one] for k, v in reference.items()}
         try:
             r, inf = estimators.estimate_with_info(
                 name, {k: v[one] for k, v in observed.items()}, dt, speed, car,
@@ -123,7 +129,7 @@ def _fit_for(name: str, rows: slice, fits: dict, infos: dict):
 
 def estimate_shard(
     job: EstimatesJob, todo, observed: dict, true: np.ndarray, samples: dict, truth: dict,
-    fits: dict | None = None,
+    fits: dict | None = None, references=None,
 ) -> tuple[dict[str, EstimatorResult], dict[str, float]]:  # fmt: skip
     """Run and score the estimators ``todo`` on one cell's shard.
 
@@ -145,6 +151,10 @@ def estimate_shard(
     fits : dict, optional
         Estimator -> its stored fits (:func:`stored_fits`), for an estimator of ``todo``
         whose ``fit_from`` is up to date and not run again.
+    references : callable, optional
+        ``references(rows) -> dict``: the calibration drives of the shard's rows
+        (:func:`roadest.pipeline.simulation.references`), for the estimators that take them
+        (``reference``); made only for those, and their CPU counted in those estimators'.
 
     Returns
     -------
@@ -173,8 +183,9 @@ def estimate_shard(
             obs_e = {k: v for k, v in obs_b.items() if k in est.uses}
             fit = _fit_for(e, rows, fits, infos)
             c0 = time.process_time()
+            ref = references(rows) if est.reference else None
             road, info = estimate_block(
-                e, obs_e, dt, speed, job.nominal_car, true_b if est.oracle else None, fit
+                e, obs_e, dt, speed, job.nominal_car, true_b if est.oracle else None, fit, ref
             )
             c1 = time.process_time()
             cpu[e] += c1 - c0

@@ -174,6 +174,39 @@ def recorded(job: NoisyJob, clean: dict[str, np.ndarray], samples) -> dict[str, 
     return series
 
 
+def references(job: ResponsesJob, recorder, snr_db: float, samples) -> dict[str, np.ndarray]:
+    """The calibration drives of some samples (:mod:`roadest.reference`): each sample's own
+    true car (as :func:`true_cars`, or :func:`true_half_cars`) over its own reference road at
+    the cell's speed times :data:`roadest.reference.SPEED_FACTORS`, recorded by the
+    condition's logger (``recorder``) with noise at ``snr_db``, as the option ``reference``
+    of an estimator that takes it (:mod:`roadest.estimators.calibrated`: the arrays it reads).
+    """
+    from .. import reference
+
+    samples = np.asarray(samples, np.int64)
+    half = conditions.is_half_car(job.car)
+    cars = true_half_cars(job, samples) if half else true_cars(job, samples)[0]
+    rows = []
+    for j, i in enumerate(samples):
+        car = cars[j] if half else cars.take(slice(j, j + 1))
+        road = reference.road(job.seed, int(i), job.dx_m)
+        got = reference.drives(car, road, job.dx_m, job.speed, job.dt, dict(recorder), snr_db, job.seed, int(i))  # fmt: skip
+        rows.append((road, got, cars[j] if half else None))
+    out = {"road": np.array([r[0] for r in rows]), "dx": np.full(len(rows), job.dx_m)}
+    for k in range(len(rows[0][1])):
+        width = max(r[1][k][0].size for r in rows)
+        a = np.full((len(rows), width), np.nan)
+        for j, r in enumerate(rows):
+            a[j, : r[1][k][0].size] = r[1][k][0]
+        out |= {f"a1_{k}": a, f"dt_{k}": np.array([r[1][k][1] for r in rows])}
+        out[f"speed_{k}"] = np.array([r[1][k][2] for r in rows])
+    out["half_model"] = np.full(len(rows), float(half))
+    for f in (f.name for f in dataclasses.fields(halfcar.HalfCar)):
+        v = [np.nan if r[2] is None or getattr(r[2], f) is None else getattr(r[2], f) for r in rows]
+        out[f"half_{f}"] = np.array(v, float)
+    return out
+
+
 @dataclasses.dataclass(frozen=True)
 class Simulation:
     """A cell's samples as the workflow's artifacts hold them.

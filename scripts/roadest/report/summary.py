@@ -153,8 +153,12 @@ def study_cells(study: Mapping, name: str = "study") -> pd.DataFrame:
     return pd.DataFrame(list(itertools.product(*lists)), columns=columns)
 
 
-def select_study(errors: pd.DataFrame, study: Mapping, name: str = "study") -> pd.DataFrame:
-    """Rows of ``errors`` whose cell (and condition) is one of the study's.
+def select_study(
+    errors: pd.DataFrame, study: Mapping, name: str = "study", others=()
+) -> pd.DataFrame:
+    """Rows of ``errors`` whose cell (and condition) is one of the study's, without the rows
+    of ``others`` (estimators other studies add, ``extra_estimators``) unless this study adds
+    them too; an estimator this study adds is expected on its listed conditions only.
 
     Rows of an errors table without a ``condition`` column are at condition ``"paper"``; the
     rows returned always carry a ``condition`` column.
@@ -162,6 +166,8 @@ def select_study(errors: pd.DataFrame, study: Mapping, name: str = "study") -> p
     Raises ``ValueError`` if a (cell, condition, estimator) of the study has no rows: a table
     with a silently missing cell would look complete.
     """
+    own = {e: set(c) for e, c in (study.get("extra_estimators") or {}).items()}
+    errors = errors[~errors["estimator"].isin(set(others) - set(own))]
     cells = study_cells(study)
     if CONDITION not in cells.columns:
         cells = cells.assign(**{CONDITION: PAPER_CONDITION})
@@ -177,7 +183,7 @@ def select_study(errors: pd.DataFrame, study: Mapping, name: str = "study") -> p
         (*cell, e)
         for cell in cells[keys].itertuples(index=False)
         for e in estimators
-        if (*cell, e) not in have
+        if (*cell, e) not in have and (e not in own or getattr(cell, CONDITION) in own[e])
     ]
     if lacking:
         raise ValueError(

@@ -455,7 +455,9 @@ def write_tables(
 
     def summary_of(name: str) -> tuple[pd.DataFrame, pd.DataFrame]:
         cells = study_cells(studies[name], name)
-        return summarize(select_study(errors, studies[name], name), headline_metric), cells
+        others = {e for s in studies.values() for e in (s.get("extra_estimators") or {})}
+        rows = select_study(errors, studies[name], name, others)
+        return summarize(rows, headline_metric), cells
 
     def cap(title, summ, cells, skip, paper_name):
         note = (
