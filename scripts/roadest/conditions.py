@@ -43,7 +43,11 @@ HALF_CAR_PRESETS = {"sedan": halfcar.SEDAN}
 """Half-cars a condition may start from (``preset``; default ``sedan``)."""
 HALF_CAR_SENSORS = ("a1",)
 """What a half-car condition records: the phone's vertical acceleration, stored as ``a1``."""
-HALF_CAR_SCALED = {"m1": ("m_body", "i_pitch"), "k1": ("k_front", "k_rear"), "c1": ("c_front", "c_rear")}
+HALF_CAR_SCALED = {
+    "m1": ("m_body", "i_pitch"),
+    "k1": ("k_front", "k_rear"),
+    "c1": ("c_front", "c_rear"),
+}
 """The half-car fields each varied quarter-car field's factor scales (the same draws, so the
 same common random numbers as the quarter-car cells)."""
 PROFILE_SCALES = ("class", "none")
@@ -236,7 +240,9 @@ def half_car(spec: Mapping) -> halfcar.HalfCar:
         )
     preset = spec.get("preset", "sedan")
     if preset not in HALF_CAR_PRESETS:
-        raise ValueError(f"half-car: preset {preset!r} unknown; allowed: {', '.join(HALF_CAR_PRESETS)}")
+        raise ValueError(
+            f"half-car: preset {preset!r} unknown; allowed: {', '.join(HALF_CAR_PRESETS)}"
+        )
     changes = {k: v for k, v in spec.items() if k in fields}
     return HALF_CAR_PRESETS[preset].replace(**changes)
 

@@ -454,7 +454,11 @@ def check_car_condition(car: Mapping, nominal: vehicle.QuarterCar, raw: Mapping,
     from . import estimators, halfcar
 
     if not cond.is_half_car(car):
-        extra = sorted(k for k in ("preset",) + tuple(f.name for f in dataclasses.fields(halfcar.HalfCar)) if k in car)
+        extra = sorted(
+            k
+            for k in ("preset",) + tuple(f.name for f in dataclasses.fields(halfcar.HalfCar))
+            if k in car
+        )
         if extra:
             raise ConfigError(f"{key}: {', '.join(extra)} describe a half-car: add model: halfcar")
         try:
