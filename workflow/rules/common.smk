@@ -36,7 +36,9 @@ FIGURE_CLASSES = design.road_classes(CFG, condition="paper")
 ESTIMATORS = list(CFG.estimators)
 RUN_ESTIMATORS = settings.run_estimators(ESTIMATORS)  # with those whose fits they reuse
 # estimators some study adds for some of its cells (extra_estimators): one job each per shard
-EXTRA_ESTIMATORS = [e for e in roadest.config.extra_estimators(CFG) if e not in RUN_ESTIMATORS]
+EXTRA_ESTIMATORS = [
+    e for e in roadest.config.extra_estimators(CFG) if e not in RUN_ESTIMATORS
+]
 SHARDS = list(range(design.n_shards(CFG.n_samples, CFG.shard_size)))
 
 

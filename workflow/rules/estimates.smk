@@ -46,12 +46,12 @@ rule estimates_extra:
         errors=[update(data("errors"))],
         estimates=[update(data("estimates"))],
         examples=[update(data("examples"))],
-    wildcard_constraints:
-        estimator=_alternatives(EXTRA_ESTIMATORS) if EXTRA_ESTIMATORS else "(?!)",
     log:
         f"results/logs/estimates_extra/{PATHS['estimates']}.log",
     benchmark:
         f"results/benchmarks/estimates_extra/{PATHS['estimates']}.tsv"
+    wildcard_constraints:
+        estimator=_alternatives(EXTRA_ESTIMATORS) if EXTRA_ESTIMATORS else "(?!)",
     conda:
         "../envs/roadest.yaml"
     params:
