@@ -501,19 +501,18 @@ def extra_estimators(raw: Mapping) -> list[str]:
 
 def check_extra_estimators(raw: Mapping) -> None:
     """Each study's ``extra_estimators``: registered, sensors recorded, not already in
-    ``estimators``, on conditions of that study."""
+    ``estimators``, on defined conditions (those the study does not list run nothing, so an
+    overlay may replace the study's conditions)."""
     for sname, spec in raw["studies"].items():
-        conds = spec.get("conditions", ["paper"])
         for name, on in design.extra_estimators(spec).items():
             key = f"studies.{sname}.extra_estimators.{name}"
             check_estimator(name, raw["sensors"], key)
             if name in raw["estimators"]:
                 raise ConfigError(f"{key}: already in estimators (every cell runs it)")
-            for c in on:
-                if c not in conds:
-                    raise ConfigError(
-                        f"{key}: {c!r} is not a condition of the study; its conditions: {', '.join(conds)}"
-                    )
+            defined = ["paper", *(raw.get("conditions") or {})]
+            for c in on:  # a condition the study does not list (an overlay's) runs nothing
+                if c not in defined:
+                    raise ConfigError(f"{key}: {c!r} is not a condition; defined: {', '.join(defined)}")
 
 
 # ---- the read-only view -----------------------------------------------------------------
