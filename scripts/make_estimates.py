@@ -38,7 +38,11 @@ def main(snakemake):
             upstream = {"observed": p.observed, "responses": p.responses, "truth": p.truth}
             read = estimation.read_inputs(job, todo, inputs, upstream, p.settings, paths)
             observed, true, samples, cars, truth, fits = read
-        results, cpu = estimation.estimate_shard(job, todo, observed, true, samples, truth, fits)
+        clean = i.observed == i.responses  # a clean cell with the ideal recorder
+        refs = estimation.reference_drives(job, todo, p.responses, None if clean else p.observed)
+        results, cpu = estimation.estimate_shard(
+            job, todo, observed, true, samples, truth, fits, refs
+        )
         log.parts |= cpu
         with log.part("writing"):
             for e, r in results.items():
