@@ -512,7 +512,9 @@ def check_extra_estimators(raw: Mapping) -> None:
             defined = ["paper", *(raw.get("conditions") or {})]
             for c in on:  # a condition the study does not list (an overlay's) runs nothing
                 if c not in defined:
-                    raise ConfigError(f"{key}: {c!r} is not a condition; defined: {', '.join(defined)}")
+                    raise ConfigError(
+                        f"{key}: {c!r} is not a condition; defined: {', '.join(defined)}"
+                    )
 
 
 # ---- the read-only view -----------------------------------------------------------------

@@ -129,7 +129,14 @@ def register(
                 f" {func.__module__} must choose another name"
             )
         REGISTRY[name] = Estimator(
-            name, func, tuple(sensors), oracle, func.__module__, uses, fit_from, _LOADING[-1],
+            name,
+            func,
+            tuple(sensors),
+            oracle,
+            func.__module__,
+            uses,
+            fit_from,
+            _LOADING[-1],
             reference,
         )
         if name not in NAMES:
