@@ -41,7 +41,7 @@ def estimator_label(name: str, oracle: bool) -> str:
     return f"{name} {ORACLE_LABEL}" if oracle else str(name)
 
 
-def _is_oracle(name: str) -> bool:
+def is_oracle_name(name: str) -> bool:
     from .. import estimators
 
     return (

@@ -25,11 +25,11 @@ from ..io import atomic_path
 from .captions import (
     ORACLE_LABEL,
     PARAM_LABELS,
-    _is_oracle,
     condition_label,
     condition_specs,
     estimator_label,
     format_key,
+    is_oracle_name,
 )
 from .plots import shade_iso_class
 from .summary import (
@@ -39,9 +39,10 @@ from .summary import (
     PAPER_CONDITION,
     REALISM,
     STUDIES,
-    _cell_rows,
-    _check_errors,
+    cell_rows,
+    check_errors,
     default_convergence_cells,
+    extra_estimators,
     running_statistics,
     select_study,
     study_cells,
@@ -151,7 +152,7 @@ def fig_profiles(
                 )
             ax.plot(x, 1e3 * true, color="k", lw=0.8, label="true")
             ax.plot(x, 1e3 * est_road, color=colors[est], lw=0.8, alpha=0.85, label="estimated")
-            oracle = _is_oracle(est)
+            oracle = is_oracle_name(est)
             ax.set_title(
                 f"Road {road}, {est}" + ("\n" + ORACLE_LABEL if oracle else ""),
                 color="firebrick" if oracle else "k",
@@ -285,7 +286,7 @@ def fig_convergence(
     matplotlib.figure.Figure
         Rows cells, columns estimators; flagged samples are left out (their count is in the title).
     """
-    _check_errors(errors, metric)
+    check_errors(errors, metric)
     cells = list(cells) if cells is not None else default_convergence_cells(studies)
     ests = list(pd.unique(errors["estimator"]))
     oracle_of = errors.groupby("estimator", sort=False)["oracle"].first().to_dict()
@@ -294,7 +295,7 @@ def fig_convergence(
     fig = Figure(figsize=(3.3 * len(ests) + 0.6, 2.5 * len(cells) + 0.8), layout="constrained")
     axes = fig.subplots(len(cells), len(ests), squeeze=False)
     for i, cell in enumerate(cells):
-        rows = _cell_rows(errors, {CONDITION: PAPER_CONDITION, **cell})
+        rows = cell_rows(errors, {CONDITION: PAPER_CONDITION, **cell})
         for j, est in enumerate(ests):
             ax = axes[i, j]
             r = rows[rows["estimator"] == est].sort_values("sample")
@@ -332,7 +333,11 @@ def fig_convergence(
 
 @_styled
 def fig_error_distribution(
-    errors: pd.DataFrame, study: Mapping, metric: str = "relative_error", name: str = "study"
+    errors: pd.DataFrame,
+    study: Mapping,
+    metric: str = "relative_error",
+    name: str = "study",
+    others=(),
 ) -> Figure:
     """Error distribution per cell of a study: box plots per estimator (whiskers 5-95 %).
 
@@ -356,9 +361,9 @@ def fig_error_distribution(
         whiskers the 5th and 95th percentiles, the white dot the mean; flagged samples excluded.
         A log scale is used when the errors are positive and span more than a decade.
     """
-    _check_errors(errors, metric)
+    check_errors(errors, metric)
     cells = study_cells(study, name)
-    data = select_study(errors, study, name)
+    data = select_study(errors, study, name, others)
     ests = list(pd.unique(data["estimator"]))
     oracle_of = data.groupby("estimator", sort=False)["oracle"].first().to_dict()
     colors = _colors(list(pd.unique(errors["estimator"])))
@@ -381,7 +386,7 @@ def fig_error_distribution(
         sub_cells = cells[cells[facet] == fval] if facet else cells
         groups = sub_cells.drop_duplicates(group_keys)[group_keys].to_dict("records")
         for g, group in enumerate(groups):
-            rows = _cell_rows(ok, {**group, **({facet: fval} if facet else {})})
+            rows = cell_rows(ok, {**group, **({facet: fval} if facet else {})})
             for j, est in enumerate(ests):
                 v = rows.loc[rows["estimator"] == est, metric].astype(float).to_numpy()
                 if len(v) == 0:
@@ -464,6 +469,7 @@ def fig_realism(
     metric: str = "relative_error",
     conditions: Mapping | None = None,
     name: str = REALISM,
+    others=(),
 ) -> Figure:
     """The realism study (Table 9): each estimator's mean and max error per condition.
 
@@ -491,10 +497,10 @@ def fig_realism(
         legend. The y axis is logarithmic (linear if a value is not positive, as a signed
         metric can be).
     """
-    _check_errors(errors, metric)
+    check_errors(errors, metric)
     descriptions = condition_specs(conditions)
     cells = study_cells(study, name)
-    table = realism_table(summarize(select_study(errors, study, name), metric), cells)
+    table = realism_table(summarize(select_study(errors, study, name, others), metric), cells)
     labels = table.index.get_level_values("estimator")
     oracles = table.index.get_level_values("oracle")
     ests = list(dict.fromkeys(zip(labels, oracles)))  # (label, oracle) in table order
@@ -623,29 +629,32 @@ def write_figures(
         ``fig_errors_<study>`` for each study (the paper's three, then ``realism``), then
         ``fig_realism`` if ``studies`` has ``realism``, each ``.png`` and ``.pdf``.
     """
-    _check_errors(errors, headline_metric)
+    check_errors(errors, headline_metric)
     missing = [k for k in ("observed", "profiles", "roads") if k not in samples]
     if missing:
         raise ValueError(
             f"samples lacks {', '.join(missing)}; it must hold observed, profiles and roads"
         )
     conditions = condition_specs(conditions)
+    others = extra_estimators(studies)  # each figure shows them where their study runs them
     if band is None:
         band = tuple(errors.attrs.get("band_cycles_per_m", metrics.DEFAULT_BAND))
     figures = {
         "fig4_observed": lambda: fig_observed(samples["observed"]),
         "fig5_profiles": lambda: fig_profiles(samples["profiles"], samples.get("profiles_note")),
         "fig_road_psd": lambda: fig_road_psd(samples["roads"], band),
-        "fig_convergence": lambda: fig_convergence(errors, studies, headline_metric),
+        "fig_convergence": lambda: fig_convergence(
+            errors[~errors["estimator"].isin(others)], studies, headline_metric
+        ),
     }
     for name in (*STUDIES, REALISM):
         if name in studies:
             figures[f"fig_errors_{name}"] = lambda name=name: fig_error_distribution(
-                errors, studies[name], headline_metric, name
+                errors, studies[name], headline_metric, name, others
             )
     if REALISM in studies:
         figures["fig_realism"] = lambda: fig_realism(
-            errors, studies[REALISM], headline_metric, conditions
+            errors, studies[REALISM], headline_metric, conditions, others=others
         )
     paths: list[str] = []
     for stem, build in figures.items():

@@ -52,7 +52,7 @@ REQUIRED_COLUMNS = CELL_KEYS + (
 """Columns every errors table must have (besides the headline metric)."""
 
 
-def _check_errors(errors: pd.DataFrame, metric: str) -> None:
+def check_errors(errors: pd.DataFrame, metric: str) -> None:
     if not isinstance(errors, pd.DataFrame):
         raise ValueError(f"errors must be a pandas DataFrame, got {type(errors).__name__}")
     if metric not in METRIC_LABELS:
@@ -153,6 +153,11 @@ def study_cells(study: Mapping, name: str = "study") -> pd.DataFrame:
     return pd.DataFrame(list(itertools.product(*lists)), columns=columns)
 
 
+def extra_estimators(studies: Mapping) -> set[str]:
+    """The estimators some study adds on its own conditions (``extra_estimators``)."""
+    return {e for s in studies.values() for e in (s.get("extra_estimators") or {})}
+
+
 def select_study(
     errors: pd.DataFrame, study: Mapping, name: str = "study", others=()
 ) -> pd.DataFrame:
@@ -218,7 +223,7 @@ def summarize(
         (mean ``|iri_error|``, percent) and ``class_hit`` (percent of samples with the true
         ISO 8608 class).
     """
-    _check_errors(errors, metric)
+    check_errors(errors, metric)
     if by is None:
         by = [*CELL_KEYS] + ([CONDITION] if CONDITION in errors.columns else [])
     keys = ["estimator", "oracle", *by]
@@ -249,7 +254,7 @@ def summarize(
     return out.reset_index()
 
 
-def _cell_rows(errors: pd.DataFrame, cell: Mapping) -> pd.DataFrame:
+def cell_rows(errors: pd.DataFrame, cell: Mapping) -> pd.DataFrame:
     """Rows of ``errors`` at ``cell`` (key -> value; a ``condition`` key matches
     :func:`conditions_of`, so a table without that column is at ``"paper"``)."""
     mask = np.ones(len(errors), bool)

@@ -30,7 +30,8 @@ from .summary import (
     PAPER_CONDITION,
     REALISM,
     STUDIES,
-    _check_errors,
+    check_errors,
+    extra_estimators,
     select_study,
     study_cells,
     study_conditions,
@@ -437,7 +438,7 @@ def write_tables(
     condition ``"paper"`` only. One block per estimator; oracle blocks are labelled
     :data:`~roadest.report.captions.ORACLE_LABEL`.
     """
-    _check_errors(errors, headline_metric)
+    check_errors(errors, headline_metric)
     if not isinstance(studies, Mapping) or any(s not in studies for s in STUDIES):
         raise ValueError(f"studies must be config['studies'] with keys {', '.join(STUDIES)}")
     for name in STUDIES:
@@ -455,7 +456,7 @@ def write_tables(
 
     def summary_of(name: str) -> tuple[pd.DataFrame, pd.DataFrame]:
         cells = study_cells(studies[name], name)
-        others = {e for s in studies.values() for e in (s.get("extra_estimators") or {})}
+        others = extra_estimators(studies)
         rows = select_study(errors, studies[name], name, others)
         return summarize(rows, headline_metric), cells
 
