@@ -54,6 +54,24 @@ def planned(workdir, configfile, target="tables"):
     return {m.group(1): int(m.group(2)) for m in re.finditer(r"^(\w+)\s+(\d+)\s*$", block, re.M)}
 
 
+def extra_cells(cfg, cells) -> list:
+    """(cell, estimator) pairs a study adds on its own conditions (``extra_estimators``)."""
+    return sorted(
+        {
+            ((r, p, float(v), float(s), float(n), c), e)
+            for spec in cfg["studies"].values()
+            for e, conds in (spec.get("extra_estimators") or {}).items()
+            for r in spec["road_classes"]
+            for p in spec["parameters"]
+            for v in spec["variations_pct"]
+            for s in spec["speeds_kmh"]
+            for n in spec["snr_db"]
+            for c in spec.get("conditions", ["paper"])
+            if c in conds and (r, p, float(v), float(s), float(n), c) in set(cells)
+        }
+    )
+
+
 def expected_jobs(cfg, cells=None):
     """Jobs per rule from the config's lists (the product of every study's lists)."""
     if cells is None:
@@ -66,7 +84,8 @@ def expected_jobs(cfg, cells=None):
     def recorder(c):
         return bool((cfg.get("conditions") or {}).get(c[5], {}).get("recorder"))
 
-    return {
+    extra = extra_cells(cfg, cells)
+    jobs = {
         "roads": len({(c[0], cond(c, "roads")) for c in cells}) * shards,
         "responses": len({(c[0], cond(c, "responses"), *c[1:4]) for c in cells}) * shards,
         # one per (road class, condition, speed)
@@ -78,6 +97,9 @@ def expected_jobs(cfg, cells=None):
         "errors_table": 1,
         "tables": 1,
     }
+    if extra:  # one more job per cell and shard where a study adds an estimator
+        jobs["estimates_extra"] = len({c for c, _ in extra}) * shards
+    return jobs
 
 
 def load(path):
@@ -170,15 +192,16 @@ def test_tiny_run_writes_the_tables(tiny_run):
     keys = ["road_class", "condition", "param", "var_pct", "speed_kmh", "snr_db"]
     n_cells = len({tuple(r) for r in errors[keys].to_numpy()})
     assert n_cells == len(study_cells(cfg))
-    assert len(errors) == n_cells * cfg["n_samples"] * len(cfg["estimators"])
-    assert set(errors["estimator"]) == set(cfg["estimators"])
+    extra = extra_cells(cfg, study_cells(cfg))
+    assert len(errors) == (n_cells * len(cfg["estimators"]) + len(extra)) * cfg["n_samples"]
+    assert set(errors["estimator"]) == set(cfg["estimators"]) | {e for _, e in extra}
     assert list(errors.columns) == list(io.ERRORS_COLUMNS)
     assert (errors["sensors"] == "+".join(cfg["sensors"])).all()
     assert (
         errors.groupby([*keys, "estimator"])["sample"]
         .apply(sorted)
         .map(list)
-        .eq([list(range(cfg["n_samples"]))] * (n_cells * len(cfg["estimators"])))
+        .eq([list(range(cfg["n_samples"]))] * (n_cells * len(cfg["estimators"]) + len(extra)))
         .all()
     )
     ok = ~errors["flag"]
@@ -197,7 +220,9 @@ def test_tiny_run_writes_the_tables(tiny_run):
             assert (wd / f"results/tables/table{n}.{ext}").stat().st_size > 0
     t9 = pd.read_csv(wd / "results/tables/table9.csv")
     assert list(t9["condition"].drop_duplicates()) == cfg["studies"]["realism"]["conditions"]
-    assert {e.split(" (oracle")[0] for e in t9["estimator"]} == set(cfg["estimators"])
+    assert {e.split(" (oracle")[0] for e in t9["estimator"]} == set(cfg["estimators"]) | {
+        e for _, e in extra
+    }
     for stem in ("fig_realism", "fig_errors_realism"):
         assert (wd / f"results/figures/{stem}.png").stat().st_size > 1000
     t3 = (wd / "results/tables/table3.csv").read_text()
@@ -301,6 +326,8 @@ def test_editing_one_estimator_recomputes_only_it(tiny_run):
         jobs = planned(wd, TINY)
         want = expected_jobs(cfg)
         del want["roads"], want["responses"], want["truth"], want["noisy"]
+        if not mine & {e for _, e in extra_cells(cfg, study_cells(cfg))}:
+            want.pop("estimates_extra", None)  # the extra estimators' jobs run only those
         assert jobs == want
         smk(wd, "--profile", "profiles/default", "--configfile", TINY, "-j2", "tables")
     finally:
