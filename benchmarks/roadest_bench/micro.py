@@ -117,6 +117,8 @@ def bench_estimators(n_samples: int, repeats: int = 2, names: Sequence[str] | No
     rows = []
     for name in estimators.NAMES if names is None else names:
         est = estimators.get(name)
+        if est.reference:  # it needs the study's reference drives; the study times it
+            continue
         args = (name, observed, DT, SPEED, nominal, road if est.oracle else None)
         timing = median_time(estimators.estimate_with_info, repeats, *args)
         rows.append(_row(name, name, timing, False, *size))

@@ -120,10 +120,17 @@ def blind_estimator(name: str) -> estimators.Estimator:
         estimators.
     """
     est = estimators.get(name)
+    blind = ", ".join(
+        n for n in estimators.NAMES if not (estimators.is_oracle(n) or estimators.get(n).reference)
+    )
     if est.oracle:
-        blind = ", ".join(n for n in estimators.NAMES if not estimators.is_oracle(n))
         raise ValueError(
             f"estimator {est.name!r} is an oracle (it needs the true road); choose a blind one: {blind}"
+        )
+    if est.reference:
+        raise ValueError(
+            f"estimator {est.name!r} is the study's calibrated car; for a recording, calibrate "
+            f"yours with 'roadest calibrate' and estimate with --calibration, or choose: {blind}"
         )
     return est
 

@@ -51,7 +51,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
         default=None,
         help="blind estimator (default: {}; known: {})".format(
             drive.DEFAULT_ESTIMATOR_TEXT,
-            ", ".join(n for n in estimators.NAMES if not estimators.is_oracle(n)),
+            ", ".join(
+                n
+                for n in estimators.NAMES
+                if not (estimators.is_oracle(n) or estimators.get(n).reference)
+            ),
         ),
     )
     e.add_argument(
