@@ -80,8 +80,8 @@ def table9(name: str) -> dict[str, tuple[float, float]]:
 N_PIN = 40
 """Samples each Table 9 mean is pinned on (the first ones of the study's cell)."""
 WORST = {
-    "paper": 315, "iso_w1.5": 315, "iso_w2.5": 315, "iso_w3": 460, "events": 306,
-    "tyre_damping": 481, "damper_1to3": 441, "logger_100hz": 481,
+    "paper": 315, "iso_w1.5": 315, "iso_w2.5": 315, "iso_w3": 460, "events": 261,
+    "tyre_damping": 283, "damper_1to3": 441, "logger_100hz": 481,
 }  # fmt: skip
 """The sample holding adaptive's max in each cell of Table 9, found by running all 500
 samples of the cell (the maxima then came out 8.24, 10.09, 6.41, 6.35, 14.14, 9.04, 14.08 and
@@ -108,7 +108,7 @@ def _assert_mean_pinned(err, readme_mean, what):
 @pytest.mark.parametrize("cond", CONDITIONS)
 def test_table9_adaptive_row(cond):
     """Pins README Table 9's ``adaptive`` row ("Beyond the paper's world"): the mean on the
-    cell's first 40 samples (measured 3.85, 4.48, 3.28, 2.93, 5.28, 4.69, 5.36, 10.80 %, within
+    cell's first 40 samples (measured 3.83, 4.46, 3.29, 2.93, 5.14, 4.64, 5.32, 10.80 %, within
     1.5 standard errors of the row), the max on the sample that holds it (to the rounding:
     the float32 storage of the study moves errors by < 1e-5 point)."""
     readme_mean, readme_max = table9("adaptive")[cond]
