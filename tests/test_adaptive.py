@@ -513,7 +513,10 @@ class _PoisonedTruth:
         self._touch()
 
 
-@pytest.mark.parametrize("name", [n for n in estimators.NAMES if not estimators.is_oracle(n)])
+@pytest.mark.parametrize(
+    "name",  # (calibrated needs the study's reference drives: tests/test_realcar.py)
+    [n for n in estimators.NAMES if not (estimators.is_oracle(n) or estimators.get(n).reference)],
+)
 def test_blind_estimators_never_read_the_truth(name):
     """Every blind estimator's function, called past the registry's check with a stand-in
     for the true road that raises on any use, either refuses it (ValueError naming it blind)

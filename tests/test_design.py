@@ -383,6 +383,7 @@ def test_conditions_share_the_stages_they_do_not_change():
     prof = ROOT / "tests/config/profiles/short.csv"
     raw = yaml.safe_load((ROOT / "tests/config/tiny.yaml").read_text())
     realism = {**raw["studies"]["realism"], "conditions": ["paper", "m"]}
+    realism.pop("extra_estimators", None)  # its conditions are not this overlay's
     measured = _tiny(  # a 30 m run: the file's length
         road_length_m=20,
         margin_m=5,

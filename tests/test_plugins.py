@@ -159,6 +159,10 @@ def test_the_plugin_runs_through_the_tiny_study(site, tmp_path):
     wd = copy_project(tmp_path / "wd")
     cfg = yaml.safe_load((ROOT / TINY).read_text())
     cfg["estimators"] = ["wiener", "wheel_balance", "probe", "probe_oracle"]
+    # the plug-in needs a2 and the deflection, which a half-car condition does not record
+    realism = cfg["studies"]["realism"]
+    realism["conditions"] = [c for c in realism["conditions"] if not c.startswith("phone_")]
+    realism["extra_estimators"] = {"calibrated": ["paper"]}
     (wd / "plugin.yaml").write_text(yaml.safe_dump(cfg))
     probe_dir = tmp_path / "probe"
     probe_dir.mkdir()
@@ -175,7 +179,7 @@ def test_the_plugin_runs_through_the_tiny_study(site, tmp_path):
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     errors = pd.read_parquet(wd / "results/tables/errors.parquet")
     rows = errors[errors.estimator == "wheel_balance"]
-    assert len(rows) == len(errors) / 4 and not rows.flag.any()
+    assert len(rows) == (errors.estimator != "calibrated").sum() / 4 and not rows.flag.any()
     check_the_seam(wd, cfg, probe_dir)
     # the force balance needs no suspension model: a k1 or c1 60 % off leaves it near its
     # clean error (measured 2.6-3.3 % on these 30 m runs), while wiener's grows (20 % for k1);

@@ -634,9 +634,11 @@ def test_metrics_and_iri_of_a_sample_do_not_depend_on_the_batch():
 
 
 def _estimator_names():
+    """Every estimator that runs on a recording alone (calibrated needs the study's reference
+    drives, made per sample: tests/test_realcar.py)."""
     from roadest import estimators
 
-    return list(estimators.NAMES)
+    return [n for n in estimators.NAMES if not estimators.get(n).reference]
 
 
 # What a batch may change in a sample's estimate: wiener, ica and kalman sum their spectral

@@ -449,7 +449,8 @@ def check_car_condition(car: Mapping, nominal: vehicle.QuarterCar, raw: Mapping,
     """A condition's ``car`` part: the quarter-car's departures (:func:`roadest.conditions.
     true_car`), or a half-car (``model: halfcar``): its fields valid (:func:`roadest.
     conditions.half_car`), no quarter-car field, ``dt`` within a tenth of the fastest mode of
-    its most extreme variation, and every estimator able to run on ``a1`` alone."""
+    its most extreme variation, and, if a study runs it, every estimator able to run on ``a1``
+    alone."""
     from . import conditions as cond
     from . import estimators, halfcar
 
@@ -482,6 +483,9 @@ def check_car_condition(car: Mapping, nominal: vehicle.QuarterCar, raw: Mapping,
             f"dt = {raw['dt']} s: must be <= {limit:.3g} s for {key} (a tenth of the fastest mode"
             " of its lightest, stiffest half-car)"
         )
+    condition = key.split(".")[1]  # key: conditions.<name>.car
+    if not any(condition in sp.get("conditions", ()) for sp in raw["studies"].values()):
+        return  # defined but run by no study: its estimators need not run on it
     for name in [*raw["estimators"], *extra_estimators(raw)]:
         need = [s for s in estimators.get(name).sensors if s not in cond.HALF_CAR_SENSORS]
         if need:
