@@ -638,36 +638,16 @@ def calibrated_drive(
 
     if "a1" not in rec.sensors:
         raise ValueError(f"a calibrated car needs a1; the recording has {', '.join(rec.sensors)}")
-    stretches, stops = recording.find_stretches(
-        rec.time,
-        rec.speed,
-        rec.distance,
-        min_speed=min_speed,
-        min_length_m=2 * margin_m + recording.MIN_CENTRAL_M,
-    )
-    done, skipped = [], []
-    for st in stretches:
-        if st.reason is not None:
-            skipped.append(st)
-            continue
-        part = slice(st.start, st.stop)
+
+    def one(st, part):
         d = rec.distance[part]
-        try:
-            x, road = calib.estimate_profile(
-                calibration, rec.sensors["a1"][part], rec.dt, distance=d, dx=dx
-            )
-        except ValueError as exc:
-            skipped.append(dataclasses.replace(st, reason=f"the calibrated car refused it: {exc}"))
-            continue
+        x, road = calib.estimate_profile(calibration, rec.sensors["a1"][part], rec.dt, distance=d, dx=dx)  # fmt: skip
         k0, k1 = recording.grid_range(float(d[0]), float(d[-1]), dx)
-        elevation = np.interp(np.arange(k0, k1) * dx - d[0], x, road)
-        elevation = elevation - elevation.mean()
-        r0, r1 = recording.grid_range(st.start_m, st.end_m, dx, margin_m)
-        info = {"calibrated": True}
-        done.append(
-            StretchEstimate(st, k0, elevation, slice(r0 - k0, r1 - k0), st.mean_speed, info)
-        )
-    return done, skipped, stops
+        return k0, np.interp(np.arange(k0, k1) * dx - d[0], x, road), st.mean_speed, {"calibrated": True}  # fmt: skip
+
+    return recording.drive_stretches(
+        rec, one, "the calibrated car refused it", dx=dx, margin_m=margin_m, min_speed=min_speed
+    )
 
 
 SECTION_STEP_M = 0.5

@@ -910,6 +910,57 @@ def estimate_drive(
     """
     from . import estimators
 
+    def one(st: Stretch, part: slice):
+        observed = {s: v[part] for s, v in rec.sensors.items()}
+        d = rec.distance[part]
+        central = (d >= st.start_m + margin_m) & (d <= st.end_m - margin_m)
+        vb = band_speed(rec.speed[part][central])
+        if band is not None:
+            observed = confine(
+                observed, rec.dt, signal_band(band, rec.speed[part][central], rec.dt, observed)
+            )
+        road, info = estimators.estimate_with_info(name, observed, rec.dt, vb, car, **options)
+        k0, elevation = to_distance_grid(d, road, dx)
+        if band is not None:
+            elevation = confine({"road": elevation}, dx, band)["road"]
+        info = {k: np.asarray(v).item() for k, v in info.items() if np.ndim(v) == 0}
+        return k0, elevation, vb, info
+
+    return drive_stretches(
+        rec, one, "the estimator refused it", dx=dx, margin_m=margin_m, min_speed=min_speed
+    )
+
+
+def drive_stretches(
+    rec: Recording,
+    estimate,
+    refused: str,
+    *,
+    dx: float = DX_M,
+    margin_m: float = MARGIN_M,
+    min_speed: float = MIN_SPEED,
+) -> tuple[list[StretchEstimate], list[Stretch], list[dict]]:
+    """Every stretch between stops of a recording, estimated by ``estimate``.
+
+    Parameters
+    ----------
+    rec : Recording
+        From :func:`condition`.
+    estimate : callable
+        ``estimate(stretch, part) -> (k0, elevation, speed, info)``: the road over the
+        stretch (rows ``part`` of the recording) on the distance grid from index ``k0`` (m),
+        the speed it was estimated at (m/s) and diagnostics (scalars); a ``ValueError`` leaves
+        the stretch out.
+    refused : str
+        The reason given for a stretch ``estimate`` refused, before its message.
+    dx, margin_m, min_speed : float
+        Grid spacing (m), what is left out at each end of a stretch (m), the stop threshold
+        (m/s).
+
+    Returns
+    -------
+    As :func:`estimate_drive` (each road with its mean removed).
+    """
     stretches, stops = find_stretches(
         rec.time,
         rec.speed,
@@ -922,27 +973,14 @@ def estimate_drive(
         if st.reason is not None:
             skipped.append(st)
             continue
-        part = slice(st.start, st.stop)
-        observed = {s: v[part] for s, v in rec.sensors.items()}
-        d = rec.distance[part]
-        central = (d >= st.start_m + margin_m) & (d <= st.end_m - margin_m)
-        vb = band_speed(rec.speed[part][central])
-        if band is not None:
-            observed = confine(
-                observed, rec.dt, signal_band(band, rec.speed[part][central], rec.dt, observed)
-            )
         try:
-            road, info = estimators.estimate_with_info(name, observed, rec.dt, vb, car, **options)
+            k0, elevation, speed, info = estimate(st, slice(st.start, st.stop))
         except ValueError as exc:
-            skipped.append(dataclasses.replace(st, reason=f"the estimator refused it: {exc}"))
+            skipped.append(dataclasses.replace(st, reason=f"{refused}: {exc}"))
             continue
-        k0, elevation = to_distance_grid(rec.distance[part], road, dx)
-        if band is not None:
-            elevation = confine({"road": elevation}, dx, band)["road"]
-        elevation = elevation - elevation.mean()
         r0, r1 = grid_range(st.start_m, st.end_m, dx, margin_m)
-        info = {k: np.asarray(v).item() for k, v in info.items() if np.ndim(v) == 0}
-        done.append(StretchEstimate(st, k0, elevation, slice(r0 - k0, r1 - k0), vb, info))
+        report = slice(r0 - k0, r1 - k0)
+        done.append(StretchEstimate(st, k0, elevation - elevation.mean(), report, speed, info))
     return done, skipped, stops
 
 
