@@ -161,7 +161,9 @@ def test_only_reads_the_requested_series(tmp_path):
 def test_atomic_path_renames_on_success_and_keeps_the_old_file_on_failure(tmp_path):
     path = tmp_path / "out.csv"
     with io.atomic_path(path) as tmp:
-        assert os.path.dirname(tmp) == str(tmp_path) and tmp.endswith(".csv")
+        assert os.path.dirname(tmp) == str(tmp_path) and tmp.endswith(
+            ".tmp"
+        )  # never taken for a result
         assert os.path.basename(tmp).startswith(".out.csv.")
         assert not path.exists()  # nothing at the target until the block ends
         with open(tmp, "w") as fh:

@@ -197,8 +197,9 @@ def atomic_path(path: str | os.PathLike) -> Iterator[str]:
     """Write a file atomically: yield a temporary name beside ``path``, rename it on success.
 
     The caller writes the whole file to the yielded name (a hidden file in ``path``'s
-    directory, ending in ``path``'s suffix so writers that infer the format from the name
-    still work). When the ``with`` block ends without an exception the file is renamed over
+    directory ending in ``.tmp``, so that what a killed process leaves behind never looks
+    like a result: give writers that infer the format from the name the format
+    explicitly). When the ``with`` block ends without an exception the file is renamed over
     ``path`` (:func:`os.replace`, atomic on POSIX), so a reader never sees a half-written
     file; on any exception the temporary file is removed and ``path`` is left as it was.
 
@@ -221,7 +222,7 @@ def atomic_path(path: str | os.PathLike) -> Iterator[str]:
     name = os.path.basename(target)
     tmp = os.path.join(
         os.path.dirname(os.path.abspath(target)),
-        f".{name}.{os.getpid()}-{secrets.token_hex(4)}.tmp{Path(name).suffix}",
+        f".{name}.{os.getpid()}-{secrets.token_hex(4)}.tmp",
     )
     try:
         yield tmp
