@@ -82,6 +82,7 @@ _FIGURE_NAMES = (
     "fig_profiles",
     "fig_realism",
     "fig_road_psd",
+    "figure_samples",
     "save_figure",
     "write_figures",
 )

@@ -660,3 +660,55 @@ def write_figures(
     for stem, build in figures.items():
         paths += save_figure(build(), os.path.join(outdir, stem))
     return paths
+
+
+def figure_samples(paths, classes, estimators, band, margin_m: float) -> dict:
+    """What Figs. 4 and 5 and the road PSD figure draw, read from the figure cell's artifacts.
+
+    Parameters
+    ----------
+    paths : mapping
+        Artifact paths by key: ``roads_<class>``, ``observed_<class>``, ``truth_<class>`` and
+        ``examples_<class>_<estimator>`` (shard 0 of the figure cell, as the figures rule
+        lists them).
+    classes, estimators : sequence of str
+        The road classes and estimators drawn.
+    band : (float, float)
+        The metric's band, cycles/m: the profiles are drawn band-limited to it.
+    margin_m : float
+        Left out at each end of a run, m.
+
+    Returns
+    -------
+    dict
+        The ``samples`` of :func:`write_figures`: ``roads`` (dx, every road of the shard),
+        ``observed`` (time, sample 0's a1), ``profiles`` (distance, band-limited true and
+        estimated road of sample 0, central window) and ``profiles_note``.
+    """
+    from .. import io
+    from ..units import KMH
+
+    band = tuple(band)
+    out = {"observed": {}, "profiles": {}, "roads": {}}
+    for road in classes:
+        roads = io.read_artifact(paths[f"roads_{road}"], stage="roads", series=("road",))
+        out["roads"][road] = (roads.meta["dx_m"], roads.series("road"))
+        obs = io.read_artifact(paths[f"observed_{road}"], series=("a1",), only=True)
+        dt, a1 = obs.meta["dt"], obs.series("a1")[0]
+        out["observed"][road] = (np.arange(a1.size) * dt, a1)
+        truth = io.read_artifact(paths[f"truth_{road}"], stage="truth", series=("road",), only=True)
+        true, speed = truth.series("road")[0], truth.meta["speed_kmh"] * KMH
+        x = np.arange(true.size) * speed * dt
+        keep = (x >= margin_m) & (x <= x[-1] - margin_m)
+        band_true = metrics.bandpass(true, dt, speed, band)  # what the metric compares
+        for e in estimators:
+            est = io.read_artifact(
+                paths[f"examples_{road}_{e}"], stage="examples", series=("road",), only=True
+            )
+            band_est = metrics.bandpass(est.series("road")[0], dt, speed, band)
+            out["profiles"][(road, e)] = (x[keep], band_true[keep], band_est[keep])
+    out["profiles_note"] = (
+        f"First sample of each road, band-limited to {band[0]:g}-{band[1]:g} cycles/m"
+        " (the metric's band), central window"
+    )
+    return out
