@@ -57,18 +57,11 @@ def planned(workdir, configfile, target="tables"):
 def extra_cells(cfg, cells) -> list:
     """(cell, estimator) pairs a study adds on its own conditions (``extra_estimators``)."""
     return sorted(
-        {
-            ((r, p, float(v), float(s), float(n), c), e)
-            for spec in cfg["studies"].values()
-            for e, conds in (spec.get("extra_estimators") or {}).items()
-            for r in spec["road_classes"]
-            for p in spec["parameters"]
-            for v in spec["variations_pct"]
-            for s in spec["speeds_kmh"]
-            for n in spec["snr_db"]
-            for c in spec.get("conditions", ["paper"])
-            if c in conds and (r, p, float(v), float(s), float(n), c) in set(cells)
-        }
+        (cell, e)
+        for spec in cfg["studies"].values()
+        for e, conds in (spec.get("extra_estimators") or {}).items()
+        for cell in study_cells({"studies": {"one": spec}})
+        if cell[5] in conds and cell in set(cells)
     )
 
 

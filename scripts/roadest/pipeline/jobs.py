@@ -10,24 +10,16 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from ..config import thawed
 from ..design import Cell
 from ..units import BAND, KMH
 from ..vehicle import QuarterCar
 
 
-def _plain(value):
-    """A plain deep copy of a settings value (dicts and lists), as the library reads it."""
-    if isinstance(value, Mapping):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    return value
-
-
 def _part(settings: Mapping, part: str) -> Mapping:
     """One part (road, car, recorder) of a settings' condition spec, read-only."""
     spec = settings.get("condition_spec", {}).get(part, {})
-    return types.MappingProxyType(_plain(spec))
+    return types.MappingProxyType(thawed(spec))
 
 
 @dataclasses.dataclass(frozen=True)
