@@ -248,3 +248,32 @@ def test_how_far_to_trust_it_with_a_car_that_is_off():
         )
         print(name, np.round(e, 2))
         _assert_mean_pinned(e, readme, name)
+
+
+def test_how_far_adaptive_finds_a_car_that_is_off_from_a1_alone():
+    """Pins the README's "How far to trust it" row "1 kHz, a1" for ``adaptive`` with the car
+    off: on roads 2 and 3 of the four its search, through the command's own confinement
+    (``a1`` confined below the road's band only), ends on no bound, finds m1, k1 and c1
+    (measured within 2, 4 and 6 % of the truth) and an IRI per 100 m within 4.7 and 2.3 %
+    mean, where ``wiener`` with the nominal car is 18 % off."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "experiments"))
+    import how_far
+
+    from roadest import drive, recording, vehicle
+
+    rate, sensors = how_far.RECORDINGS["1 kHz, a1"]
+    true = np.array([how_far.OFF.m1, how_far.OFF.k1, how_far.OFF.c1])
+    for seed in (1, 2):
+        df, profile = how_far.recording_of(seed, how_far.OFF, rate, sensors)
+        rec = recording.condition(df, speed=how_far.SPEED)
+        options = drive.confined_options("adaptive", rec.sensors)
+        assert options == {"signal_top": False}
+        report = drive.drive_report(rec, "adaptive", vehicle.PAPER_CAR, **options)
+        (e,) = report.estimates
+        assert not e.info["at_bound"], e.info["bound"]
+        found = np.array([e.info["m1"], e.info["k1"], e.info["c1"]])
+        assert np.all(np.abs(found / true - 1) < 0.15), found / true
+        err = how_far.segment_errors(df, profile, "adaptive")[0]
+        assert err.mean() < 9.0, err  # measured 4.7 and 2.3 %; wiener 18 %

@@ -146,11 +146,11 @@ def test_adaptive_car_within_physics_or_fallback(adaptive_stretches):
                 assert st["m1"] == pytest.approx(car.m1, rel=1e-9)
             else:
                 assert st["physical"], (run, st)
-    # measured on the copies: 5 of 7 stretches on a bound, two cars identified
+    # measured on the copies: 6 of 7 stretches on a bound, one car identified
     assert sum(not s["at_bound"] for v in adaptive_stretches.values() for s in v) >= 1
 
 
-@pytest.mark.xfail(strict=True, reason="measured spread 63 % (m1), 49 % (body frequency)")
+@pytest.mark.xfail(strict=True, reason="measured spread 36 % (m1), 42 % (body frequency), 92 % (damping ratio)")
 def test_adaptive_same_car_across_runs(adaptive_stretches):
     every = [s for v in adaptive_stretches.values() for s in v]
     for key in ("m1", "body_frequency_hz", "damping_ratio"):

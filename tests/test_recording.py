@@ -30,6 +30,8 @@ import pandas as pd
 import pytest
 
 from roadest import cli, iri, iso8608, noise, recording, vehicle
+from roadest import drive as roadest_drive
+from roadest.units import ROAD_BAND
 
 DT = 1e-3
 DX = 0.05
@@ -534,3 +536,15 @@ def test_positions_at_1_hz_give_the_speed_column_result(drive1, tmp_path, capsys
     rel = [abs(sb["iri_m_per_km"] / sa["iri_m_per_km"] - 1) for sa, sb in zip(a, b)]
     print(f"1 Hz positions against the speed column: max IRI difference {max(rel):.3%}")
     assert max(rel) < 0.01  # measured 0.0049
+
+
+def test_a1_for_an_estimator_that_reads_above_the_band_is_confined_below_only():
+    """``adaptive`` identifies the car from the wheel's resonance and reads a1's noise floor
+    at the top of the recorded band: its a1 keeps what lies above the road's band, the
+    spectral estimators' a1 does not."""
+    speed = np.full(1001, 15.0)
+    low, high = recording.signal_band(ROAD_BAND, speed, 1e-3, ["a1"], top=False)
+    assert (low, high) == (pytest.approx(ROAD_BAND[0] * 15.0), math.inf)
+    assert roadest_drive.confined_options("adaptive", ["a1"]) == {"signal_top": False}
+    assert roadest_drive.confined_options("wiener", ["a1"]) == {"noise_band_hz": "none"}
+    assert roadest_drive.confined_options("adaptive", ["a1", "a2"]) == {}

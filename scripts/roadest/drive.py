@@ -42,6 +42,13 @@ DEFAULT_ESTIMATOR_TEXT = "wiener for a1 alone (a phone), adaptive with a2 or def
 """How the command's help names the defaults."""
 SPECTRAL = ("wiener", "kalman")
 """Estimators that read the sensor's noise floor from the top of the recorded band."""
+FROM_ABOVE_BAND = ("adaptive",)
+"""Estimators that identify the car from the recording above the road's band (the wheel's
+resonance, and the sensor's noise floor at the top of the recorded band): a1 is confined
+below the band only, the estimated road in distance on both sides. Confined above too, the
+noise floor is filtered away and the identification ends on a physical bound (measured with
+experiments/how_far.py: the car 40 % off, a1 alone at 1 kHz, 18 % IRI error, every stretch
+flagged, against 1.6 %)."""
 UNCALIBRATED_NOTE = (
     "the IRI comes from an UNCALIBRATED car (the nominal quarter-car: the paper's, or --car); "
     "on a half-car with a phone in the cabin (the realism study, Table 9: a sedan +-60 % on "
@@ -69,15 +76,22 @@ def default_estimator(sensors) -> str:
 
 
 def confined_options(estimator: str, sensors) -> dict:
-    """Estimator options for a recording confined to the road's band.
+    """Options of :func:`roadest.recording.estimate_drive` (the estimator's among them) for a
+    recording confined to the road's band.
 
     With ``a1`` alone the recording is confined above as well as below
     (:func:`roadest.recording.signal_band`): what lies above the band is then not the sensor's
     noise, and a spectral estimator (:data:`SPECTRAL`) reads no noise floor from it
     (``noise_band_hz="none"``), so that its inversion does not depend on the logger's rate.
+    An estimator that identifies the car from above the band (:data:`FROM_ABOVE_BAND`) gets
+    ``a1`` confined below only (``signal_top=False``).
     """
-    if estimator in SPECTRAL and not set(sensors) - {"a1"}:
+    if set(sensors) - {"a1"}:
+        return {}
+    if estimator in SPECTRAL:
         return {"noise_band_hz": "none"}
+    if estimator in FROM_ABOVE_BAND:
+        return {"signal_top": False}
     return {}
 
 

@@ -831,7 +831,7 @@ def confine(signals: dict[str, np.ndarray], step: float, band: tuple[float, floa
 
 
 def signal_band(
-    band: tuple[float, float], speed: np.ndarray, dt: float, sensors
+    band: tuple[float, float], speed: np.ndarray, dt: float, sensors, top: bool = True
 ) -> tuple[float, float]:
     """The band in time, Hz, that holds a road's wavenumber ``band`` at a stretch's speeds.
 
@@ -840,7 +840,9 @@ def signal_band(
     upper edge is not applied (``inf``): above the road's band they hold the wheel's
     resonance, from which an estimator such as ``adaptive`` identifies the car, and the
     estimate is still confined in distance afterwards. With ``a1`` alone (a phone) the upper
-    edge keeps what the logger records of the engine and the holder out of the estimate.
+    edge keeps what the logger records of the engine and the holder out of the estimate,
+    unless ``top`` is False (an estimator that identifies the car from the wheel's resonance
+    and reads the sensor's noise floor above the band, such as ``adaptive``).
 
     Parameters
     ----------
@@ -850,6 +852,8 @@ def signal_band(
         The stretch's speed, m/s.
     sensors : iterable of str
         The recorded sensors.
+    top : bool
+        Apply the upper edge with ``a1`` alone.
 
     Returns
     -------
@@ -857,7 +861,7 @@ def signal_band(
         Lower and upper edge, Hz (the upper may be ``inf``).
     """
     low = band[0] * band_speed(speed)
-    if set(sensors) - {"a1"}:
+    if not top or set(sensors) - {"a1"}:
         return low, math.inf
     return low, min(band[1] * band_speed(speed, 1.0 - BAND_SPEED_QUANTILE), TOP_HZ)
 
@@ -871,6 +875,7 @@ def estimate_drive(
     margin_m: float = MARGIN_M,
     min_speed: float = MIN_SPEED,
     band: tuple[float, float] | None = ROAD_BAND,
+    signal_top: bool = True,
     **options,
 ) -> tuple[list[StretchEstimate], list[Stretch], list[dict]]:
     """Estimate the road over every stretch between stops and map it to distance.
@@ -895,6 +900,8 @@ def estimate_drive(
     band : (float, float) or None
         Wavenumber band the estimate is confined to, cycles/m (default
         :data:`roadest.units.ROAD_BAND`); None leaves the signals and the road as they are.
+    signal_top : bool
+        Confine ``a1`` alone above as well as below (:func:`signal_band`'s ``top``).
     **options
         Passed to the estimator.
 
@@ -917,7 +924,9 @@ def estimate_drive(
         vb = band_speed(rec.speed[part][central])
         if band is not None:
             observed = confine(
-                observed, rec.dt, signal_band(band, rec.speed[part][central], rec.dt, observed)
+                observed, rec.dt, signal_band(
+                    band, rec.speed[part][central], rec.dt, observed, signal_top
+                ),
             )
         road, info = estimators.estimate_with_info(name, observed, rec.dt, vb, car, **options)
         k0, elevation = to_distance_grid(d, road, dx)
