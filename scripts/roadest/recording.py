@@ -924,9 +924,9 @@ def estimate_drive(
         vb = band_speed(rec.speed[part][central])
         if band is not None:
             observed = confine(
-                observed, rec.dt, signal_band(
-                    band, rec.speed[part][central], rec.dt, observed, signal_top
-                ),
+                observed,
+                rec.dt,
+                signal_band(band, rec.speed[part][central], rec.dt, observed, signal_top),
             )
         road, info = estimators.estimate_with_info(name, observed, rec.dt, vb, car, **options)
         k0, elevation = to_distance_grid(d, road, dx)
