@@ -150,7 +150,9 @@ def test_adaptive_car_within_physics_or_fallback(adaptive_stretches):
     assert sum(not s["at_bound"] for v in adaptive_stretches.values() for s in v) >= 1
 
 
-@pytest.mark.xfail(strict=True, reason="measured spread 36 % (m1), 42 % (body frequency), 92 % (damping ratio)")
+@pytest.mark.xfail(
+    strict=True, reason="measured spread 36 % (m1), 42 % (body frequency), 92 % (damping ratio)"
+)
 def test_adaptive_same_car_across_runs(adaptive_stretches):
     every = [s for v in adaptive_stretches.values() for s in v]
     for key in ("m1", "body_frequency_hz", "damping_ratio"):
