@@ -41,8 +41,16 @@ pass, what the recording itself holds, with no road or car model in between:
     -80 to 80 m: whether the roughness along the street repeats in the recording at all.
 
 Each quantity q is then compared between the passes as ``roadest compare`` compares the IRI:
-over the sections both passes have, the mean of |q1 - q2| / ((q1 + q2) / 2) in %, and the
-Pearson correlation across sections.
+over the sections both passes have an IRI for, the mean of |q1 - q2| / ((q1 + q2) / 2) in
+%, and the Pearson correlation across sections; again over the sections unflagged in both
+(covered 90 % or more), and over those of them whose two mean speeds differ by at most
+:data:`SAME_SPEED` (``alike``: where no speed scaling is needed). The mean acceleration of
+each pass in the phone's axes says whether the phone moved in its holder between them.
+
+``floor`` (simulated, to read the proxy by): on ISO 8608 class B profiles driven by
+``PAPER_CAR`` at 13 and 12 m/s, how much the proxy and the IRI differ per 100 m when the same
+profile is driven back the other way (the same wheel path), and when the second pass drives
+an independent profile of the same class (another lane with the same statistics).
 
 Usage::
 
