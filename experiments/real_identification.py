@@ -19,6 +19,12 @@ Three measurements (docs/adaptive.md, "Physical ranges and the car's prior"):
     user's prior, ``wiener``, and the ORACLE true-vehicle filter
     (:func:`roadest.estimators.wiener.oracle_bound` given the true car and noise and class
     C's level with w = 2: the road's bend is not given).
+``bent-priors``
+    The same bent road's first samples with the third road-prior family (``convex``)
+    replaced, as a measurement of what a better prior could buy: a log-log curvature of
+    either sign; two slopes with the break at this road's own bend (an ORACLE on the road's
+    shape); two slopes with the break chosen per sample by the likelihood among
+    ``BREAKS_C_PER_M``. The replacement is patched into ``_adaptive_model`` for the run only.
 ``paper``
     The paper's cell (class C, m1, k1, c1 +-60 %, 54 km/h, 9.5 dB, a1 + a2 + deflection), by
     experiments/adaptive_study.py's ``recordings`` (the study's own samples,
@@ -28,12 +34,14 @@ Usage::
 
     PYTHONPATH=scripts .venv/bin/python experiments/real_identification.py real PATH/phyphox-gyor
     PYTHONPATH=scripts .venv/bin/python experiments/real_identification.py bent --samples 48
+    PYTHONPATH=scripts .venv/bin/python experiments/real_identification.py bent-priors --samples 16
     PYTHONPATH=scripts .venv/bin/python experiments/real_identification.py paper --samples 200
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import functools
 import importlib.util
 import json
@@ -45,6 +53,8 @@ import numpy as np
 from roadest import estimators, iri, iso8608, metrics, vehicle
 
 ROOT = Path(__file__).resolve().parents[1]
+BREAKS_C_PER_M = np.geomspace(0.1, 1.0, 7)
+"""Breaks of the two-slope prior the likelihood chooses among, cycles/m."""
 WINDOW_S = 30.0
 MIN_SPEED = 5.0
 
@@ -185,6 +195,69 @@ def run_bent(n: int, seed: int, option_sets: dict) -> list[dict]:
     return out
 
 
+@contextlib.contextmanager
+def third_family(curvature=None, break_c_per_m=None):
+    """Within the block, ``adaptive``'s ``convex`` prior family is replaced: with
+    ``curvature=(low, high)`` the curvature's range; with ``break_c_per_m`` the family
+    becomes two slopes, ``log Gd = a - w L - d max(L - Lb, 0)``, ``d`` free within +-6."""
+    from roadest.estimators import _adaptive_model as m
+
+    saved = m.design, m.CURVATURE_RANGE
+    if curvature is not None:
+        m.CURVATURE_RANGE = tuple(curvature)
+    if break_c_per_m is not None:
+        lb = float(np.log(break_c_per_m / iso8608.N0))
+
+        def design(L, kind, speed):
+            if kind != "convex":
+                return saved[0](L, kind, speed)
+            L = np.asarray(L, dtype=float)
+            cols = [np.ones_like(L), -L, -np.maximum(L - lb, 0.0)]
+            return np.stack(cols, axis=-1), np.full_like(L, -np.log(speed))
+
+        m.design, m.CURVATURE_RANGE = design, (-6.0, 6.0)
+    try:
+        yield
+    finally:
+        m.design, m.CURVATURE_RANGE = saved
+
+
+def run_bent_priors(n: int, seed: int) -> list[dict]:
+    b = _bench()
+    nom = vehicle.PAPER_CAR
+    out = []
+    for var in (0.0, 0.6):
+        truth, obs, dt, car, _ = bent_recordings(n, seed, var)
+        v = b.SIM_SPEED
+
+        def run(obs=obs, dt=dt, v=v, truth=truth, car=car, **kw):
+            with third_family(**kw):
+                est, info = estimators.estimate_with_info("adaptive", obs, dt, v, nom)
+            err = metrics.relative_error(truth, est, dt, v, margin_m=b.MARGIN_M)
+            return err, info["neg_log_likelihood"], info["m1"] / car["m1"]
+
+        def row(label, err, ratio, var=var):
+            rms = float(np.sqrt(np.mean(np.log(ratio) ** 2)))
+            rec = {
+                "var %": 100 * var,
+                "third family": label,
+                "mean / max %": (err.mean(), err.max()),
+            }
+            out.append({**rec, "m1 rms log": rms})
+
+        row("convex (the default)", *run()[::2])
+        row("curvature -1 to 1", *run(curvature=(-1.0, 1.0))[::2])
+        # ORACLE: the break where this road bends (bent_psd's n_break)
+        row("ORACLE two slopes, break 0.3 c/m", *run(break_c_per_m=0.3)[::2])
+        runs = [run(break_c_per_m=nb) for nb in BREAKS_C_PER_M]
+        pick = np.argmin([r[1] for r in runs], axis=0)
+        cols = np.arange(pick.size)
+        err = np.array([r[0] for r in runs])[pick, cols]
+        row("two slopes, break by likelihood", err, np.array([r[2] for r in runs])[pick, cols])
+        out[-1]["breaks picked"] = [float(round(BREAKS_C_PER_M[k], 2)) for k in pick]
+    return out
+
+
 def run_paper(n: int, seed: int, options: dict) -> dict:
     b = _bench()
     road, car, obs, speed, dt, _ = b.recordings(b.Cell("goal"), n, seed)
@@ -206,7 +279,7 @@ def run_paper(n: int, seed: int, options: dict) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", choices=("real", "bent", "paper"))
+    ap.add_argument("what", choices=("real", "bent", "bent-priors", "paper"))
     ap.add_argument("folder", nargs="?", type=Path)
     ap.add_argument("--samples", type=int, default=48)
     ap.add_argument("--seed", type=int, default=5)
@@ -221,6 +294,8 @@ def main() -> None:
         if a.user_prior:
             sets["car_prior " + a.user_prior] = {**options, "car_prior": json.loads(a.user_prior)}
         rows = run_bent(a.samples, a.seed, sets)
+    elif a.what == "bent-priors":
+        rows = run_bent_priors(a.samples, a.seed)
     else:
         rows = [run_paper(a.samples, a.seed, options)]
     for r in rows:

@@ -37,6 +37,15 @@ def _load_real_drives():
 rd = _load_real_drives()
 
 
+def _load_real_repeat():
+    spec = importlib.util.spec_from_file_location(
+        "real_repeat", ROOT / "experiments" / "real_repeat.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 @pytest.fixture(scope="module")
 def default_reports():
     """``roadest estimate RUN.zip --json`` (the default estimator) of each copy."""
@@ -88,6 +97,27 @@ def test_same_street_iri_per_section_within_what_was_measured(street, run):
 @pytest.mark.parametrize("run", ["q1_00", "q2_01"])
 def test_same_street_iri_per_section_target(street, run):
     assert street[run]["mad_pct"] <= 7.0
+
+
+def test_the_two_passes_recordings_differ_as_their_iri_does(tmp_path):
+    """Why the same street is not within 7 %: on q2_01 the return pass drives the other way
+    in the other lane, and the recording itself (the phone's vertical acceleration in the
+    road's band, scaled to speed: experiments/real_repeat.py's ``proxy``) differs between
+    the passes by about as much as the IRI (measured 24.5 % and 24.4 % per section), where
+    the same wheel path driven back gives under 1 % (the simulated floor: 0.8 % proxy)."""
+    import numpy as np
+
+    rr = _load_real_repeat()
+    case = rr.repeat_case(DATA / "q2_01.zip", tmp_path)
+    headings = [
+        np.median([case["per"][k][i]["heading"] for i in case["both"]]) for k in (0, 1)
+    ]
+    assert abs(headings[0]) < 20.0 and abs(abs(headings[1]) - 180.0) < 20.0, headings
+    proxy_pct = case["differ"]["proxy"][0]
+    assert proxy_pct > 15.0, proxy_pct  # measured 24.5 %
+    assert abs(proxy_pct - case["mad_pct"]) < 5.0, (proxy_pct, case["mad_pct"])
+    floor = rr.proxy_floor(np.random.default_rng(20260), n_roads=2)
+    assert floor["same"]["proxy"] < 3.0, floor  # measured 0.8 % on 6 roads
 
 
 @pytest.fixture(scope="module")
