@@ -25,25 +25,15 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data" / "phyphox-gyor"
 
 
-def _load_real_drives():
-    spec = importlib.util.spec_from_file_location(
-        "real_drives", ROOT / "experiments" / "real_drives.py"
-    )
+def _experiment(name: str):
+    """experiments/<name>.py as a module."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / "experiments" / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
 
 
-rd = _load_real_drives()
-
-
-def _load_real_repeat():
-    spec = importlib.util.spec_from_file_location(
-        "real_repeat", ROOT / "experiments" / "real_repeat.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+rd = _experiment("real_drives")
 
 
 @pytest.fixture(scope="module")
@@ -107,7 +97,7 @@ def test_the_two_passes_recordings_differ_as_their_iri_does(tmp_path):
     the same wheel path driven back gives under 1 % (the simulated floor: 0.8 % proxy)."""
     import numpy as np
 
-    rr = _load_real_repeat()
+    rr = _experiment("real_repeat")
     case = rr.repeat_case(DATA / "q2_01.zip", tmp_path)
     headings = [
         np.median([case["per"][k][i]["heading"] for i in case["both"]]) for k in (0, 1)
