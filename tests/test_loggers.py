@@ -383,3 +383,39 @@ def test_parser_reads_back_what_was_written(tmp_path_factory, rate, unit, delimi
     assert (report.delimiter, report.decimal, report.time_unit) == (delimiter, decimal, unit)
     assert np.allclose(df["time"], t, rtol=1e-9, atol=1e-6 / factor + 1e-12)
     assert np.allclose(df["a1"], a1, rtol=1e-11)
+
+
+def test_a_position_jump_is_found_against_the_meridian_arc():
+    """Fixes 1 s apart driving north at 10 m/s, with the track shifted 200 m north after
+    the fourth: one jump, its distance the meridian arc (a (1 - e^2) / (1 - e^2 sin^2)^1.5
+    per radian, WGS84) and 10 m covered; a car at that speed with 8 m of scatter, none."""
+    from roadest.loggers import _fixes
+
+    a, f = 6378137.0, 1 / 298.257223563
+    e2 = f * (2 - f)
+    lat0 = 47.67
+    m = a * (1 - e2) / (1 - e2 * np.sin(np.radians(lat0)) ** 2) ** 1.5  # m per radian
+    north = 10.0 * np.arange(10.0) + np.where(np.arange(10) >= 4, 200.0, 0.0)
+    fixes = {
+        "time": np.arange(10.0),
+        "lat": lat0 + np.degrees(north / m),
+        "lon": np.full(10, 17.66),
+        "speed": np.full(10, 10.0),
+    }
+    ((t0, apart, covered),) = _fixes.position_jumps(fixes)
+    assert t0 == 3.0 and covered == pytest.approx(10.0)
+    assert apart == pytest.approx(210.0, rel=1e-4)
+    scatter = np.random.default_rng(1).uniform(-8.0, 8.0, 10)
+    fixes["lat"] = lat0 + np.degrees((10.0 * np.arange(10.0) + scatter) / m)
+    assert _fixes.position_jumps(fixes) == ()
+
+
+def test_q2_01s_position_jump_is_reported():
+    """q2_01 loses and finds its lock once (a 65 m fix, then 16 to 48 m ones): its kept fixes
+    jump 211 m in 2.5 s where the GPS speed covers 27 m; said in the text and the JSON."""
+    _, report = loggers.read_recording(DATA / "q2_01.zip")
+    ((t0, apart, covered),) = report.fixes.jumps
+    assert t0 == pytest.approx(95.38, abs=0.01)
+    assert apart == pytest.approx(211.2, abs=0.5) and covered == pytest.approx(26.8, abs=0.5)
+    assert any("position jumps 211 m at t = 95.4 s" in line for line in report.lines())
+    assert report.as_dict()["fixes"]["jumps"] == [list(report.fixes.jumps[0])]

@@ -190,6 +190,12 @@ class ReadReport:
                 f"{f.poor_accuracy} with horizontal accuracy > {f.max_accuracy_m:g} m; "
                 f"{f.repeated_times_merged} repeating a time merged; {f.with_speed} with a speed"
             )
+            for t0, apart, covered in f.jumps:
+                out.append(
+                    f"  note: the position jumps {apart:.0f} m at t = {t0:.1f} s where the GPS "
+                    f"speed covers {covered:.0f} m (the phone lost and found its lock): "
+                    "sections there may be matched short"
+                )
         out.append(f"  speed: {self.speed_source}")
         out += [f"  note: {n}" for n in self.notes]
         return out

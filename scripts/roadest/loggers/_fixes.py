@@ -6,12 +6,18 @@ import dataclasses
 
 import numpy as np
 
+from ..recording import wgs84_distance
 from ._table import merge_repeated
 
 MAX_ACCURACY_M = 20.0
 """Fixes whose stated horizontal accuracy is worse (larger) than this are left out, m. The
 first fixes of a drive are often hundreds of metres off (the five phyphox drives that
 tests/data/phyphox-gyor is cut from state 65 to 2767 m at first); once locked, a phone states 3 to 8 m."""
+JUMP_M = 2.0 * MAX_ACCURACY_M
+"""Two successive kept fixes whose distance exceeds what their GPS speed covers in the time
+between them by more than this are a position jump, m: twice the worst accuracy kept, so
+that two fixes each off by the most that is kept do not make one (a phone that loses and
+finds its lock writes one: 211 m in 2.5 s at 10 m/s in one of the phyphox drives)."""
 MAX_SPEED_GAP_S = 5.0
 """The GPS speed becomes the ``speed`` column only if no two successive fixes with a speed
 are further apart than this, nor the first or last one from the recording's ends, s."""
@@ -37,6 +43,10 @@ class FixReport:
         Fixes used.
     with_speed : int
         Kept fixes with a valid speed (>= 0; loggers write -1 for none).
+    jumps : tuple of (float, float, float)
+        Position jumps between kept fixes (:func:`position_jumps`): the first fix's time (s),
+        the distance between the two fixes and what the GPS speed covers between them (m).
+        Kept, as no fix says which side of a jump is right; reported.
     """
 
     read: int
@@ -46,6 +56,7 @@ class FixReport:
     max_accuracy_m: float
     kept: int
     with_speed: int
+    jumps: tuple[tuple[float, float, float], ...] = ()
 
 
 def clean_fixes(
@@ -97,8 +108,35 @@ def clean_fixes(
         max_accuracy_m=float(max_accuracy_m),
         kept=int(tt.size),
         with_speed=int(np.count_nonzero(np.isfinite(fixes["speed"]))),
+        jumps=position_jumps(fixes),
     )
     return fixes, report
+
+
+def position_jumps(fixes: dict, jump_m: float = JUMP_M) -> tuple[tuple[float, float, float], ...]:
+    """Where successive fixes lie further apart than their GPS speed carries the car.
+
+    Parameters
+    ----------
+    fixes : dict
+        ``time`` (s), ``lat``, ``lon`` (degrees), ``speed`` (m/s, NaN where none).
+    jump_m : float
+        How much further than the speed covers (the mean of the two fixes' speeds times the
+        time between them) makes a jump, m.
+
+    Returns
+    -------
+    tuple of (float, float, float)
+        Per jump: the first fix's time (s), the distance between the fixes and the distance
+        the speed covers (m). Pairs without a speed on both fixes are not judged.
+    """
+    t, lat, lon, v = (np.asarray(fixes[k], dtype=float) for k in ("time", "lat", "lon", "speed"))
+    if t.size < 2:
+        return ()
+    apart = wgs84_distance(lat[:-1], lon[:-1], lat[1:], lon[1:])
+    covered = 0.5 * (v[:-1] + v[1:]) * np.diff(t)
+    jump = np.isfinite(covered) & (apart - covered > jump_m)
+    return tuple((float(t[i]), float(apart[i]), float(covered[i])) for i in np.flatnonzero(jump))
 
 
 def speed_usable(fix_time: np.ndarray, speed: np.ndarray, t: np.ndarray) -> str | None:
