@@ -20,6 +20,13 @@ default estimator (a phone's a1 alone: ``wiener``, confined to the road's band) 
     ``speed`` (the original's fixes as roadest reads them, put on the averaged times); the IRI
     per 100 m against the original's: mean |difference| / original's IRI, over the segments
     unflagged in both.
+``pair gain``
+    What the pair-mean itself does to a recording, model-free of the rate: the export's
+    acceleration rows replaced by the mean of each row and the one before (the two-sample
+    mean's gain ``|cos(pi f dt)|``, 0.81 at 20 Hz from 99.6 Hz, without the halved rate, its
+    aliasing or its resampling), estimated at the original rate and compared as ``rate
+    halved``. What it gives is the part of the ``rate halved`` difference that lies in the two
+    recordings themselves, not in the estimate's dependence on the rate.
 ``labels``
     The whole drive's IRI of each run: the good route (q1) against the damaged (q2, q3).
 ``car``
@@ -264,6 +271,37 @@ def rate_halved(export: Path, work: Path, original: dict | None = None) -> dict:
     }
 
 
+def pair_mean_csv(export: Path, dest: Path) -> Path:
+    """The export with each acceleration row replaced by its mean with the row before, at the
+    original rate, as a plain CSV like :func:`halved_csv` (the first row dropped)."""
+    acc = table(export_lines(export)[ACC], ["t", "ax", "ay", "az"]).to_numpy()
+    out = pd.DataFrame(0.5 * (acc[1:] + acc[:-1]), columns=["time", "ax", "ay", "az"])
+    read, _ = loggers.read_recording(export)
+    t_read = read["time"].to_numpy() + acc[0, 0]  # the reader starts its clock at 0
+    for col in ("lat", "lon", "speed"):
+        out[col] = np.interp(out["time"], t_read, read[col].to_numpy())
+    out.to_csv(dest, index=False, float_format="%.9g")
+    return dest
+
+
+def pair_gain(export: Path, work: Path, original: dict | None = None) -> dict:
+    """The IRI per 100 m of the export with only the pair-mean's gain applied (module
+    docstring, ``pair gain``), against the export's; keys as :func:`rate_halved`."""
+    original = original or run_cli(["estimate", export])
+    paired = run_cli(["estimate", pair_mean_csv(export, work / f"{Path(export).stem}_pair.csv")])
+    pairs = np.array(paired_segments(original, paired))
+    rel = 100.0 * np.abs(pairs[:, 1] - pairs[:, 0]) / pairs[:, 0]
+    return {
+        "rates": (original["recording"]["rate_hz"], paired["recording"]["rate_hz"]),
+        "segments": len(pairs),
+        "mean_pct": float(np.mean(rel)),
+        "max_pct": float(np.max(rel)),
+        "whole_pct": 100.0
+        * abs(paired["iri_m_per_km"] - original["iri_m_per_km"])
+        / original["iri_m_per_km"],
+    }
+
+
 def car_check(report: dict, car: vehicle.QuarterCar = vehicle.PAPER_CAR) -> list[dict]:
     """Per stretch of an ``--estimator adaptive`` report: what was identified, whether it is
     a car (:data:`roadest.vehicle.PHYSICAL_RANGES`), or the fallback on a bound."""
@@ -331,6 +369,13 @@ def main(argv: list[str] | None = None) -> int:
             print(
                 f"  {name}: {h['rates'][0]:.4g} -> {h['rates'][1]:.4g} Hz, {h['segments']} "
                 f"segments: {h['mean_pct']:.1f} / {h['max_pct']:.1f} %; whole {h['whole_pct']:.1f} %"
+            )
+        print("pair gain: the pair-mean's gain alone, at the original rate, mean / max %; whole %")
+        for name, e in runs.items():
+            g = pair_gain(e, work / name, defaults[name])
+            print(
+                f"  {name}: {g['segments']} segments: {g['mean_pct']:.1f} / {g['max_pct']:.1f} %; "
+                f"whole {g['whole_pct']:.1f} %"
             )
         print("same street: two passes, mean |IRI difference| per section, % of the mean")
         for name, e in runs.items():

@@ -71,3 +71,68 @@ def test_confining_a_road_to_the_band_costs_its_iri_a_little():
             ratios.append(iri.iri(kept[s : s + 2000], dx) / iri.iri(road[s : s + 2000], dx))
     bias = 100 * (np.mean(ratios) - 1)
     assert -2.5 < bias < -0.5, bias
+
+
+@pytest.mark.parametrize("share, floor, worst", [(0.3, 0.98, 0.03), (0.4, 0.80, 0.25)])
+def test_resampling_keeps_the_top_of_the_band_wherever_the_grid_falls(share, floor, worst):
+    # A sine at 30 % / 40 % of the rate (TOP_HZ is 40 % of a 50 Hz logger) recorded on a
+    # clock half a step off the grid, the worst place for an interpolator: against the sine's
+    # closed form at the grid's times. Linear interpolation keeps cos(pi share) (0.59, 0.31);
+    # the quintic spline keeps 0.987 / 0.838 (measured), its error 1.3 % / 16 %.
+    dt, n = 0.02, 3000
+    f = share / dt
+    time = np.arange(n) * dt
+    grid = recording.TimeGrid(0.5 * dt, dt, n - 1, 0, True)
+    truth = np.sin(2 * np.pi * f * grid.times)
+    out = recording.resample(time, np.sin(2 * np.pi * f * time), grid)
+    linear = recording.resample(time, np.sin(2 * np.pi * f * time), grid, order=1)
+    core = slice(100, -100)
+
+    def kept(x):
+        return math.sqrt(np.mean(x[core] ** 2) / np.mean(truth[core] ** 2))
+
+    assert kept(linear) == pytest.approx(math.cos(math.pi * share), rel=1e-3)
+    assert kept(out) > floor
+    assert kept(out - truth) < worst
+
+
+def _report_at(rate_hz, a1, t, v, warp):
+    import pandas as pd
+
+    from roadest import drive, vehicle
+
+    step = int(round(1.0 / (rate_hz * (t[1] - t[0]))))
+    df = pd.DataFrame({"time": t[::step], "speed": v, "a1": a1[::step]})
+    options = drive.confined_options("wiener", ["a1"])
+    if warp is not None:
+        options["warp"] = warp
+    rep = drive.drive_report(recording.condition(df), "wiener", vehicle.PAPER_CAR, **options)
+    return np.array([s["iri_m_per_km"] for s in rep.segments if not s["flag"]])
+
+
+def test_a_phone_drive_gives_the_same_iri_at_50_and_100_hz():
+    # A car 10 % heavier and 10 % less damped than the nominal one the estimate assumes (no
+    # inverse crime) drives an ISO class C road at 25 m/s, where the road's 1 m wavelength is
+    # at 25 Hz, above TOP_HZ; simulated at 1 kHz and sampled by a logger at 100 Hz and 50 Hz.
+    # The default confined estimate (wiener on the continuous car) gives the same IRI per
+    # 100 m at both rates: measured 1.3 % mean |difference| over 11 segments (the car's
+    # mismatch costs both rates alike against the true road's ASTM IRI: -11.9 % / -13.0 %
+    # on three such roads). Inverting the bilinear-warped car instead (exact only for a
+    # Newmark recording at the logger's rate) reads 20 Hz as 50 Hz at 50 Hz: 17 % apart.
+    import dataclasses
+
+    from roadest import vehicle
+
+    rng = np.random.default_rng(1)
+    fine, v, dx = 1e-3, 25.0, 0.05
+    t = np.arange(0.0, 1200.0 / v, fine)
+    road = iso8608.taper(iso8608.profile("C", v * t[-1] + 1.0, dx, rng), dx, 5.0)
+    car = dataclasses.replace(vehicle.PAPER_CAR, m1=1.1 * 372.0, c1=0.9 * 3300.0)
+    under_tyre = np.interp(v * t, np.arange(road.size) * dx, road)
+    a1 = vehicle.simulate(car, under_tyre, fine).sensors()["a1"]
+    a1 = a1 + rng.normal(0.0, 0.03 * a1.std(), a1.size)  # 30 dB of sensor noise
+    fast, slow = (_report_at(r, a1, t, v, None) for r in (100.0, 50.0))
+    assert fast.size == slow.size >= 8
+    assert np.mean(np.abs(slow / fast - 1)) < 0.04  # measured 0.013
+    warped = [_report_at(r, a1, t, v, True) for r in (100.0, 50.0)]
+    assert np.mean(np.abs(warped[1] / warped[0] - 1)) > 0.08  # measured 0.17

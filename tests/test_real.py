@@ -100,7 +100,7 @@ def halved(tmp_path_factory, default_reports):
 
 
 # mean |IRI(49.8 Hz) - IRI(99.6 Hz)| / IRI per 100 m segment, %: measured / tolerance
-HALVED = {"q2_01": (4.7, 5.0), "test_00": (3.4, 5.0), "q1_00": (13.5, 15.0)}
+HALVED = {"q2_01": (0.9, 5.0), "test_00": (1.7, 5.0), "q1_00": (3.2, 5.0)}
 
 
 @pytest.mark.parametrize("run", sorted(HALVED))
@@ -110,15 +110,10 @@ def test_rate_halved_iri_per_100_m(halved, run):
     assert h["rates"][1] == pytest.approx(49.8, abs=0.1)
     assert h["segments"] >= 8  # test_00 8, q1_00 30, q2_01 38 segments in both
     measured, tolerance = HALVED[run]
-    # q2_01, test_00: the target (5 %); q1_00 a little above the measured value (its
-    # segments above about 21 m/s, where the IRI's shortest wavelengths reach the top of
-    # the band at 49.8 Hz, come out up to 39 % higher at the lower rate)
+    # the target (5 %) on every run; before the sensors were resampled with a spline and
+    # wiener inverted the continuous car, q1_00's copy measured 13.5 % (its segments above
+    # about 21 m/s up to 39 % apart: the warped inverse at 49.8 Hz read 20 Hz as 50 Hz)
     assert h["mean_pct"] <= tolerance, f"measured {measured} % when written"
-
-
-@pytest.mark.xfail(strict=True, reason="measured 13.5 % per 100 m on q1_00's copy")
-def test_rate_halved_q1_00_target(halved):
-    assert halved["q1_00"]["mean_pct"] <= 5.0
 
 
 def test_good_route_smoother_than_damaged(default_reports):

@@ -74,10 +74,12 @@ def confined_options(estimator: str, sensors) -> dict:
     With ``a1`` alone the recording is confined above as well as below
     (:func:`roadest.recording.signal_band`): what lies above the band is then not the sensor's
     noise, and a spectral estimator (:data:`SPECTRAL`) reads no noise floor from it
-    (``noise_band_hz="none"``), so that its inversion does not depend on the logger's rate.
+    (``noise_band_hz="none"``), so that its inversion does not depend on the logger's rate;
+    ``wiener`` inverts the car's continuous response (``warp=False``: a real car is not the
+    Newmark recursion the warp is exact for, and warped at 50 Hz its 20 Hz is read at 50 Hz).
     """
     if estimator in SPECTRAL and not set(sensors) - {"a1"}:
-        return {"noise_band_hz": "none"}
+        return {"noise_band_hz": "none", **({"warp": False} if estimator == "wiener" else {})}
     return {}
 
 

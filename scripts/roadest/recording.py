@@ -55,7 +55,9 @@ CSV or Parquet, one row per sample (:func:`condition`):
 
 - ``time`` (s), strictly increasing. The rate is ``1 / median step`` and must lie in
   :data:`RATE_RANGE_HZ` (40 Hz to 2 kHz). Steps that differ from the median (jitter, a
-  dropped sample) are resampled to the uniform grid ``t0 + i dt`` by linear interpolation;
+  dropped sample) are resampled to the uniform grid ``t0 + i dt`` by a quintic spline
+  (:func:`resample`; linear interpolation would filter the top of the band by an amount that
+  depends on the rate and drifts along the drive);
   a step longer than :data:`MAX_GAP_STEPS` (5) median steps (0.1 s at 50 Hz, 2.5 ms at 2 kHz)
   is a gap and an error that names its time. Steps more than :data:`JITTER` (10 %) off the
   median are counted and reported.
@@ -115,6 +117,9 @@ TOP_HZ = 20.0
 """Accepted sample rates (1 / median time step), Hz."""
 JITTER = 0.10
 """Steps within this fraction of the median step count as jitter; others are reported."""
+SPLINE_ORDER = 5
+"""Order of the spline a recording's sensors are resampled with onto the uniform grid
+(:func:`resample`; the speed is interpolated linearly)."""
 MAX_GAP_STEPS = 5.0
 """A time step longer than this many median steps is a gap (an error)."""
 MIN_SPEED = 2.0
@@ -251,12 +256,48 @@ def time_grid(
     return TimeGrid(float(t[0]), dt, n, irregular, not exact)
 
 
-def resample(time: np.ndarray, values: np.ndarray, grid: TimeGrid) -> np.ndarray:
-    """Values recorded at ``time`` on the uniform grid (linear interpolation, :func:`numpy.interp`)."""
+def resample(
+    time: np.ndarray, values: np.ndarray, grid: TimeGrid, order: int = SPLINE_ORDER
+) -> np.ndarray:
+    """Values recorded at ``time`` on the uniform grid, by an interpolating spline.
+
+    A spline of odd ``order`` through the recorded samples
+    (:func:`scipy.interpolate.make_interp_spline`), evaluated at the grid's times; ``order=1``
+    is linear interpolation (:func:`numpy.interp`). Linear interpolation is a low-pass filter
+    whose gain depends on where the grid falls between samples: at a fraction ``p`` of a
+    step, ``|1 - p + p exp(-2 pi i f dt)|``, which is ``cos(pi f dt)`` at ``p = 1/2`` (0.31
+    at 40 % of the rate, the top of the band a phone is read up to, :data:`TOP_HZ`). A
+    logger's clock that runs a little off its median step moves the grid through every
+    ``p`` in turn, so linear interpolation would filter the recording differently along the
+    drive and more at a lower rate. The quintic spline keeps 0.84 of the amplitude there at
+    worst and 0.99 at 30 % of the rate (measured; tests/test_recording.py).
+
+    Parameters
+    ----------
+    time : ndarray
+        Recorded times, s (strictly increasing, as :func:`time_grid` checked).
+    values : ndarray
+        Recorded values, any unit, same length.
+    grid : TimeGrid
+        The grid (its values are returned as recorded when ``grid.resampled`` is False).
+    order : int
+        Spline order (odd, >= 1); lowered to ``len(time) - 1`` for very short recordings.
+
+    Returns
+    -------
+    ndarray
+        Values at ``grid.times``, the unit of ``values``.
+    """
+    from scipy import interpolate
+
     values = np.asarray(values, dtype=float)
     if not grid.resampled:
         return values.copy()
-    return np.interp(grid.times, np.asarray(time, dtype=float), values)
+    time = np.asarray(time, dtype=float)
+    if order == 1:
+        return np.interp(grid.times, time, values)
+    k = min(int(order), time.size - 1)
+    return interpolate.make_interp_spline(time, values, k=k)(grid.times)
 
 
 def remove_offset(values: np.ndarray) -> tuple[np.ndarray, float]:
@@ -528,7 +569,7 @@ def column_speed(df, name: str, time: np.ndarray, grid: TimeGrid, label: str) ->
             f"the speed must be >= 0; column '{name}' of {label} has {values[i]:g} at row {i} "
             f"(t = {time[i]:g} s)"
         )
-    return resample(time, values * SPEED_COLUMNS[name], grid)
+    return resample(time, values * SPEED_COLUMNS[name], grid, order=1)
 
 
 def condition(
