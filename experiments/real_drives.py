@@ -27,6 +27,10 @@ default estimator (a phone's a1 alone: ``wiener``, confined to the road's band) 
     aliasing or its resampling), estimated at the original rate and compared as ``rate
     halved``. What it gives is the part of the ``rate halved`` difference that lies in the two
     recordings themselves, not in the estimate's dependence on the rate.
+``rate alone``
+    The ``rate halved`` export against the ``pair gain`` one instead of the original: the
+    same two-sample means at 49.8 Hz and at 99.6 Hz, so that what differs is the rate (and
+    what the halved rate folds down from above 24.9 Hz), not the recording's content.
 ``labels``
     The whole drive's IRI of each run: the good route (q1) against the damaged (q2, q3).
 ``car``
@@ -302,6 +306,14 @@ def pair_gain(export: Path, work: Path, original: dict | None = None) -> dict:
     }
 
 
+def rate_alone(export: Path, work: Path) -> dict:
+    """The export averaged in pairs of rows at half the rate (:func:`halved_csv`) against the
+    same means at the original rate (:func:`pair_mean_csv`): module docstring, ``rate
+    alone``; keys as :func:`rate_halved`."""
+    paired = run_cli(["estimate", pair_mean_csv(export, work / f"{Path(export).stem}_pair.csv")])
+    return rate_halved(export, work, paired)
+
+
 def car_check(report: dict, car: vehicle.QuarterCar = vehicle.PAPER_CAR) -> list[dict]:
     """Per stretch of an ``--estimator adaptive`` report: what was identified, whether it is
     a car (:data:`roadest.vehicle.PHYSICAL_RANGES`), or the fallback on a bound."""
@@ -373,6 +385,13 @@ def main(argv: list[str] | None = None) -> int:
         print("pair gain: the pair-mean's gain alone, at the original rate, mean / max %; whole %")
         for name, e in runs.items():
             g = pair_gain(e, work / name, defaults[name])
+            print(
+                f"  {name}: {g['segments']} segments: {g['mean_pct']:.1f} / {g['max_pct']:.1f} %; "
+                f"whole {g['whole_pct']:.1f} %"
+            )
+        print("rate alone: the pair means at 49.8 Hz against at 99.6 Hz, mean / max %; whole %")
+        for name, e in runs.items():
+            g = rate_alone(e, work / name)
             print(
                 f"  {name}: {g['segments']} segments: {g['mean_pct']:.1f} / {g['max_pct']:.1f} %; "
                 f"whole {g['whole_pct']:.1f} %"

@@ -33,10 +33,37 @@ def test_confine_passes_the_band_and_removes_what_lies_outside():
     def closed(f):
         return 1.0 / (1.0 + ((f**2 - lo * hi) / (f * (hi - lo))) ** 8)
 
-    assert amplitude(out["in"]) == pytest.approx(closed(4.0), rel=2e-3)  # measured 3e-5
-    assert amplitude(out["engine"]) < 3 * closed(30.0)  # measured 0.4 x the closed form
+    assert amplitude(out["in"]) == pytest.approx(closed(4.0), rel=2e-3)  # measured 3e-9
+    assert amplitude(out["engine"]) < 3 * closed(30.0)  # measured 1.0 x the closed form
     assert amplitude(out["engine"]) < 1e-2  # 40 dB down
     assert amplitude(out["pitch"]) < 1e-3  # 60 dB down
+
+
+def test_confine_gives_the_same_gain_at_every_rate():
+    # The band a phone is read in, 0.2 to 20 Hz, on a tone at 18 Hz near its top, logged at
+    # 99.6 Hz and at 49.8 Hz: against the gain of scipy's analog Butterworth (run forwards
+    # and backwards: squared) at both rates. A digital Butterworth (sosfiltfilt) keeps 0.75
+    # at 99.6 Hz but 0.95 at 49.8 Hz (measured), its knee moved by the bilinear transform.
+    from scipy import signal
+
+    band, f = (0.2, 20.0), 18.0
+    b, a = signal.butter(4, (2 * np.pi * band[0], 2 * np.pi * band[1]), "bandpass", analog=True)
+    expected = np.abs(signal.freqs(b, a, [2 * np.pi * f])[1][0]) ** 2
+    kept = {}
+    for rate in (99.6, 49.8):
+        n = int(60 * rate)
+        x = np.sin(2 * np.pi * f * np.arange(n) / rate)
+        y = recording.confine({"a1": x}, 1 / rate, band)["a1"]
+        core = slice(n // 6, -n // 6)
+        kept[rate] = math.sqrt(np.mean(y[core] ** 2) / np.mean(x[core] ** 2))
+        sos = signal.butter(4, band, "bandpass", fs=rate, output="sos")
+        digital = signal.sosfiltfilt(sos, x)
+        kept[f"digital {rate}"] = math.sqrt(np.mean(digital[core] ** 2) / np.mean(x[core] ** 2))
+    assert kept[99.6] == pytest.approx(expected, rel=3e-2)  # measured 2e-8
+    # measured 1.0e-2: at 36 % of the rate the mirror's repeated end sample spreads the tone
+    # over neighbouring bins, where the gain is steep
+    assert kept[49.8] == pytest.approx(expected, rel=3e-2)
+    assert kept["digital 49.8"] / kept["digital 99.6"] > 1.15  # measured 1.27
 
 
 def test_confine_refuses_a_band_that_is_not_one():

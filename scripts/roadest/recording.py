@@ -841,11 +841,20 @@ class StretchEstimate:
 
 
 def confine(signals: dict[str, np.ndarray], step: float, band: tuple[float, float]) -> dict:
-    """Band-limit signals to ``band`` with a zero-phase filter.
+    """Band-limit signals to ``band`` with a zero-phase filter whose gain does not depend on
+    the sampling rate.
 
-    A 4th-order Butterworth band-pass run forwards and backwards
-    (:func:`scipy.signal.sosfiltfilt`, so no delay and an 8th-order roll-off), its upper edge
-    held below 40 % of the sampling rate (what a logger's anti-alias filter leaves).
+    The gain is that of a 4th-order analog Butterworth band-pass run forwards and backwards,
+    ``|B(f)|^2`` (:func:`scipy.signal.butter` with ``analog=True``, evaluated by
+    :func:`scipy.signal.freqs`; an 8th-order roll-off, no delay), applied to the FFT of each
+    signal extended by its mirror image (as ``wiener`` extends a run, so that the periodic
+    FFT sees no jump at the ends). Its upper edge is held below 40 % of the sampling rate
+    (what a logger's anti-alias filter leaves). A digital Butterworth (bilinear transform,
+    :func:`scipy.signal.sosfiltfilt`) would move its knee with the rate: with the upper edge
+    at 20 Hz it keeps 0.75 of an 18 Hz tone at 99.6 Hz and 0.95 at 49.8 Hz, and its start and end
+    transients last a number of samples, not of seconds; the same drive logged at two rates
+    would then be confined differently at the top of the band, where a phone's estimated road
+    holds much of its IRI (tests/test_confine.py).
 
     Parameters
     ----------
@@ -862,13 +871,22 @@ def confine(signals: dict[str, np.ndarray], step: float, band: tuple[float, floa
     dict of ndarray
         The band-limited signals, mean removed.
     """
+    import scipy.fft
     from scipy import signal
 
     low, high = float(band[0]), min(float(band[1]), 0.4 / step)
     if not 0.0 < low < high:
         raise ValueError(f"the band {band} must have 0 < low < high <= 0.4 / step = {0.4 / step:g}")
-    sos = signal.butter(4, (low, high), "bandpass", fs=1.0 / step, output="sos")
-    return {k: signal.sosfiltfilt(sos, v - np.mean(v)) for k, v in signals.items()}
+    b, a = signal.butter(4, (2 * np.pi * low, 2 * np.pi * high), "bandpass", analog=True)
+    out = {}
+    for k, v in signals.items():
+        v = np.asarray(v, dtype=float)
+        n = v.size
+        mirrored = np.concatenate([v - np.mean(v), (v - np.mean(v))[::-1]])
+        f = scipy.fft.rfftfreq(2 * n, step)
+        gain = np.abs(signal.freqs(b, a, 2 * np.pi * f)[1]) ** 2
+        out[k] = scipy.fft.irfft(scipy.fft.rfft(mirrored) * gain, 2 * n)[:n]
+    return out
 
 
 def signal_band(
