@@ -142,10 +142,11 @@ def test_a_phone_drive_gives_the_same_iri_at_50_and_100_hz():
     # inverse crime) drives an ISO class C road at 25 m/s, where the road's 1 m wavelength is
     # at 25 Hz, above TOP_HZ; simulated at 1 kHz and sampled by a logger at 100 Hz and 50 Hz.
     # The default confined estimate (wiener on the continuous car) gives the same IRI per
-    # 100 m at both rates: measured 1.3 % mean |difference| over 11 segments (the car's
-    # mismatch costs both rates alike against the true road's ASTM IRI: -11.9 % / -13.0 %
-    # on three such roads). Inverting the bilinear-warped car instead (exact only for a
-    # Newmark recording at the logger's rate) reads 20 Hz as 50 Hz at 50 Hz: 17 % apart.
+    # 100 m at both rates: measured 0.6 % mean |difference| over 11 segments (the car's
+    # mismatch costs both rates alike). Inverting the bilinear-warped car instead (exact
+    # only for a Newmark recording at the logger's rate) reads 20 Hz as 50 Hz at 50 Hz: 16 %
+    # apart. (The nominal car on three such roads, against the true road's ASTM IRI: -2.5 %
+    # at 50 Hz, -2.7 % at 100 Hz; warped, +22.9 % and -1.0 %.)
     import dataclasses
 
     from roadest import vehicle
@@ -160,6 +161,6 @@ def test_a_phone_drive_gives_the_same_iri_at_50_and_100_hz():
     a1 = a1 + rng.normal(0.0, 0.03 * a1.std(), a1.size)  # 30 dB of sensor noise
     fast, slow = (_report_at(r, a1, t, v, None) for r in (100.0, 50.0))
     assert fast.size == slow.size >= 8
-    assert np.mean(np.abs(slow / fast - 1)) < 0.04  # measured 0.013
+    assert np.mean(np.abs(slow / fast - 1)) < 0.03  # measured 0.006
     warped = [_report_at(r, a1, t, v, True) for r in (100.0, 50.0)]
-    assert np.mean(np.abs(warped[1] / warped[0] - 1)) > 0.08  # measured 0.17
+    assert np.mean(np.abs(warped[1] / warped[0] - 1)) > 0.08  # measured 0.16
