@@ -254,7 +254,7 @@ def test_how_far_adaptive_finds_a_car_that_is_off_from_a1_alone():
     """Pins the README's "How far to trust it" row "1 kHz, a1" for ``adaptive`` with the car
     off: on roads 2 and 3 of the four its search, through the command's own confinement
     (``a1`` confined below the road's band only), ends on no bound, finds m1, k1 and c1
-    (measured within 2, 4 and 6 % of the truth) and an IRI per 100 m within 4.7 and 2.3 %
+    (measured within 5, 2 and 9 % of the truth) and an IRI per 100 m within 4.0 and 0.7 %
     mean, where ``wiener`` with the nominal car is 18 % off."""
     import sys
 
@@ -276,4 +276,4 @@ def test_how_far_adaptive_finds_a_car_that_is_off_from_a1_alone():
         found = np.array([e.info["m1"], e.info["k1"], e.info["c1"]])
         assert np.all(np.abs(found / true - 1) < 0.15), found / true
         err = how_far.segment_errors(df, profile, "adaptive")[0]
-        assert err.mean() < 9.0, err  # measured 4.7 and 2.3 %; wiener 18 %
+        assert err.mean() < 8.0, err  # measured 4.0 and 0.7 %; wiener 18 %

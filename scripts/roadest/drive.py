@@ -82,14 +82,16 @@ def confined_options(estimator: str, sensors) -> dict:
     With ``a1`` alone the recording is confined above as well as below
     (:func:`roadest.recording.signal_band`): what lies above the band is then not the sensor's
     noise, and a spectral estimator (:data:`SPECTRAL`) reads no noise floor from it
-    (``noise_band_hz="none"``), so that its inversion does not depend on the logger's rate.
+    (``noise_band_hz="none"``), so that its inversion does not depend on the logger's rate;
+    ``wiener`` inverts the car's continuous response (``warp=False``: a real car is not the
+    Newmark recursion the warp is exact for, and warped at 50 Hz its 20 Hz is read at 50 Hz).
     An estimator that identifies the car from above the band (:data:`FROM_ABOVE_BAND`) gets
     ``a1`` confined below only (``signal_top=False``).
     """
     if set(sensors) - {"a1"}:
         return {}
     if estimator in SPECTRAL:
-        return {"noise_band_hz": "none"}
+        return {"noise_band_hz": "none", **({"warp": False} if estimator == "wiener" else {})}
     if estimator in FROM_ABOVE_BAND:
         return {"signal_top": False}
     return {}
