@@ -99,9 +99,7 @@ def test_the_two_passes_recordings_differ_as_their_iri_does(tmp_path):
 
     rr = _experiment("real_repeat")
     case = rr.repeat_case(DATA / "q2_01.zip", tmp_path)
-    headings = [
-        np.median([case["per"][k][i]["heading"] for i in case["both"]]) for k in (0, 1)
-    ]
+    headings = [np.median([case["per"][k][i]["heading"] for i in case["both"]]) for k in (0, 1)]
     assert abs(headings[0]) < 20.0 and abs(abs(headings[1]) - 180.0) < 20.0, headings
     proxy_pct = case["differ"]["proxy"][0]
     assert proxy_pct > 15.0, proxy_pct  # measured 24.5 %

@@ -546,5 +546,8 @@ def test_a1_for_an_estimator_that_reads_above_the_band_is_confined_below_only():
     low, high = recording.signal_band(ROAD_BAND, speed, 1e-3, ["a1"], top=False)
     assert (low, high) == (pytest.approx(ROAD_BAND[0] * 15.0), math.inf)
     assert roadest_drive.confined_options("adaptive", ["a1"]) == {"signal_top": False}
-    assert roadest_drive.confined_options("wiener", ["a1"]) == {"noise_band_hz": "none", "warp": False}
+    assert roadest_drive.confined_options("wiener", ["a1"]) == {
+        "noise_band_hz": "none",
+        "warp": False,
+    }
     assert roadest_drive.confined_options("adaptive", ["a1", "a2"]) == {}
