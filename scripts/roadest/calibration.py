@@ -67,11 +67,11 @@ road's share of it for noise: a phone on a 15 Hz holder still responds above 12.
 at 50 Hz the IRI came out 74 % low that way.
 
 *Band.* The estimate is confined to where the road drives the car and the calibration
-vouches for the model: in time, each block's Wiener gain is multiplied by ``|B(f)|^2`` of a
-Butterworth band-pass (order :data:`BAND_ORDER`) over the hull of
+vouches for the model: in time, each block's Wiener gain is multiplied by ``|B(f)|^2`` of an
+analog Butterworth band-pass (order :data:`BAND_ORDER`, run forwards and backwards:
+:func:`roadest.recording.band_gain`, the same at every rate) over the hull of
 :attr:`Calibration.trusted_hz` within the ISO 8608 band at the block's speed (0.011 v to
-2.83 v Hz) and below 80 % of Nyquist, which is the zero-phase response
-``scipy.signal.sosfiltfilt`` applies, here on the block's mirror extension; in distance, the
+2.83 v Hz) and below 80 % of Nyquist, on the block's mirror extension; in distance, the
 output is filtered with ``sosfiltfilt`` over the hull of :attr:`Calibration.trusted_cycles_m`
 within the ISO band. So neither vibration above the road band (engine, holder) nor motion
 below it (braking pitch, drift) is amplified. The band costs IRI: for the default
@@ -632,8 +632,8 @@ def _levels(P, f, u, band_hz, noise_band_hz) -> tuple[float, np.ndarray]:
 
 def _invert_block(calibration, a, dt, v, band_hz, noise_band_hz) -> np.ndarray:
     """Wiener inversion of one block at its mean speed ``v`` (m/s), limited to ``band_hz``
-    by the zero-phase response ``|B(f)|^2`` of a Butterworth band-pass (what
-    ``scipy.signal.sosfiltfilt`` applies), on the block's mirror extension: road in time, m."""
+    by the zero-phase gain of a Butterworth band-pass (:func:`roadest.recording.band_gain`,
+    the same at every rate), on the block's mirror extension: road in time, m."""
     xe, nfft = _spectral.extend(a[None, :], "reflect")
     f = _spectral.frequencies(nfft, dt)
     X, P = _spectral.periodogram(xe, dt, nfft)
@@ -647,8 +647,7 @@ def _invert_block(calibration, a, dt, v, band_hz, noise_band_hz) -> np.ndarray:
     gd, noise = _levels(P[0], f, gain2 * _spectral.road_shape(f, v), band_hz, nb)
     S = gd * _spectral.road_shape(f, v)[None, :]
     noise = np.maximum(noise, _spectral.MIN_NOISE_REL * np.max(gain2 * S))
-    sos = scipy.signal.butter(BAND_ORDER, band_hz, btype="band", output="sos", fs=1.0 / dt)
-    b2 = np.abs(scipy.signal.sosfreqz(sos, worN=f, fs=1.0 / dt)[1]) ** 2
+    b2 = recording.band_gain(f, band_hz, BAND_ORDER)
     w = b2 * np.conj(H) * S / (gain2 * S + noise[:, None])
     w[:, 0] = 0.0
     return scipy.fft.irfft(w * X, n=nfft, axis=-1)[0, : a.size]

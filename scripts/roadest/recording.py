@@ -872,21 +872,42 @@ def confine(signals: dict[str, np.ndarray], step: float, band: tuple[float, floa
         The band-limited signals, mean removed.
     """
     import scipy.fft
-    from scipy import signal
 
     low, high = float(band[0]), min(float(band[1]), 0.4 / step)
     if not 0.0 < low < high:
         raise ValueError(f"the band {band} must have 0 < low < high <= 0.4 / step = {0.4 / step:g}")
-    b, a = signal.butter(4, (2 * np.pi * low, 2 * np.pi * high), "bandpass", analog=True)
     out = {}
     for k, v in signals.items():
         v = np.asarray(v, dtype=float)
         n = v.size
         mirrored = np.concatenate([v - np.mean(v), (v - np.mean(v))[::-1]])
-        f = scipy.fft.rfftfreq(2 * n, step)
-        gain = np.abs(signal.freqs(b, a, 2 * np.pi * f)[1]) ** 2
+        gain = band_gain(scipy.fft.rfftfreq(2 * n, step), (low, high))
         out[k] = scipy.fft.irfft(scipy.fft.rfft(mirrored) * gain, 2 * n)[:n]
     return out
+
+
+def band_gain(f: np.ndarray, band: tuple[float, float], order: int = 4) -> np.ndarray:
+    """The zero-phase gain ``|B(f)|^2`` of an analog Butterworth band-pass run forwards and
+    backwards: the same at every sampling rate (:func:`confine`).
+
+    Parameters
+    ----------
+    f : ndarray
+        Frequencies, in the unit of ``band`` (Hz, or cycles/m).
+    band : (float, float)
+        Lower and upper edge (-6 dB each after the two passes).
+    order : int
+        Order of each pass (:func:`scipy.signal.butter` with ``analog=True``).
+
+    Returns
+    -------
+    ndarray
+        The gain, 0 to 1, of ``f``'s shape.
+    """
+    from scipy import signal
+
+    b, a = signal.butter(order, (2 * np.pi * band[0], 2 * np.pi * band[1]), "bandpass", analog=True)
+    return np.abs(signal.freqs(b, a, 2 * np.pi * np.asarray(f, dtype=float))[1]) ** 2
 
 
 def signal_band(
