@@ -339,7 +339,9 @@ def test_rate_halving_leaves_iri_unchanged(sedan_calibration, swing_drives):
         i100 = cal.section_iri(x, est, SECTIONS)
         diffs.append(cal.section_iri(x2 + d2[0], est2, SECTIONS) / i100 - 1.0)
     h = np.abs(np.concatenate(diffs))
-    print(f"\n100 Hz against pairs averaged to 50 Hz: IRI per 100 m mean {100 * h.mean():.1f}, max {100 * h.max():.1f} %")
+    print(
+        f"\n100 Hz against pairs averaged to 50 Hz: IRI per 100 m mean {100 * h.mean():.1f}, max {100 * h.max():.1f} %"
+    )
     assert h.max() < 0.05  # measured mean 2.5 %, max 3.5 %
 
 

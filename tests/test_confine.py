@@ -164,3 +164,24 @@ def test_a_phone_drive_gives_the_same_iri_at_50_and_100_hz():
     assert np.mean(np.abs(slow / fast - 1)) < 0.03  # measured 0.006
     warped = [_report_at(r, a1, t, v, True) for r in (100.0, 50.0)]
     assert np.mean(np.abs(warped[1] / warped[0] - 1)) > 0.08  # measured 0.16
+
+
+def test_gd_n0_of_a_confined_road_undoes_the_confinement():
+    """Confined to the road's band, whose upper edge (1 cycle/m) is the Gd(n0) fit band's, 20
+    class C roads (ISO 8608: 256e-6 m^3) read 13 % low; with the confinement's power gain
+    undone (``fit_gd_n0(gain=...)``, the report's ``weighted_gd``) they read as unconfined:
+    mean ratio 1.0005, each within 3.0 % (measured) of its unconfined fit."""
+    rng = np.random.default_rng(3)
+    roads = iso8608.profile("C", 500.0, 0.05, rng, n_profiles=20)
+    confined = np.array([recording.confine({"r": r}, 0.05, units.ROAD_BAND)["r"] for r in roads])
+    raw = iso8608.fit_gd_n0(roads, 0.05)
+    assert np.mean(iso8608.fit_gd_n0(confined, 0.05) / raw) < 0.9  # measured 0.871
+
+    def gain(n):
+        return recording.band_gain(n, units.ROAD_BAND) ** 2
+
+    undone = iso8608.fit_gd_n0(confined, 0.05, gain=gain)
+    assert np.mean(undone / raw) == pytest.approx(1.0, abs=0.01)
+    assert np.max(np.abs(undone / raw - 1)) < 0.06
+    weighted = recording.weighted_gd(list(confined), 0.05, [units.ROAD_BAND] * 20)
+    assert weighted == pytest.approx(np.mean(undone), rel=1e-12)

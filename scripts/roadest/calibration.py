@@ -72,8 +72,8 @@ analog Butterworth band-pass (order :data:`BAND_ORDER`, run forwards and backwar
 :func:`roadest.recording.band_gain`, the same at every rate) over the hull of
 :attr:`Calibration.trusted_hz` within the ISO 8608 band at the block's speed (0.011 v to
 2.83 v Hz) and below 80 % of Nyquist, on the block's mirror extension; in distance, the
-output is filtered with ``sosfiltfilt`` over the hull of :attr:`Calibration.trusted_cycles_m`
-within the ISO band. So neither vibration above the road band (engine, holder) nor motion
+output is confined (:func:`roadest.recording.confine`) to the hull of
+:attr:`Calibration.trusted_cycles_m` within the road's band (:func:`output_band`). So neither vibration above the road band (engine, holder) nor motion
 below it (braking pitch, drift) is amplified. The band costs IRI: for the default
 calibration (0.5 to 20 Hz at 12 and 18 m/s) the IRI per 100 m comes out 0.6 % to 1.5 % low
 on average at 10 to 20 m/s.
@@ -552,10 +552,18 @@ def _trusted_hz(calibration: Calibration) -> tuple[float, float]:
     return min(b[0] for b in bands), max(b[1] for b in bands)
 
 
+def output_band(calibration: Calibration, v: np.ndarray) -> tuple[float, float]:
+    """The spatial band (cycles/m) :func:`estimate_profile` confines its output to.
+
+    The hull of the calibration's :attr:`Calibration.trusted_cycles_m` (a calibration without
+    drives: its trusted band in Hz over the run's fastest and slowest speeds ``v``, m/s),
+    within the road's band (:data:`roadest.units.ROAD_BAND`).
+    """
+    return _trusted_cycles_m(calibration, _trusted_hz(calibration), np.asarray(v, dtype=float))
+
+
 def _trusted_cycles_m(calibration: Calibration, band_hz, v: np.ndarray) -> tuple[float, float]:
-    """The spatial band (cycles/m) of the output: the hull of the calibration's
-    :attr:`Calibration.trusted_cycles_m` (a calibration without drives: ``band_hz`` over the
-    run's fastest and slowest speeds ``v``, m/s), within the ISO 8608 band."""
+    """:func:`output_band` given the trusted band in Hz ``band_hz``."""
     bands = [b for b in calibration.trusted_cycles_m if all(math.isfinite(x) for x in b)]
     if bands:
         lo, hi = min(b[0] for b in bands), max(b[1] for b in bands)
@@ -681,15 +689,6 @@ def _invert_run(calibration, a, v, dt, band_hz, noise_band_hz) -> np.ndarray:
     return road
 
 
-def _distance_band(road: np.ndarray, dx: float, band: tuple[float, float]) -> np.ndarray:
-    """Zero-phase Butterworth band-pass of a profile on ``x = j dx`` (band in cycles/m),
-    ``scipy.signal.sosfiltfilt`` with an odd extension of one longest wavelength."""
-    hi = min(band[1], 0.9 * 0.5 / dx)
-    sos = scipy.signal.butter(BAND_ORDER, (band[0], hi), btype="band", output="sos", fs=1.0 / dx)
-    padlen = min(road.size - 1, int(round(1.0 / (band[0] * dx))))
-    return scipy.signal.sosfiltfilt(sos, road, padlen=padlen)
-
-
 def estimate_profile(
     calibration: Calibration,
     accel,
@@ -747,7 +746,9 @@ def estimate_profile(
         k0, vals = recording.to_distance_grid(dist[i0:i1], road_t, dx)
         nb = _trusted_cycles_m(calibration, band_hz, v[i0:i1])
         if vals.size > 1:
-            out[k0 : k0 + vals.size] = _distance_band(vals, dx, nb) * calibration.iri_gain
+            out[k0 : k0 + vals.size] = (
+                recording.confine({"road": vals}, dx, nb)["road"] * calibration.iri_gain
+            )
     return x, out
 
 

@@ -533,6 +533,7 @@ def drive_report(
             (e.k0 + e.report.start) * DX_M,
             e.elevation[e.report],
             "the estimator flagged this stretch" if is_flagged(e) else None,
+            e.confined,
         )
         for e in done
     ]
@@ -659,11 +660,20 @@ def calibrated_drive(
         d = rec.distance[part]
         x, road = calib.estimate_profile(calibration, rec.sensors["a1"][part], rec.dt, distance=d, dx=dx)  # fmt: skip
         k0, k1 = recording.grid_range(float(d[0]), float(d[-1]), dx)
-        return k0, np.interp(np.arange(k0, k1) * dx - d[0], x, road), st.mean_speed, {"calibrated": True}  # fmt: skip
+        band = calib.output_band(calibration, np.gradient(d, rec.dt))
+        return k0, np.interp(np.arange(k0, k1) * dx - d[0], x, road), st.mean_speed, {"calibrated": True}, band  # fmt: skip
 
     return recording.drive_stretches(
         rec, one, "the calibrated car refused it", dx=dx, margin_m=margin_m, min_speed=min_speed
     )
+
+
+def _narrowest(bands):
+    """The band within every one of ``bands`` (cycles/m), or None if none is a band."""
+    given = [b for b in bands if b is not None]
+    if not given:
+        return None
+    return max(b[0] for b in given), min(b[1] for b in given)
 
 
 SECTION_STEP_M = 0.5
@@ -742,8 +752,9 @@ def drive_sections(
     x = np.concatenate([(e.k0 + np.arange(e.report.start, e.report.stop)) * dx for e in estimates])
     y = np.concatenate([e.elevation[e.report] for e in estimates])
     records = sections_mod.section_records(
-        x, y, sections_mod.DriveMatch(intervals, match.section), sections
-    )
+        x, y, sections_mod.DriveMatch(intervals, match.section), sections,
+        confined=_narrowest([e.confined for e in estimates]),
+    )  # fmt: skip
     geometry = {s.id: [[float(o), float(a)] for o, a in zip(s.lon, s.lat)] for s in sections}
     driven = [r for r in records if r["runs"] > 0]
     return driven, [geometry[r["id"]] for r in driven]

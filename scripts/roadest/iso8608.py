@@ -357,13 +357,23 @@ def fit_waviness(
     return level, -slope
 
 
+MIN_FILTER_GAIN = 0.5
+"""Bins where a known filter's power gain is below this are left out of :func:`fit_gd_n0`."""
+
+
 def fit_gd_n0(
-    road: np.ndarray, dx: float, band: tuple[float, float] = (0.05, 1.0), nperseg: int | None = None
+    road: np.ndarray,
+    dx: float,
+    band: tuple[float, float] = (0.05, 1.0),
+    nperseg: int | None = None,
+    gain=None,
 ) -> np.ndarray:
     """Fit Gd(n0) with the ISO slope -2 fixed: the mean of ``G(n) (n/n0)**2`` over ``band``.
 
     Each Welch bin gives an unbiased estimate of Gd(n0) under the ISO law, so their mean is
-    unbiased too (a log-domain fit would be biased low).
+    unbiased too (a log-domain fit would be biased low). A profile that went through a known
+    filter (``gain``) has each bin divided by the filter's power gain, and the bins where that
+    is below :data:`MIN_FILTER_GAIN` left out.
 
     Parameters
     ----------
@@ -375,6 +385,10 @@ def fit_gd_n0(
         Spatial frequency band of the fit, cycles/m.
     nperseg : int, optional
         Welch segment length in samples.
+    gain : callable, optional
+        ``gain(n)``: the power gain ``|H(n)|^2`` of a filter the profile went through (e.g.
+        the confinement to the road's band, :func:`roadest.recording.band_gain` squared), of
+        the spatial frequency n in cycles/m.
 
     Returns
     -------
@@ -384,6 +398,10 @@ def fit_gd_n0(
     lo, hi = _checks.band("band", band, lower=0.0)
     n, g = psd(road, dx, nperseg)
     sel = (n >= lo) & (n <= hi) & (n > 0)
+    if gain is not None:
+        h = np.asarray(gain(n), dtype=float)
+        sel &= h >= MIN_FILTER_GAIN
+        g = g / np.where(sel, h, 1.0)
     if sel.sum() < 1:
         raise ValueError(
             f"band {band} holds no PSD bin at this length and nperseg; use a longer profile"

@@ -830,6 +830,8 @@ class StretchEstimate:
         The speed handed to the estimator, m/s.
     info : dict
         The estimator's diagnostics (scalars).
+    confined : (float, float) or None
+        The band (cycles/m) ``elevation`` was confined to in distance (:func:`confine`).
     """
 
     stretch: Stretch
@@ -838,6 +840,7 @@ class StretchEstimate:
     report: slice
     band_speed: float
     info: dict
+    confined: tuple[float, float] | None = None
 
 
 def confine(signals: dict[str, np.ndarray], step: float, band: tuple[float, float]) -> dict:
@@ -1013,7 +1016,7 @@ def estimate_drive(
         if band is not None:
             elevation = confine({"road": elevation}, dx, band)["road"]
         info = {k: np.asarray(v).item() for k, v in info.items() if np.ndim(v) == 0}
-        return k0, elevation, vb, info
+        return k0, elevation, vb, info, None if band is None else tuple(band)
 
     return drive_stretches(
         rec, one, "the estimator refused it", dx=dx, margin_m=margin_m, min_speed=min_speed
@@ -1036,10 +1039,11 @@ def drive_stretches(
     rec : Recording
         From :func:`condition`.
     estimate : callable
-        ``estimate(stretch, part) -> (k0, elevation, speed, info)``: the road over the
-        stretch (rows ``part`` of the recording) on the distance grid from index ``k0`` (m),
-        the speed it was estimated at (m/s) and diagnostics (scalars); a ``ValueError`` leaves
-        the stretch out.
+        ``estimate(stretch, part) -> (k0, elevation, speed, info, confined)``: the road over
+        the stretch (rows ``part`` of the recording) on the distance grid from index ``k0``
+        (m), the speed it was estimated at (m/s), diagnostics (scalars) and the band
+        (cycles/m) the road was confined to in distance (or None); a ``ValueError`` leaves the
+        stretch out.
     refused : str
         The reason given for a stretch ``estimate`` refused, before its message.
     dx, margin_m, min_speed : float
@@ -1063,13 +1067,15 @@ def drive_stretches(
             skipped.append(st)
             continue
         try:
-            k0, elevation, speed, info = estimate(st, slice(st.start, st.stop))
+            k0, elevation, speed, info, confined = estimate(st, slice(st.start, st.stop))
         except ValueError as exc:
             skipped.append(dataclasses.replace(st, reason=f"{refused}: {exc}"))
             continue
         r0, r1 = grid_range(st.start_m, st.end_m, dx, margin_m)
         report = slice(r0 - k0, r1 - k0)
-        done.append(StretchEstimate(st, k0, elevation - elevation.mean(), report, speed, info))
+        done.append(
+            StretchEstimate(st, k0, elevation - elevation.mean(), report, speed, info, confined)
+        )
     return done, skipped, stops
 
 
@@ -1102,11 +1108,15 @@ class Piece:
     flagged : str or None
         A reason carried into every segment that uses this piece (e.g. the estimator
         flagged it).
+    confined : (float, float) or None
+        The band (cycles/m) the elevation was confined to (:func:`confine`), whose gain
+        Gd(n0)'s fit undoes (:func:`weighted_gd`); None if it was not.
     """
 
     start_m: float
     elevation: np.ndarray
     flagged: str | None = None
+    confined: tuple[float, float] | None = None
 
     def end_m(self, dx: float) -> float:
         return self.start_m + (self.elevation.size - 1) * dx
@@ -1125,7 +1135,7 @@ def summarise(pieces: list[Piece], dx: float) -> dict:
         ``gd_n0`` (m^3 or None), ``iso_class`` (or None), ``iri_m_per_km``, ``length_m``.
     """
     rs = np.concatenate([iri.rectified_slope(p.elevation, dx) for p in pieces])
-    gd = _weighted_gd([p.elevation for p in pieces], dx)
+    gd = weighted_gd([p.elevation for p in pieces], dx, [p.confined for p in pieces])
     return {
         "gd_n0": gd,
         "iso_class": None if gd is None else iso8608.classify(gd),
@@ -1134,14 +1144,28 @@ def summarise(pieces: list[Piece], dx: float) -> dict:
     }
 
 
-def _weighted_gd(parts: list[np.ndarray], dx: float) -> float | None:
-    parts = [p for p in parts if (p.size - 1) * dx >= MIN_GD_M - 1e-9]
-    if not parts:
+def weighted_gd(parts: list[np.ndarray], dx: float, confined=None) -> float | None:
+    """Gd(n0) of several pieces of road together, m^3 (None if none is long enough).
+
+    The length-weighted mean of :func:`roadest.iso8608.fit_gd_n0` over :data:`BAND` of the
+    pieces of at least :data:`MIN_GD_M`; a piece confined to a band (``confined``, one band
+    or None per piece, cycles/m) has the confinement's power gain undone
+    (``band_gain ** 2``): confined to the road's band (1 to 50 m), an ISO road's Gd(n0) comes
+    out 13 % low otherwise, as the band's upper edge is the fit band's (tests/test_confine.py).
+    """
+    bands = [None] * len(parts) if confined is None else list(confined)
+    keep = [i for i, p in enumerate(parts) if (p.size - 1) * dx >= MIN_GD_M - 1e-9]
+    if not keep:
         return None
-    w = np.array([p.size for p in parts], dtype=float)
-    g = np.array([float(iso8608.fit_gd_n0(p, dx, BAND)) for p in parts])
+    w = np.array([parts[i].size for i in keep], dtype=float)
+    g = np.array([float(_fit_gd(parts[i], dx, bands[i])) for i in keep])
     gd = float(np.sum(w * g) / np.sum(w))
     return gd if gd > 0 and math.isfinite(gd) else None
+
+
+def _fit_gd(part: np.ndarray, dx: float, band) -> float:
+    gain = None if band is None else (lambda n: band_gain(n, band) ** 2)
+    return float(iso8608.fit_gd_n0(part, dx, BAND, gain=gain))
 
 
 def segment_records(
@@ -1191,7 +1215,7 @@ def segment_records(
     rs = [iri.rectified_slope(p.elevation, dx) for p in pieces]
     records = []
     for a, b in zip(edges[:-1], edges[1:]):
-        values, parts, covered, reasons = [], [], 0.0, []
+        values, parts, bands, covered, reasons = [], [], [], 0.0, []
         for p, r in zip(pieces, rs):
             pos = p.start_m + dx * np.arange(r.size)
             sel = (pos >= a - 1e-9) & (pos < b - 1e-9)
@@ -1200,6 +1224,7 @@ def segment_records(
             if np.any(inside):
                 covered += min(b, p.end_m(dx)) - max(a, p.start_m)
                 parts.append(p.elevation[inside])
+                bands.append(p.confined)
                 if p.flagged and p.flagged not in reasons:
                     reasons.append(p.flagged)
             values.append(r[sel])
@@ -1212,7 +1237,7 @@ def segment_records(
             reasons.append(
                 f"includes a stop or a stretch left out: {length - covered:.1f} m not estimated"
             )
-        gd = _weighted_gd(parts, dx)
+        gd = weighted_gd(parts, dx, bands)
         records.append(
             {
                 "start_m": round(float(a), 6),

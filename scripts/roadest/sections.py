@@ -275,6 +275,7 @@ def section_records(
     sections: list[Section],
     *,
     min_coverage: float = 0.9,
+    confined: tuple[float, float] | None = None,
 ) -> list[dict]:
     """IRI, Gd(n0) and ISO class per section from a profile on the drive's distance grid.
 
@@ -289,6 +290,9 @@ def section_records(
     sections : list of Section
     min_coverage : float
         Coverage below which a section is flagged, a fraction of its length.
+    confined : (float, float), optional
+        The band (cycles/m) the profile was confined to (:func:`roadest.recording.weighted_gd`
+        undoes its gain in Gd(n0)).
 
     Returns
     -------
@@ -312,13 +316,7 @@ def section_records(
         length = section_length(s)
         covered = min(_covered(runs), length)
         value = 1000.0 * float(np.mean(np.concatenate(rs))) if rs else None
-        usable = [p for p in parts if (p.size - 1) * dx >= recording.MIN_GD_M]
-        gd = None
-        if usable:
-            w = np.array([p.size for p in usable], dtype=float)
-            g = np.array([float(iso8608.fit_gd_n0(p, dx, recording.BAND)) for p in usable])
-            gd = float(np.sum(w * g) / np.sum(w))
-            gd = gd if gd > 0 and math.isfinite(gd) else None
+        gd = recording.weighted_gd(parts, dx, [confined] * len(parts))
         reasons = []
         if not runs:
             reasons.append("not driven")
