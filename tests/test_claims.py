@@ -277,3 +277,37 @@ def test_how_far_adaptive_finds_a_car_that_is_off_from_a1_alone():
         assert np.all(np.abs(found / true - 1) < 0.15), found / true
         err = how_far.segment_errors(df, profile, "adaptive")[0]
         assert err.mean() < 8.0, err  # measured 4.0 and 0.7 %; wiener 18 %
+
+
+# ---------------------------------------------------------------- "A worked example"
+
+
+def test_the_worked_example_prints_what_the_readme_shows(tmp_path, monkeypatch, capsys):
+    """The README's first worked example (``roadest simulate ... --seed 42``, then
+    ``roadest estimate recording.csv --speed 15``) run as written: the true road's Gd(n0)
+    and IRI, the identified m1 and the estimate's Gd(n0), IRI and per-segment IRI, as the
+    README quotes them (to their printed digits)."""
+    from roadest import cli
+
+    block = README.split("### A worked example", 1)[1].split("**A drive at a varying speed", 1)[0]
+    monkeypatch.chdir(tmp_path)
+    assert (
+        cli.main("simulate --class C --speed 15 --length 340 --seed 42 --out recording.csv".split())
+        == 0
+    )
+    truth = re.search(r"Gd\(n0\) = ([\d.]+)e-6 m\^3, class C, IRI = ([\d.]+) m/km", block)
+    out = capsys.readouterr()
+    assert truth and truth.group(0) in out.out + out.err
+    assert cli.main("estimate recording.csv --speed 15".split()) == 0
+    out = capsys.readouterr()
+    text = out.out + out.err
+    for pattern in (
+        r"identified m1 = [\d.]+ kg",
+        r"fitted Gd\(n0\)   = [\d.]+e-6 m\^3",
+        r"IRI             = [\d.]+ m/km",
+        r" +20\.0 - +120\.0 +[\d.]+ +C +[\d.]+",
+        r" +220\.0 - +319\.9 +[\d.]+ +C +[\d.]+",
+    ):
+        quoted = re.search(pattern, block)
+        assert quoted, pattern
+        assert quoted.group(0) in text, (quoted.group(0), text)
