@@ -292,13 +292,27 @@ def test_the_worked_example_prints_what_the_readme_shows(tmp_path, monkeypatch, 
     block = README.split("### A worked example", 1)[1].split("**A drive at a varying speed", 1)[0]
     monkeypatch.chdir(tmp_path)
     assert (
-        cli.main("simulate --class C --speed 15 --length 340 --seed 42 --out recording.csv".split())
+        cli.main(
+            [
+                "simulate",
+                "--class",
+                "C",
+                "--speed",
+                "15",
+                "--length",
+                "340",
+                "--seed",
+                "42",
+                "--out",
+                "recording.csv",
+            ]
+        )
         == 0
     )
     truth = re.search(r"Gd\(n0\) = ([\d.]+)e-6 m\^3, class C, IRI = ([\d.]+) m/km", block)
     out = capsys.readouterr()
     assert truth and truth.group(0) in out.out + out.err
-    assert cli.main("estimate recording.csv --speed 15".split()) == 0
+    assert cli.main(["estimate", "recording.csv", "--speed", "15"]) == 0
     out = capsys.readouterr()
     text = out.out + out.err
     for pattern in (
