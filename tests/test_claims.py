@@ -325,3 +325,26 @@ def test_the_worked_example_prints_what_the_readme_shows(tmp_path, monkeypatch, 
         quoted = re.search(pattern, block)
         assert quoted, pattern
         assert quoted.group(0) in text, (quoted.group(0), text)
+
+
+@pytest.mark.parametrize(("cond", "readme_col"), [("phone_dashboard", 8), ("phone_floor", 9)])
+def test_table9_calibrated_row(cond, readme_col):
+    """Pins README Table 9's ``calibrated`` row on the half-car conditions: the mean band
+    error of the cell's first 12 samples, each calibrated on its own reference drives (the
+    study's: :func:`roadest.pipeline.simulation.references`), within 3 standard errors of
+    the README's mean of all 500 (measured here 14.1 and 21.3 %, standard errors 1.4 and 5.1)."""
+    from roadest import settings
+    from roadest.pipeline import jobs, simulation
+
+    readme_mean, _ = readme_row("phone on a dashboard holder", "calibrated")[readme_col]
+    n = 12
+    obs, true, _, dt, speed, _ = study_samples(cond, n)
+    rjob = jobs.ResponsesJob.of(settings.responses_settings(CFG, "C", cond, "mkc", 60, 54, 0))
+    noisy = settings.noisy_settings(CFG, "C", cond, "mkc", 60, 54, 9.5, 0)
+    ref = simulation.references(rjob, dict(jobs.NoisyJob.of(noisy).recorder), 9.5, np.arange(n))
+    road = estimators.estimate(
+        "calibrated", {"a1": obs["a1"]}, dt, speed, CFG.nominal_car, reference=ref
+    )
+    err = metrics.relative_error(true, road, dt, speed, margin_m=CFG.margin_m)
+    print(cond, np.round(err, 1))
+    _assert_mean_pinned(err, readme_mean, f"calibrated {cond}")
