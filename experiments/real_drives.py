@@ -262,15 +262,20 @@ def rate_halved(export: Path, work: Path, original: dict | None = None) -> dict:
     """
     original = original or run_cli(["estimate", export])
     half = run_cli(["estimate", halved_csv(export, work / f"{Path(export).stem}_half.csv")])
-    pairs = np.array(paired_segments(original, half))
+    return compared(original, half)
+
+
+def compared(original: dict, other: dict) -> dict:
+    """Two reports of the same drive compared per 100 m segment (:func:`rate_halved`'s keys)."""
+    pairs = np.array(paired_segments(original, other))
     rel = 100.0 * np.abs(pairs[:, 1] - pairs[:, 0]) / pairs[:, 0]
     return {
-        "rates": (original["recording"]["rate_hz"], half["recording"]["rate_hz"]),
+        "rates": (original["recording"]["rate_hz"], other["recording"]["rate_hz"]),
         "segments": len(pairs),
         "mean_pct": float(np.mean(rel)),
         "max_pct": float(np.max(rel)),
         "whole_pct": 100.0
-        * abs(half["iri_m_per_km"] - original["iri_m_per_km"])
+        * abs(other["iri_m_per_km"] - original["iri_m_per_km"])
         / original["iri_m_per_km"],
     }
 
@@ -293,17 +298,7 @@ def pair_gain(export: Path, work: Path, original: dict | None = None) -> dict:
     docstring, ``pair gain``), against the export's; keys as :func:`rate_halved`."""
     original = original or run_cli(["estimate", export])
     paired = run_cli(["estimate", pair_mean_csv(export, work / f"{Path(export).stem}_pair.csv")])
-    pairs = np.array(paired_segments(original, paired))
-    rel = 100.0 * np.abs(pairs[:, 1] - pairs[:, 0]) / pairs[:, 0]
-    return {
-        "rates": (original["recording"]["rate_hz"], paired["recording"]["rate_hz"]),
-        "segments": len(pairs),
-        "mean_pct": float(np.mean(rel)),
-        "max_pct": float(np.max(rel)),
-        "whole_pct": 100.0
-        * abs(paired["iri_m_per_km"] - original["iri_m_per_km"])
-        / original["iri_m_per_km"],
-    }
+    return compared(original, paired)
 
 
 def rate_alone(export: Path, work: Path) -> dict:
