@@ -73,8 +73,9 @@ analog Butterworth band-pass (order :data:`BAND_ORDER`, run forwards and backwar
 :attr:`Calibration.trusted_hz` within the ISO 8608 band at the block's speed (0.011 v to
 2.83 v Hz) and below 80 % of Nyquist, on the block's mirror extension; in distance, the
 output is confined (:func:`roadest.recording.confine`) to the hull of
-:attr:`Calibration.trusted_cycles_m` within the road's band (:func:`output_band`). So neither vibration above the road band (engine, holder) nor motion
-below it (braking pitch, drift) is amplified. The band costs IRI: for the default
+:attr:`Calibration.trusted_cycles_m` within the road's band (:func:`output_band`). So neither
+vibration above the road band (engine, holder) nor motion below it (braking pitch, drift) is
+amplified. The band costs IRI: for the default
 calibration (0.5 to 20 Hz at 12 and 18 m/s) the IRI per 100 m comes out 0.6 % to 1.5 % low
 on average at 10 to 20 m/s.
 

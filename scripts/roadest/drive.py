@@ -47,8 +47,8 @@ FROM_ABOVE_BAND = ("adaptive",)
 resonance, and the sensor's noise floor at the top of the recorded band): a1 is confined
 below the band only, the estimated road in distance on both sides. Confined above too, the
 noise floor is filtered away and the identification ends on a physical bound (measured with
-experiments/how_far.py: the car 40 % off, a1 alone at 1 kHz, 18 % IRI error, every stretch
-flagged, against 1.6 %)."""
+experiments/how_far.py: the car 40 % off, a1 alone at 1 kHz, 18.5 % IRI error with every road
+falling back to the nominal car, against 2.5 % confined below only)."""
 UNCALIBRATED_NOTE = (
     "the IRI comes from an UNCALIBRATED car (the nominal quarter-car: the paper's, or --car); "
     "on a half-car with a phone in the cabin (the realism study, Table 9: a sedan +-60 % on "
