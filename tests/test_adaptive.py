@@ -813,3 +813,29 @@ def test_prior_from_car_fields_reads_the_uncertainty_keys_and_rejects_bad_ones()
         estimators.estimate(
             "adaptive", obs, DT, SPEED, NOMINAL, ranges={"damping_ratio": (0.1, 0.4)}
         )
+
+
+@pytest.mark.parametrize(
+    ("sensors", "measured"),
+    [(("a1", "a2", "deflection"), (5.7, 4.2)), (("a1",), (9.3, 4.2))],
+)
+def test_the_stated_uncertainty_of_m1_covers_its_scatter(sensors, measured):
+    """The identified m1's relative standard deviation (``m1_sd_pct``, the Cramer-Rao bound of
+    the likelihood with its car prior) against the independent reference, the scatter of m1
+    over 12 runs of one car +-60 % off on roads of their own (9.5 dB): it is not below it and
+    at most 5 times it (measured: median sd / rms error, %, in ``measured``)."""
+    rng = np.random.default_rng(1)
+    dt, dx, v, n = 1e-3, 0.05, 15.0, 12
+    nominal = vehicle.PAPER_CAR
+    u = rng.uniform(-0.6, 0.6, (3, n))
+    car = nominal.replace(
+        m1=nominal.m1 * (1 + u[0]), k1=nominal.k1 * (1 + u[1]), c1=nominal.c1 * (1 + u[2])
+    )
+    roads = vehicle.road_to_time(iso8608.profile("C", 300.0, dx, rng, n_profiles=n), dx, v, dt)
+    clean = vehicle.simulate(car, roads, dt).sensors()
+    obs = {s: noise.add_noise(clean[s], 9.5, rng) for s in sensors}
+    _, info = estimators.estimate_with_info("adaptive", obs, dt, v, nominal)
+    rms = 100 * np.sqrt(np.mean(np.log(info["m1"] / car.m1) ** 2))
+    sd = np.median(info["m1_sd_pct"])
+    print(sensors, round(sd, 1), round(rms, 1))
+    assert rms <= sd <= 5 * rms

@@ -17,6 +17,7 @@ positions and the segment report are tested in tests/test_recording.py; measured
 
 import json
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -624,7 +625,7 @@ def test_default_estimator_is_adaptive_and_says_what_it_identified(tmp_path, cap
     assert cli.main(["estimate", str(path), "--speed", str(SPEED)]) == 0
     captured = capsys.readouterr()
     assert "with 'adaptive'" in captured.err
-    assert "identified m1 = " in captured.err and " kg, k1 = " in captured.err
+    assert re.search(r"identified m1 = [\d.]+ kg \(\+-[\d.]+ %\), k1 = ", captured.err)
     assert " N/m, c1 = " in captured.err and "N s/m" in captured.err
     assert "by 'adaptive'" in captured.out
     assert cli.main(["estimate", str(path), "--speed", str(SPEED), "--json"]) == 0
@@ -634,6 +635,8 @@ def test_default_estimator_is_adaptive_and_says_what_it_identified(tmp_path, cap
     # the identified car is plausible: within a factor 1.5 of the car that drove (the nominal)
     for k in ("m1", "k1", "c1"):
         assert 1 / 1.5 < ident[k] / getattr(vehicle.PAPER_CAR, k) < 1.5
+    # and within three of its stated standard deviations (the Fisher information's)
+    assert abs(math.log(ident["m1"] / vehicle.PAPER_CAR.m1)) < 3 * ident["m1_sd_pct"] / 100
 
 
 def test_wiener_still_runs_on_request(tmp_path, capsys, recording):

@@ -32,8 +32,12 @@ IDENTIFIED = {
     "body_frequency_hz": "Hz",
     "damping_ratio": "",
     "waviness": "",
+    "m1_sd_pct": "%",
+    "body_frequency_hz_sd_pct": "%",
+    "damping_ratio_sd_pct": "%",
 }
-"""Identified quantities an estimator's info may hold (and their units), reported when present."""
+"""Identified quantities an estimator's info may hold (and their units), reported when present;
+``<name>_sd_pct`` is the relative standard deviation of ``<name>`` (``adaptive``)."""
 DEFAULT_ESTIMATORS = {"a1": "wiener", "wheel": "adaptive"}
 """The default estimator for each sensor set: a phone's ``a1`` alone, and ``a1`` with the
 wheel's sensors (``a2``, ``deflection``); the one the realism study (Table 9, quarter-car and

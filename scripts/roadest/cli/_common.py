@@ -303,9 +303,19 @@ def print_segments(records, args) -> None:
 
 
 def identified_text(ident: dict) -> str:
-    """``m1 = 358 kg, k1 = ...`` for what an estimator identified."""
+    """``m1 = 358 kg (+-6 %), k1 = ...`` for what an estimator identified (with the relative
+    standard deviation where the estimator gives one)."""
     units = drive.IDENTIFIED
-    return ", ".join(f"{k} = {v:.4g}{' ' + units[k] if units[k] else ''}" for k, v in ident.items())
+    parts = []
+    for k, v in ident.items():
+        if k.endswith("_sd_pct"):
+            continue
+        text = f"{k} = {v:.4g}{' ' + units[k] if units[k] else ''}"
+        sd = ident.get(f"{k}_sd_pct")
+        if sd is not None and math.isfinite(sd):
+            text += f" (+-{sd:.2g} %)"
+        parts.append(text)
+    return ", ".join(parts)
 
 
 def print_sections(records, source: str) -> None:

@@ -587,6 +587,44 @@ def _score_and_information(like, theta, beta, X, off):
     return grad, F
 
 
+def car_sd(like: Whittle, theta, beta, codes, held) -> np.ndarray:
+    """Standard deviations of the identified car's ``log m1``, ``log f_body`` and ``log
+    zeta`` (their relative uncertainties), from the inverse of the Fisher information of the
+    likelihood with its car prior at the fit (the Cramer-Rao bound; the road prior's
+    parameters included), ``(samples, 3)``.
+
+    ``codes`` are the prior kinds fitted (:data:`_adaptive_model.PRIOR_KINDS` indices),
+    ``held`` (``(samples, 3)`` bool) the physical coordinates held at the nominal car's
+    value: their standard deviation is NaN, and the others are those with them held.
+    Measured on simulated quarter-cars +-60 % off at 9.5 dB (12 runs of 300 m): with three
+    sensors a median 6 % against an m1 error of 4 % rms, with a1 alone 9 % against 2 to 4 %
+    (tests/test_adaptive.py): conservative.
+    """
+    b = theta.shape[0]
+    out = np.full((b, 3), np.nan)
+    to_u = np.array([[1.0, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 1.0]])  # u -> log f, log 2z
+    for code in np.unique(codes):
+        rows = np.flatnonzero(codes == code)
+        k = int(code) + 1
+        X, off = model.design(like.L, model.PRIOR_KINDS[code], like.speed)
+        _, F = _score_and_information(like.take(rows), theta[rows], beta[rows, :k], X, off)
+        if like.car_prior is not None:
+            F[:, :3, :3] += like.car_prior.hessian()
+        B = np.eye(F.shape[1])
+        B[:3, :3] = THETA_FROM_U
+        F = B.T @ F @ B  # in the physical coordinates u
+        h = held[rows]
+        for i in range(3):
+            F[h[:, i], i, :] = 0.0
+            F[h[:, i], :, i] = 0.0
+            F[h[:, i], i, i] = 1.0
+        with np.errstate(invalid="ignore"):
+            cu = np.linalg.inv(F)[:, :3, :3]
+            sd = np.sqrt(np.einsum("ij,bjk,ik->bi", to_u, cu, to_u))
+        out[rows] = np.where(h, np.nan, sd)
+    return out
+
+
 def polish(
     like: Whittle,
     theta: np.ndarray,

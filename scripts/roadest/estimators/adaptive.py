@@ -70,6 +70,9 @@ RANGE_KEYS = ("m1_over_nominal", "body_frequency_hz", "damping_ratio")
 """The physical ranges (:data:`roadest.vehicle.PHYSICAL_RANGES`) in the order of the search's
 physical coordinates ``(log m1, log k1/m1, log(c1 / sqrt(k1 m1)))``."""
 HELD_NAMES = ("m1", "body_frequency", "damping_ratio")
+SD_NAMES = ("m1", "body_frequency_hz", "damping_ratio")
+"""``info["<name>_sd_pct"]``: the relative standard deviation (%) of each identified
+quantity (:func:`_adaptive_ident.car_sd`; NaN where held at the nominal car's value)."""
 """Names of those coordinates in ``info["bound"]`` and ``info["fallback"]``."""
 BOUND_TOL = 1e-3
 """A coordinate within this (in its log) of its range's end has ended on the bound."""
@@ -596,6 +599,7 @@ def _batch(obs, dt, speed, car, iters, prior, warp, events, asymmetry, m1_known,
 
     road = grid.series(R)
     theta, beta, codes = fit.theta, fit.beta, fit.codes
+    sd = 100.0 * ident.car_sd(like, theta, beta, codes, fit.held)
     m1 = np.exp(theta[:, 0])
     k1 = np.exp(theta[:, 1]) * m1
     c1 = np.exp(theta[:, 2]) * m1
@@ -611,6 +615,7 @@ def _batch(obs, dt, speed, car, iters, prior, warp, events, asymmetry, m1_known,
         "c1": c1,
         "body_frequency_hz": np.sqrt(k1 / m1) / (2 * np.pi),
         "damping_ratio": c1 / (2 * np.sqrt(k1 * m1)),
+        **{f"{name}_sd_pct": sd[:, j] for j, name in enumerate(SD_NAMES)},
         "at_bound": np.any(fit.bound != 0, axis=1),
         "bound": _describe(fit.bound, lambda n, side: f"{n} {'low' if side < 0 else 'high'}"),
         "fallback": _describe(fit.held, lambda n, held: n),
