@@ -618,10 +618,13 @@ def car_sd(like: Whittle, theta, beta, codes, held) -> np.ndarray:
             F[h[:, i], i, :] = 0.0
             F[h[:, i], :, i] = 0.0
             F[h[:, i], i, i] = 1.0
-        with np.errstate(invalid="ignore"):
-            cu = np.linalg.inv(F)[:, :3, :3]
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            ok = np.all(np.isfinite(F), axis=(1, 2)) & (np.linalg.cond(F) < 1e14)
+            cu = np.full((rows.size, 3, 3), np.nan)
+            if ok.any():
+                cu[ok] = np.linalg.inv(F[ok])[:, :3, :3]
             sd = np.sqrt(np.einsum("ij,bjk,ik->bi", to_u, cu, to_u))
-        out[rows] = np.where(h, np.nan, sd)
+        out[rows] = np.where(h | ~np.isfinite(sd), np.nan, sd)
     return out
 
 
