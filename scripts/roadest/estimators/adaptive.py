@@ -526,80 +526,114 @@ def _batch(obs, dt, speed, car, iters, prior, warp, events, asymmetry, m1_known,
     mask = np.ones((b, grid.n))
     found = np.zeros(b, dtype=int)
     if events:
-        mask, found = filt.event_mask(grid, R)
-        rows = np.flatnonzero(found)
-        if rows.size:
-            Zm, _ = ident.spectra(_take(obs, rows), dt, mask[rows])
-            Nm = _take(N, rows)  # the noise floors of the whole run
-            lm = None
-            if leak is not None:
-                lm = ident.window_leak(obs["deflection"][rows], dt, mask[rows])
-                leak[rows] = lm
-            sub, _ = idn.run(Zm, Nm, lm)
-            fit.assign(rows, sub)
-            for k in sensors:
-                Z[k][rows] = Zm[k]
-            R[rows], D[rows] = _average_posterior(grid.take(rows), Nm, idn, sub)
+        mask, found, R, D = _leave_out_events(obs, dt, Z, N, leak, idn, fit, grid, R, D)
+    delta = np.zeros(b)
+    if asymmetry and "deflection" in sensors:
+        delta, R, D = _remove_asymmetry(dt, Z, N, leak, idn, fit, grid, mask, R, D)
+    info = _info(
+        fit,
+        idn,
+        car,
+        delta,
+        found,
+        dead,
+        ident.car_sd(like, fit.theta, fit.beta, fit.codes, fit.held),
+    )
+    return grid.series(R), info
 
+
+def _leave_out_events(obs, dt, Z, N, leak, idn, fit, grid, R, D):
+    """Step 5: where the first road holds discrete events (:func:`_adaptive_filter.event_mask`),
+    identify again on the spectra with them masked (``Z``, ``leak`` and ``fit`` updated in
+    place); returns the mask, the events found per sample and the posterior road and
+    deflection."""
+    mask, found = filt.event_mask(grid, R)
+    rows = np.flatnonzero(found)
+    if rows.size:
+        Zm, _ = ident.spectra(_take(obs, rows), dt, mask[rows])
+        Nm = _take(N, rows)  # the noise floors of the whole run
+        lm = None
+        if leak is not None:
+            lm = ident.window_leak(obs["deflection"][rows], dt, mask[rows])
+            leak[rows] = lm
+        sub, _ = idn.run(Zm, Nm, lm)
+        fit.assign(rows, sub)
+        for k in Z:
+            Z[k][rows] = Zm[k]
+        R[rows], D[rows] = _average_posterior(grid.take(rows), Nm, idn, sub)
+    return mask, found, R, D
+
+
+def _remove_asymmetry(dt, Z, N, leak, idn, fit, grid, mask, R, D):
+    """Step 6: identify an asymmetric damper's internal force from the deflection rate's
+    magnitude and remove its response, :data:`ASYMMETRY_ITERS` times (``fit`` updated in
+    place); returns the force coefficient per sample (N s/m over m1; 0 where not significant)
+    and the posterior road and deflection."""
+    from scipy import signal as sps
+
+    sensors = list(Z)
+    b = fit.theta.shape[0]
     delta = np.zeros(b)
     before = fit.copy()
-    if asymmetry and "deflection" in sensors:
-        from scipy import signal as sps
-
-        n_id = ident.fast_length(grid.n)
-        window = sps.windows.tukey(n_id, ident.TUKEY_ALPHA) * mask[:, :n_id]
-        wscale = np.sqrt(2.0 * dt / np.sum(window**2, axis=-1, keepdims=True))
-        for _ in range(ASYMMETRY_ITERS):
-            rate = np.abs(grid.series(grid.s * D))
-            rate -= rate.mean(axis=-1, keepdims=True)
-            Phi = model.rfft(rate[:, :n_id] * window) * wscale
-            p, q, d_, se = ident.ratio_fit(
-                Z, N, idn.s, idn.ratio, *np.exp(idn.nominal[1:]), extra=Phi, leak=leak
+    n_id = ident.fast_length(grid.n)
+    window = sps.windows.tukey(n_id, ident.TUKEY_ALPHA) * mask[:, :n_id]
+    wscale = np.sqrt(2.0 * dt / np.sum(window**2, axis=-1, keepdims=True))
+    for _ in range(ASYMMETRY_ITERS):
+        rate = np.abs(grid.series(grid.s * D))
+        rate -= rate.mean(axis=-1, keepdims=True)
+        Phi = model.rfft(rate[:, :n_id] * window) * wscale
+        p, q, d_, se = ident.ratio_fit(
+            Z, N, idn.s, idn.ratio, *np.exp(idn.nominal[1:]), extra=Phi, leak=leak
+        )
+        c1 = np.exp(fit.theta[:, 2])  # c1 / m1
+        big = np.abs(d_) > c1 * (ASYMMETRY_MIN_RATIO - 1.0) / (ASYMMETRY_MIN_RATIO + 1.0)
+        significant = (np.abs(d_) > ASYMMETRY_SIGNIFICANCE * se) & big
+        delta = np.where(significant, d_, 0.0)
+        rows = np.flatnonzero(significant)
+        if not rows.size:
+            break
+        # Spectra with the internal force's response removed, then identify again (the
+        # chosen prior family only).
+        e = np.exp(fit.theta[rows])
+        _, G = model.transfer(
+            e[:, 0], e[:, 1], e[:, 2], idn.m2, idn.k2, idn.c2, idn.s, sensors, force=True
+        )
+        Zc = {k: Z[k][rows] - G[k] * (delta[rows, None] * Phi[rows]) for k in sensors}
+        th0 = fit.theta[rows].copy()
+        th0[:, 1], th0[:, 2] = np.log(p[rows]), np.log(q[rows])
+        th0 = idn.clip(th0)
+        like_c = idn.whittle(Zc, _take(N, rows))
+        kinds = fit.codes[rows]
+        for code in np.unique(kinds):
+            sub = np.flatnonzero(kinds == code)
+            kind = model.PRIOR_KINDS[code]
+            k = code + 1
+            # p and q stay those of the road-free fit with the |d'| regressor: the
+            # likelihood would trade a softer spring for what is left of the force.
+            held = tuple(np.flatnonzero(fit.held[rows[sub]].any(axis=0)))
+            th, be, va, cv = idn.polish(
+                like_c.take(sub), th0[sub], fit.beta[rows[sub], :k], kind, (1,) + held
             )
-            c1 = np.exp(fit.theta[:, 2])  # c1 / m1
-            big = np.abs(d_) > c1 * (ASYMMETRY_MIN_RATIO - 1.0) / (ASYMMETRY_MIN_RATIO + 1.0)
-            significant = (np.abs(d_) > ASYMMETRY_SIGNIFICANCE * se) & big
-            delta = np.where(significant, d_, 0.0)
-            rows = np.flatnonzero(significant)
-            if not rows.size:
-                break
-            # Spectra with the internal force's response removed, then identify again (the
-            # chosen prior family only).
-            e = np.exp(fit.theta[rows])
-            _, G = model.transfer(
-                e[:, 0], e[:, 1], e[:, 2], idn.m2, idn.k2, idn.c2, idn.s, sensors, force=True
-            )
-            Zc = {k: Z[k][rows] - G[k] * (delta[rows, None] * Phi[rows]) for k in sensors}
-            th0 = fit.theta[rows].copy()
-            th0[:, 1], th0[:, 2] = np.log(p[rows]), np.log(q[rows])
-            th0 = idn.clip(th0)
-            like_c = idn.whittle(Zc, _take(N, rows))
-            kinds = fit.codes[rows]
-            for code in np.unique(kinds):
-                sub = np.flatnonzero(kinds == code)
-                kind = model.PRIOR_KINDS[code]
-                k = code + 1
-                # p and q stay those of the road-free fit with the |d'| regressor: the
-                # likelihood would trade a softer spring for what is left of the force.
-                held = tuple(np.flatnonzero(fit.held[rows[sub]].any(axis=0)))
-                th, be, va, cv = idn.polish(
-                    like_c.take(sub), th0[sub], fit.beta[rows[sub], :k], kind, (1,) + held
-                )
-                r = rows[sub]
-                fit.theta[r], fit.beta[r, :k], fit.value[r], fit.converged[r] = th, be, va, cv
-            fit.only_chosen(rows)
-            # A correction that ends on a physical bound is not kept: that sample keeps its
-            # linear identification (no asymmetry).
-            lost = np.flatnonzero(np.any((idn.at_bound(fit.theta) != 0) & ~fit.held, axis=1))
-            if lost.size:
-                fit.assign(lost, before.subset(lost))
-                delta[lost] = 0.0
-            phi = grid.spectrum(delta[:, None] * rate)
-            R, D = _average_posterior(grid, N, idn, fit, phi)
+            r = rows[sub]
+            fit.theta[r], fit.beta[r, :k], fit.value[r], fit.converged[r] = th, be, va, cv
+        fit.only_chosen(rows)
+        # A correction that ends on a physical bound is not kept: that sample keeps its
+        # linear identification (no asymmetry).
+        lost = np.flatnonzero(np.any((idn.at_bound(fit.theta) != 0) & ~fit.held, axis=1))
+        if lost.size:
+            fit.assign(lost, before.subset(lost))
+            delta[lost] = 0.0
+        phi = grid.spectrum(delta[:, None] * rate)
+        R, D = _average_posterior(grid, N, idn, fit, phi)
+    return delta, R, D
 
-    road = grid.series(R)
+
+def _info(fit, idn, car, delta, found, dead, sd) -> dict:
+    """The per-sample ``info`` of :func:`adaptive` (its docstring) from the final fit; ``sd``
+    the relative standard deviations of the car (:func:`_adaptive_ident.car_sd`), ``(b, 3)``."""
     theta, beta, codes = fit.theta, fit.beta, fit.codes
-    sd = 100.0 * ident.car_sd(like, theta, beta, codes, fit.held)
+    b = theta.shape[0]
+    sd = 100.0 * sd
     m1 = np.exp(theta[:, 0])
     k1 = np.exp(theta[:, 1]) * m1
     c1 = np.exp(theta[:, 2]) * m1
@@ -609,7 +643,7 @@ def _batch(obs, dt, speed, car, iters, prior, warp, events, asymmetry, m1_known,
     c_delta = delta * m1
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(c1 > np.abs(c_delta), (c1 + c_delta) / (c1 - c_delta), np.inf)
-    info = {
+    return {
         "m1": m1,
         "k1": k1,
         "c1": c1,
@@ -637,7 +671,6 @@ def _batch(obs, dt, speed, car, iters, prior, warp, events, asymmetry, m1_known,
         | ~np.all(np.isfinite(theta), axis=1)
         | ~np.isfinite(ratio),
     }
-    return road, info
 
 
 @register("adaptive", sensors=("a1",), optional=("a2", "deflection"))
