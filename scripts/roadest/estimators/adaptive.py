@@ -276,37 +276,23 @@ class _Identification:
         return th, be, val, conv
 
     def run(self, Z, N, leak=None):
-        """Identify per sample; returns theta (log m1, p, q), beta (3 columns), kind codes,
-        value, converged."""
+        """Identify per sample; returns the fit (:class:`_Fit`: theta (log m1, p, q), beta (3
+        columns), kind codes, value, converged, the families' weights) and the likelihood."""
         like = self.whittle(Z, N)
+        theta, beta = self._start(like, Z, N, leak)
+        fit = self._choose_family(like, theta, beta)
+        self.fall_back(like, fit)
+        return fit, like
+
+    def _start(self, like, Z, N, leak):
+        """The car and road prior the polish starts from: with the wheel's sensors the
+        road-free suspension ratios and an m1 grid search; with a1 alone a grid over m1, p
+        and q (:data:`A1_ONLY_GRID`)."""
         b = next(iter(Z.values())).shape[0]
         nominal = np.tile(self.nominal, (b, 1))
         beta = self.start_level(like, nominal)
         first = "iso" if self.prior == "iso" else "slope"
-        if len(self.sensors) > 1:
-            p, q = ident.ratio_fit(Z, N, self.s, self.ratio, *np.exp(self.nominal[1:]), leak=leak)[
-                :2
-            ]
-            p, q = self._clip_ratios(p, q)
-            lo, hi, k = M1_GRID
-            beta = model.extend_prior(beta, first)
-            if self.m1_known:
-                lm1 = np.full(b, self.nominal[0])
-                th0 = np.column_stack([lm1, np.log(p), np.log(q)])
-                beta, _ = like.profile_prior(*like.stats(th0), beta, first)
-            else:
-                lm1, beta, _ = ident.search_m1(
-                    like,
-                    p,
-                    q,
-                    beta,
-                    first,
-                    max(self.nominal[0] + np.log(lo), self.lower[0]),
-                    min(self.nominal[0] + np.log(hi), self.upper[0]),
-                    k,
-                )
-            theta = np.column_stack([lm1, np.log(p), np.log(q)])
-        else:
+        if len(self.sensors) == 1:
             g = np.log(A1_ONLY_GRID)
             best = np.full(b, np.inf)
             theta = nominal.copy()
@@ -320,7 +306,34 @@ class _Identification:
                         best = np.where(better, val, best)
                         theta = np.where(better[:, None], cand, theta)
                         beta = np.where(better[:, None], bi, beta)
-            beta = model.extend_prior(beta, first)
+            return theta, model.extend_prior(beta, first)
+        ratios = ident.ratio_fit(Z, N, self.s, self.ratio, *np.exp(self.nominal[1:]), leak=leak)
+        p, q = self._clip_ratios(*ratios[:2])
+        lo, hi, k = M1_GRID
+        beta = model.extend_prior(beta, first)
+        if self.m1_known:
+            lm1 = np.full(b, self.nominal[0])
+            th0 = np.column_stack([lm1, np.log(p), np.log(q)])
+            beta, _ = like.profile_prior(*like.stats(th0), beta, first)
+        else:
+            lm1, beta, _ = ident.search_m1(
+                like,
+                p,
+                q,
+                beta,
+                first,
+                max(self.nominal[0] + np.log(lo), self.lower[0]),
+                min(self.nominal[0] + np.log(hi), self.upper[0]),
+                k,
+            )
+        return np.column_stack([lm1, np.log(p), np.log(q)]), beta
+
+    def _choose_family(self, like, theta, beta):
+        """Polish the start in the first prior family, then the others where they can win,
+        and choose per sample by the penalised score (:data:`PENALTY_SCALE`); the families'
+        weights are kept for the model average."""
+        b = theta.shape[0]
+        first = "iso" if self.prior == "iso" else "slope"
         th, be, val, conv = self.polish(like, theta, beta, first)
         cands = {}
         if self.prior in ("auto", first):
@@ -334,30 +347,7 @@ class _Identification:
             rows = np.flatnonzero(near <= val + penalty * PENALTY_SCALE[1] + REACH)
             cands["iso"] = self._polish_rows(like, rows, th, be[:, :1], "iso", b)
         if self.prior in ("auto", "convex"):
-            # Its own m1 search: from the slope fit, the curvature often starts against its
-            # bound, where a local step cannot trade m1 against c.
-            start = model.extend_prior(be, "convex")
-            th_c = th
-            if len(self.sensors) > 1 and not self.m1_known:
-                lo, hi, k = CONVEX_GRID
-                lm1, start, vc = ident.search_m1(
-                    like,
-                    np.exp(th[:, 1]),
-                    np.exp(th[:, 2]),
-                    start,
-                    "convex",
-                    np.maximum(th[:, 0] + np.log(lo), self.lower[0]),
-                    np.minimum(th[:, 0] + np.log(hi), self.upper[0]),
-                    k,
-                )
-                th_c = np.column_stack([lm1, th[:, 1:]])
-            else:
-                vc = like(th_c, start, "convex")
-            rows = np.arange(b)
-            if self.prior == "auto":  # polished only where the curvature can pay for itself
-                gain = val + penalty * PENALTY_SCALE[1] - (vc + penalty * PENALTY_SCALE[2])
-                rows = np.flatnonzero(gain > -REACH)
-            cands["convex"] = self._polish_rows(like, rows, th_c, start, "convex", b)
+            cands["convex"] = self._convex(like, th, be, val, penalty)
         # All three families in PRIOR_KINDS order (absent or unpolished: infinite score).
         score = np.full((b, 3), np.inf)
         thetas, betas = np.zeros((b, 3, 3)), np.zeros((b, 3, 3))
@@ -373,8 +363,35 @@ class _Identification:
         r = np.arange(b)
         fit = _Fit(thetas[r, pick], betas[r, pick], pick, vals[r, pick], convs[r, pick])
         fit.weights, fit.thetas, fit.betas = weights, thetas, betas
-        self.fall_back(like, fit)
-        return fit, like
+        return fit
+
+    def _convex(self, like, th, be, val, penalty):
+        """The convex family's candidate: its own m1 search from the slope fit (the curvature
+        often starts against its bound, where a local step cannot trade m1 against c), then
+        polished where the curvature can pay for itself."""
+        b = th.shape[0]
+        start = model.extend_prior(be, "convex")
+        th_c = th
+        if len(self.sensors) > 1 and not self.m1_known:
+            lo, hi, k = CONVEX_GRID
+            lm1, start, vc = ident.search_m1(
+                like,
+                np.exp(th[:, 1]),
+                np.exp(th[:, 2]),
+                start,
+                "convex",
+                np.maximum(th[:, 0] + np.log(lo), self.lower[0]),
+                np.minimum(th[:, 0] + np.log(hi), self.upper[0]),
+                k,
+            )
+            th_c = np.column_stack([lm1, th[:, 1:]])
+        else:
+            vc = like(th_c, start, "convex")
+        rows = np.arange(b)
+        if self.prior == "auto":
+            gain = val + penalty * PENALTY_SCALE[1] - (vc + penalty * PENALTY_SCALE[2])
+            rows = np.flatnonzero(gain > -REACH)
+        return self._polish_rows(like, rows, th_c, start, "convex", b)
 
     def _clip_ratios(self, p, q):
         th = self.clip(np.column_stack([np.full(p.size, self.nominal[0]), np.log(p), np.log(q)]))
