@@ -356,41 +356,39 @@ def runs_in(folder: Path) -> dict[str, Path]:
     return out
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def runs_from_args(argv: list[str] | None, description: str) -> dict[str, Path]:
+    """The runs of the folder named on the command line (or by ``$ROADEST_PHYPHOX_GYOR``)."""
+    p = argparse.ArgumentParser(description=description)
     p.add_argument("folder", nargs="?", default=os.environ.get("ROADEST_PHYPHOX_GYOR"))
     args = p.parse_args(argv)
     if not args.folder:
         p.error("give the phyphox-gyor folder (or set ROADEST_PHYPHOX_GYOR)")
-    runs = runs_in(Path(args.folder))
+    return runs_in(Path(args.folder))
+
+
+def main(argv: list[str] | None = None) -> int:
+    runs = runs_from_args(argv, __doc__.splitlines()[0])
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         defaults = {name: run_cli(["estimate", e]) for name, e in runs.items()}
         print("labels: whole drive's IRI (default estimator), m/km")
         for name, r in defaults.items():
             print(f"  {name}: {r['iri_m_per_km']:.2f} ({r['reported_m']:.0f} m reported)")
-        print("rate halved: |IRI(half) - IRI| / IRI per 100 m, mean / max %; whole drive %")
-        for name, e in runs.items():
+        for name in runs:
             (work / name).mkdir()
-            h = rate_halved(e, work / name, defaults[name])
-            print(
-                f"  {name}: {h['rates'][0]:.4g} -> {h['rates'][1]:.4g} Hz, {h['segments']} "
-                f"segments: {h['mean_pct']:.1f} / {h['max_pct']:.1f} %; whole {h['whole_pct']:.1f} %"
-            )
-        print("pair gain: the pair-mean's gain alone, at the original rate, mean / max %; whole %")
-        for name, e in runs.items():
-            g = pair_gain(e, work / name, defaults[name])
-            print(
-                f"  {name}: {g['segments']} segments: {g['mean_pct']:.1f} / {g['max_pct']:.1f} %; "
-                f"whole {g['whole_pct']:.1f} %"
-            )
-        print("rate alone: the pair means at 49.8 Hz against at 99.6 Hz, mean / max %; whole %")
-        for name, e in runs.items():
-            g = rate_alone(e, work / name)
-            print(
-                f"  {name}: {g['segments']} segments: {g['mean_pct']:.1f} / {g['max_pct']:.1f} %; "
-                f"whole {g['whole_pct']:.1f} %"
-            )
+        for title, compare in (
+            ("rate halved: |IRI(half) - IRI| / IRI", rate_halved),
+            ("pair gain: the pair-mean's gain alone, at the original rate", pair_gain),
+            ("rate alone: the pair means at 49.8 Hz against at 99.6 Hz", lambda e, w, r: rate_alone(e, w)),
+        ):  # fmt: skip
+            print(f"{title}, per 100 m, mean / max %; whole drive %")
+            for name, e in runs.items():
+                h = compare(e, work / name, defaults[name])
+                print(
+                    f"  {name}: {h['rates'][0]:.4g} -> {h['rates'][1]:.4g} Hz, {h['segments']} "
+                    f"segments: {h['mean_pct']:.1f} / {h['max_pct']:.1f} %; "
+                    f"whole {h['whole_pct']:.1f} %"
+                )
         print("same street: two passes, mean |IRI difference| per section, % of the mean")
         for name, e in runs.items():
             if passes(fixes(export_lines(e))) is None:

@@ -127,7 +127,11 @@ def run_real(root: Path, options: dict) -> list[dict]:
     return out
 
 
-def bent_psd(gd=256e-6, w_low=1.3, w_high=5.6, n_break=0.3):
+BENT_BREAK_C_PER_M = 0.3
+"""Where the bent road's spectrum bends, cycles/m."""
+
+
+def bent_psd(gd=256e-6, w_low=1.3, w_high=5.6, n_break=BENT_BREAK_C_PER_M):
     """Two-slope PSD (m^3) continuous at ``n_break``, level ``gd`` at n0, over the bench band."""
     lo, hi = 0.011, 8.0
 
@@ -165,16 +169,32 @@ def bent_recordings(n: int, seed: int, var: float):
     return road[:, :: 2 * b.SUB], obs, b.DT, car, clean
 
 
+def _bent_cells(n: int, seed: int):
+    """Per car variation (the nominal car, +-60 %): the variation and the bent road's
+    recordings (:func:`bent_recordings`), with the speed and the per-sample error (%) of an
+    estimate against the truth."""
+    b = _bench()
+    for var in (0.0, 0.6):
+        truth, obs, dt, car, clean = bent_recordings(n, seed, var)
+
+        def errors(x, truth=truth, dt=dt):
+            return metrics.relative_error(truth, x, dt, b.SIM_SPEED, margin_m=b.MARGIN_M)
+
+        yield var, obs, dt, b.SIM_SPEED, car, clean, errors
+
+
+def _rms_log(ratio) -> float:
+    return float(np.sqrt(np.mean(np.log(ratio) ** 2)))
+
+
 def run_bent(n: int, seed: int, option_sets: dict) -> list[dict]:
     b = _bench()
     nom = vehicle.PAPER_CAR
     out = []
-    for var in (0.0, 0.6):
-        truth, obs, dt, car, clean = bent_recordings(n, seed, var)
-        v = b.SIM_SPEED
+    for var, obs, dt, v, car, clean, errors in _bent_cells(n, seed):
 
-        def score(x, truth=truth, dt=dt, v=v):
-            e = metrics.relative_error(truth, x, dt, v, margin_m=b.MARGIN_M)
+        def score(x, errors=errors):
+            e = errors(x)
             return float(e.mean()), float(e.max())
 
         w = score(estimators.estimate("wiener", obs, dt, v, nom))
@@ -188,7 +208,7 @@ def run_bent(n: int, seed: int, option_sets: dict) -> list[dict]:
             rec["wiener mean / max %"] = w
             rec["oracle true car mean / max %"] = score(bound)
             rec["m1 / true median"] = float(np.median(info["m1"] / car["m1"]))
-            rec["m1 rms log"] = float(np.sqrt(np.mean(np.log(info["m1"] / car["m1"]) ** 2)))
+            rec["m1 rms log"] = _rms_log(info["m1"] / car["m1"])
             if "at_bound" in info:
                 rec["at bound"] = int(np.sum(info["at_bound"]))
             out.append(rec)
@@ -223,32 +243,30 @@ def third_family(curvature=None, break_c_per_m=None):
 
 
 def run_bent_priors(n: int, seed: int) -> list[dict]:
-    b = _bench()
     nom = vehicle.PAPER_CAR
     out = []
-    for var in (0.0, 0.6):
-        truth, obs, dt, car, _ = bent_recordings(n, seed, var)
-        v = b.SIM_SPEED
+    for var, obs, dt, v, car, _, errors in _bent_cells(n, seed):
 
-        def run(obs=obs, dt=dt, v=v, truth=truth, car=car, **kw):
+        def run(obs=obs, dt=dt, v=v, car=car, errors=errors, **kw):
             with third_family(**kw):
                 est, info = estimators.estimate_with_info("adaptive", obs, dt, v, nom)
-            err = metrics.relative_error(truth, est, dt, v, margin_m=b.MARGIN_M)
-            return err, info["neg_log_likelihood"], info["m1"] / car["m1"]
+            return errors(est), info["neg_log_likelihood"], info["m1"] / car["m1"]
 
         def row(label, err, ratio, var=var):
-            rms = float(np.sqrt(np.mean(np.log(ratio) ** 2)))
             rec = {
                 "var %": 100 * var,
                 "third family": label,
                 "mean / max %": (err.mean(), err.max()),
             }
-            out.append({**rec, "m1 rms log": rms})
+            out.append({**rec, "m1 rms log": _rms_log(ratio)})
 
         row("convex (the default)", *run()[::2])
         row("curvature -1 to 1", *run(curvature=(-1.0, 1.0))[::2])
-        # ORACLE: the break where this road bends (bent_psd's n_break)
-        row("ORACLE two slopes, break 0.3 c/m", *run(break_c_per_m=0.3)[::2])
+        # ORACLE: the break where this road bends
+        row(
+            f"ORACLE two slopes, break {BENT_BREAK_C_PER_M:g} c/m",
+            *run(break_c_per_m=BENT_BREAK_C_PER_M)[::2],
+        )
         runs = [run(break_c_per_m=nb) for nb in BREAKS_C_PER_M]
         pick = np.argmin([r[1] for r in runs], axis=0)
         cols = np.arange(pick.size)

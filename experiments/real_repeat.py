@@ -62,9 +62,7 @@ tests/data/phyphox-gyor's copy), ``q1_00 whole`` (another street).
 
 from __future__ import annotations
 
-import argparse
 import json
-import os
 import sys
 import tempfile
 from pathlib import Path
@@ -404,12 +402,7 @@ def print_case(name: str, c: dict) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("folder", nargs="?", default=os.environ.get("ROADEST_PHYPHOX_GYOR"))
-    args = p.parse_args(argv)
-    if not args.folder:
-        p.error("give the phyphox-gyor folder (or set ROADEST_PHYPHOX_GYOR)")
-    runs = rd.runs_in(Path(args.folder))
+    runs = rd.runs_from_args(argv, __doc__.splitlines()[0])
     with tempfile.TemporaryDirectory() as tmp:
         for name, (run, window) in CASES.items():
             work = Path(tmp) / name.replace(" ", "_")

@@ -59,7 +59,7 @@ def test_confine_gives_the_same_gain_at_every_rate():
         sos = signal.butter(4, band, "bandpass", fs=rate, output="sos")
         digital = signal.sosfiltfilt(sos, x)
         kept[f"digital {rate}"] = math.sqrt(np.mean(digital[core] ** 2) / np.mean(x[core] ** 2))
-    assert kept[99.6] == pytest.approx(expected, rel=3e-2)  # measured 2e-8
+    assert kept[99.6] == pytest.approx(expected, rel=1e-6)  # measured 2e-8
     # measured 1.0e-2: at 36 % of the rate the mirror's repeated end sample spreads the tone
     # over neighbouring bins, where the gain is steep
     assert kept[49.8] == pytest.approx(expected, rel=3e-2)

@@ -142,9 +142,7 @@ def blind_estimator(name: str) -> estimators.Estimator:
         estimators.
     """
     est = estimators.get(name)
-    blind = ", ".join(
-        n for n in estimators.NAMES if not (estimators.is_oracle(n) or estimators.get(n).reference)
-    )
+    blind = ", ".join(estimators.recording_names())
     if est.oracle:
         raise ValueError(
             f"estimator {est.name!r} is an oracle (it needs the true road); choose a blind one: {blind}"

@@ -270,7 +270,7 @@ def resample(
     logger's clock that runs a little off its median step moves the grid through every
     ``p`` in turn, so linear interpolation would filter the recording differently along the
     drive and more at a lower rate. The quintic spline keeps 0.84 of the amplitude there at
-    worst and 0.99 at 30 % of the rate (measured; tests/test_recording.py).
+    worst and 0.99 at 30 % of the rate (measured; tests/test_confine.py).
 
     Parameters
     ----------
@@ -882,8 +882,9 @@ def confine(signals: dict[str, np.ndarray], step: float, band: tuple[float, floa
     out = {}
     for k, v in signals.items():
         v = np.asarray(v, dtype=float)
+        v = v - np.mean(v)
         n = v.size
-        mirrored = np.concatenate([v - np.mean(v), (v - np.mean(v))[::-1]])
+        mirrored = np.concatenate([v, v[::-1]])
         gain = band_gain(scipy.fft.rfftfreq(2 * n, step), (low, high))
         out[k] = scipy.fft.irfft(scipy.fft.rfft(mirrored) * gain, 2 * n)[:n]
     return out

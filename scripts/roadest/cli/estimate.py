@@ -51,11 +51,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
         default=None,
         help="blind estimator (default: {}; known: {})".format(
             drive.DEFAULT_ESTIMATOR_TEXT,
-            ", ".join(
-                n
-                for n in estimators.NAMES
-                if not (estimators.is_oracle(n) or estimators.get(n).reference)
-            ),
+            ", ".join(estimators.recording_names()),
         ),
     )
     e.add_argument(

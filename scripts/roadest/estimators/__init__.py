@@ -330,6 +330,12 @@ def is_oracle(name: str) -> bool:
     return get(name).oracle
 
 
+def recording_names() -> list[str]:
+    """The estimators a recording can be estimated with: neither an oracle (the true road)
+    nor one that needs the study's reference drives (``Estimator.reference``)."""
+    return [n for n in NAMES if not (get(n).oracle or get(n).reference)]
+
+
 # Estimator modules register themselves on import: roadest's own, then the plug-ins.
 from . import _modules  # noqa: E402,F401
 
