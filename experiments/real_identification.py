@@ -25,6 +25,15 @@ Three measurements (docs/adaptive.md, "Physical ranges and the car's prior"):
     either sign; two slopes with the break at this road's own bend (an ORACLE on the road's
     shape); two slopes with the break chosen per sample by the likelihood among
     ``BREAKS_C_PER_M``. The replacement is patched into ``_adaptive_model`` for the run only.
+``twin``
+    The bent road's recordings and, for each, twin roads that a car with m1, k1 and c1
+    ``TWIN_KAPPAS`` times the true car's (the same body frequency and damping ratio) must
+    drive to record the same signals (:func:`twin_road`, closed form; checked by simulating
+    the twin with the bench's RK4); the least error any one estimate can have on both roads
+    of a pair (:func:`pair_bound`), and ``adaptive``'s and ``wiener``'s errors on each; and,
+    for the nominal car in closed form, each twin's distance from the bent road and its
+    spectrum's distance from one ISO slope and its ratio to the bent road's
+    (:func:`twin_shapes`).
 ``paper``
     The paper's cell (class C, m1, k1, c1 +-60 %, 54 km/h, 9.5 dB, a1 + a2 + deflection), by
     experiments/adaptive_study.py's ``recordings`` (the study's own samples,
@@ -35,6 +44,7 @@ Usage::
     PYTHONPATH=scripts .venv/bin/python experiments/real_identification.py real PATH/phyphox-gyor
     PYTHONPATH=scripts .venv/bin/python experiments/real_identification.py bent --samples 48
     PYTHONPATH=scripts .venv/bin/python experiments/real_identification.py bent-priors --samples 16
+    PYTHONPATH=scripts .venv/bin/python experiments/real_identification.py twin --samples 48
     PYTHONPATH=scripts .venv/bin/python experiments/real_identification.py paper --samples 200
 """
 
@@ -146,9 +156,9 @@ def bent_psd(gd=256e-6, w_low=1.3, w_high=5.6, n_break=BENT_BREAK_C_PER_M):
     return psd
 
 
-def bent_recordings(n: int, seed: int, var: float):
+def bent_recordings(n: int, seed: int, var: float, fine: bool = False):
     """The bench's recordings on the bent road: truth, observed, dt, true cars, clean
-    signals."""
+    signals; with ``fine`` also the road on the simulation's grid and its step (m)."""
     b = _bench()
     rr, rc, rn = (np.random.default_rng(s) for s in np.random.SeedSequence([seed, 41]).spawn(3))
     h = b.DT / b.SUB
@@ -166,7 +176,8 @@ def bent_recordings(n: int, seed: int, var: float):
     car.update(ratio=np.ones(n), liftoff=False)
     clean, _ = b._simulate(car, road, roadd, h)
     obs = {s: b._noise(clean[s], 9.5, rn) for s in b.ALL}
-    return road[:, :: 2 * b.SUB], obs, b.DT, car, clean
+    out = road[:, :: 2 * b.SUB], obs, b.DT, car, clean
+    return out + (road, dx) if fine else out
 
 
 def _bent_cells(n: int, seed: int):
@@ -212,6 +223,149 @@ def run_bent(n: int, seed: int, option_sets: dict) -> list[dict]:
             if "at_bound" in info:
                 rec["at bound"] = int(np.sum(info["at_bound"]))
             out.append(rec)
+    return out
+
+
+TWIN_KAPPAS = (0.6, 1.25)
+"""m1, k1 and c1 of the twin cars as multiples of the true car's (their body frequency and
+damping ratio are the true car's)."""
+
+
+def quarter_car_denominator(s, m1, k1, c1, m2, k2, c2):
+    """The quarter car's characteristic polynomial divided by m1, at the Laplace variable s.
+
+    With ``p = k1 / m1``, ``q = c1 / m1``, the body ``B = s^2 + q s + p`` and the tyre side
+    ``W = m2 s^2 + c2 s + k2``, the determinant of the two equations of motion divided by m1
+    is ``B W + m1 s^2 (q s + p)``. Every sensor's response to the road is a numerator in
+    ``p``, ``q``, ``k2``, ``c2`` over it (X1 / R = (q s + p)(c2 s + k2) / den, X2 / R =
+    B (c2 s + k2) / den), so two cars with the same ``p`` and ``q`` differ only by it.
+    """
+    p, q = k1 / m1, c1 / m1
+    return (s**2 + q * s + p) * (m2 * s**2 + c2 * s + k2) + m1 * s**2 * (q * s + p)
+
+
+def _car_col(car: dict, key: str, kappa: float = 1.0):
+    value = np.asarray(car[key], dtype=float)[:, None]
+    return value * kappa if key in ("m1", "k1", "c1") else value
+
+
+def twin_road(road: np.ndarray, dx: float, speed: float, car: dict, kappa: float):
+    """The road that the twin car (m1, k1, c1 times ``kappa``) must drive at ``speed`` to give,
+    sensor for sensor, the recording ``car`` gives on ``road`` (m, ``(samples, n)`` on a
+    grid of ``dx`` m): ``R' = R den(twin) / den(car)``, applied by FFT with the road padded to
+    twice its length. The ratio tends to 1 at both ends of the spectrum."""
+    n = road.shape[-1]
+    size = 2 * n
+    s = 2j * np.pi * np.fft.rfftfreq(size, dx) * speed
+    keys = ("m1", "k1", "c1", "m2", "k2", "c2")
+    ratio = quarter_car_denominator(s, *(_car_col(car, k, kappa) for k in keys))
+    ratio = ratio / quarter_car_denominator(s, *(_car_col(car, k) for k in keys))
+    return np.fft.irfft(np.fft.rfft(road, size, axis=-1) * ratio, size, axis=-1)[:, :n]
+
+
+def pair_bound(a: np.ndarray, b: np.ndarray, dt: float, speed: float) -> np.ndarray:
+    """The least error any single estimate can have on both of two roads, percent.
+
+    For the metric's band-passed, windowed roads ``A`` and ``B`` and any estimate ``E``,
+    ``e_A |A| + e_B |B| >= 100 |A - B|`` (the triangle inequality), so the mean of the two
+    errors weighted by ``|A|`` and ``|B|``, and hence the larger, is at least
+    ``100 |A - B| / (|A| + |B|)``, which is returned per sample.
+    """
+    bench = _bench()
+    w = metrics.central_window(a.shape[-1], dt, speed, bench.MARGIN_M)
+    ba, bb = (metrics.bandpass(x, dt, speed)[..., w] for x in (a, b))
+    norm = np.linalg.norm
+    return 100 * norm(ba - bb, axis=-1) / (norm(ba, axis=-1) + norm(bb, axis=-1))
+
+
+def twin_shapes(kappas=(0.4, 0.5, 0.6, 0.8, 1.0, 1.25, 1.6, 2.0)) -> list[dict]:
+    """For the nominal car on the bent road, in closed form over the metric's band: each
+    twin's distance from the bent road (percent of its band-limited rms; the pair's bound is
+    about half of it) and how far its spectrum lies from a single ISO slope (rms of the log
+    PSD about the least-squares line in log-log; the bent road itself is ``kappa = 1``), and
+    the least and largest ratio of its PSD to the bent road's."""
+    car = vehicle.PAPER_CAR
+    v = _bench().SIM_SPEED
+    n = np.geomspace(*metrics.DEFAULT_BAND, 2000)
+    s = 2j * np.pi * n * v
+    psd, dn = bent_psd()(n), np.gradient(n)
+    tyre = (car.m2, car.k2, car.c2)
+    den = quarter_car_denominator(s, car.m1, car.k1, car.c1, *tyre)
+    line = np.stack([np.ones_like(n), np.log(n)], axis=-1)
+    out = []
+    for kappa in kappas:
+        ratio = quarter_car_denominator(s, kappa * car.m1, kappa * car.k1, kappa * car.c1, *tyre)
+        ratio = ratio / den
+        log_psd = np.log(psd * np.abs(ratio) ** 2)
+        resid = log_psd - line @ np.linalg.lstsq(line, log_psd, rcond=None)[0]
+        dist = np.sqrt(np.sum(psd * np.abs(1 - ratio) ** 2 * dn) / np.sum(psd * dn))
+        out.append(
+            {
+                "kappa": kappa,
+                "distance from the bent road %": float(100 * dist),
+                "rms log PSD about one slope": float(np.sqrt(np.mean(resid**2))),
+                "PSD / the bent road's, min and max": (
+                    float(np.min(np.abs(ratio) ** 2)),
+                    float(np.max(np.abs(ratio) ** 2)),
+                ),
+            }
+        )
+    return out
+
+
+def run_twin(n: int, seed: int) -> list[dict]:
+    """The bent road's recordings and their twins: per car variation and twin, whether the
+    twin's recording is the same (largest relative difference of the clean signals), the
+    pair's bound (:func:`pair_bound`) over the samples whose twin car lies within
+    ``adaptive``'s physical ranges, and ``adaptive``'s and ``wiener``'s errors against the
+    bent road and the twin road (one estimate each, since the recording is one)."""
+    from roadest.estimators import adaptive
+
+    b = _bench()
+    nom = vehicle.PAPER_CAR
+    h = b.DT / b.SUB
+    out = []
+    for var in (0.0, 0.6):
+        truth, obs, dt, car, clean, road, dx = bent_recordings(n, seed, var, fine=True)
+        v = b.SIM_SPEED
+        est = {
+            "adaptive": estimators.estimate("adaptive", obs, dt, v, nom),
+            "wiener (nominal car)": estimators.estimate("wiener", obs, dt, v, nom),
+        }
+        twins = {}
+        for kappa in TWIN_KAPPAS:
+            rt = twin_road(road, dx, v, car, kappa)
+            twin_car = {**car, **{k: car[k] * kappa for k in ("m1", "k1", "c1")}}
+            clean_t, _ = b._simulate(twin_car, rt, np.gradient(rt, h / 2, axis=-1), h)
+            twins[kappa] = rt[:, :: 2 * b.SUB]
+            lo, hi = adaptive.PLAUSIBLE
+            ok = (kappa * car["m1"] / nom.m1 >= lo) & (kappa * car["m1"] / nom.m1 <= hi)
+            bound = pair_bound(truth, twins[kappa], dt, v)[ok]
+            rec = {"var %": 100 * var, "twin kappa": kappa, "pairs": int(ok.sum())}
+            rec["recording difference"] = max(
+                float(
+                    np.max(
+                        np.linalg.norm(clean_t[k] - clean[k], axis=-1)
+                        / np.linalg.norm(clean[k], axis=-1)
+                    )
+                )
+                for k in b.ALL
+            )
+            rec["bound mean / max %"] = (float(bound.mean()), float(bound.max()))
+            for name, x in est.items():
+                e_bent = metrics.relative_error(truth, x, dt, v, margin_m=b.MARGIN_M)[ok]
+                e_twin = metrics.relative_error(twins[kappa], x, dt, v, margin_m=b.MARGIN_M)[ok]
+                rec[f"{name} bent / twin mean %"] = (float(e_bent.mean()), float(e_twin.mean()))
+            out.append(rec)
+        k0, k1 = TWIN_KAPPAS
+        both = pair_bound(twins[k0], twins[k1], dt, v)
+        out.append(
+            {
+                "var %": 100 * var,
+                "twins": TWIN_KAPPAS,
+                "bound mean / max %": (float(both.mean()), float(both.max())),
+            }
+        )
     return out
 
 
@@ -297,7 +451,7 @@ def run_paper(n: int, seed: int, options: dict) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", choices=("real", "bent", "bent-priors", "paper"))
+    ap.add_argument("what", choices=("real", "bent", "bent-priors", "twin", "paper"))
     ap.add_argument("folder", nargs="?", type=Path)
     ap.add_argument("--samples", type=int, default=48)
     ap.add_argument("--seed", type=int, default=5)
@@ -314,6 +468,8 @@ def main() -> None:
         rows = run_bent(a.samples, a.seed, sets)
     elif a.what == "bent-priors":
         rows = run_bent_priors(a.samples, a.seed)
+    elif a.what == "twin":
+        rows = twin_shapes() + run_twin(a.samples, a.seed)
     else:
         rows = [run_paper(a.samples, a.seed, options)]
     for r in rows:

@@ -6,6 +6,9 @@ law), scipy's optimisers and numpy's least squares on the time-domain equations,
 nominal-model ``wiener`` estimator on the same recordings.
 """
 
+import importlib.util
+from pathlib import Path
+
 import numpy as np
 import pytest
 import scipy.fft
@@ -24,6 +27,7 @@ LENGTH = 100.0
 MARGIN = 20.0
 N_SAMPLES = 20
 NOMINAL = vehicle.PAPER_CAR
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def _recording(seed, off, snr_db, n=N_SAMPLES, length=LENGTH, waviness=2.0, **car_fields):
@@ -775,6 +779,43 @@ def test_the_car_prior_keeps_a_known_car_where_a_bent_road_misleads(bent):
     assert np.median(info_weak["m1"]) < 0.8 * NOMINAL.m1  # the failure the prior mends
     np.testing.assert_allclose(info["m1"], NOMINAL.m1, rtol=0.15)  # measured: 6 to 11 % low
     assert err.mean() < ref.mean() + 1.0 < err_weak.mean()
+
+
+def _experiment(name: str):
+    """experiments/<name>.py as a module."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / "experiments" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_one_speed_cannot_tell_the_bent_road_from_its_twin(bent):
+    """The twin car (m1, k1, c1 0.6 times the truth's) on the twin road records what the true
+    car records on the bent road: checked with roadest's own integrator against the closed
+    form of experiments/real_identification.py (the bench's RK4 gives 7e-5 on 48 roads).
+    One estimate serves both roads, so its errors on the two are bounded below by the pair's
+    distance (the triangle inequality), above the 6 % target; ``adaptive`` returns the
+    twin's road."""
+    ri = _experiment("real_identification")
+    road, obs = bent
+    n = road.shape[0]
+    cars = {k: np.full(n, getattr(NOMINAL, k)) for k in ("m1", "k1", "c1", "m2", "k2", "c2")}
+    twin = ri.twin_road(road, SPEED * DT, SPEED, cars, 0.6)
+    true_car = NOMINAL.replace(m1=cars["m1"], m2=cars["m2"])
+    twin_car = true_car.replace(m1=0.6 * cars["m1"], k1=0.6 * NOMINAL.k1, c1=0.6 * NOMINAL.c1)
+    clean = vehicle.simulate(true_car, road, DT).sensors()
+    clean_twin = vehicle.simulate(twin_car, twin, DT).sensors()
+    for s in ("a1", "a2", "deflection"):
+        diff = np.linalg.norm(clean_twin[s] - clean[s], axis=-1)
+        assert np.all(diff < 1e-3 * np.linalg.norm(clean[s], axis=-1)), s  # measured 4e-4 (a2)
+    bound = ri.pair_bound(road, twin, DT, SPEED)
+    assert bound.mean() > 6.0  # measured 6.55 (the bench's 48 roads: 6.58)
+    est = estimators.estimate("adaptive", obs, DT, SPEED, NOMINAL)
+    e_bent, e_twin = (
+        metrics.relative_error(r, est, DT, SPEED, margin_m=MARGIN) for r in (road, twin)
+    )
+    assert np.all(np.maximum(e_bent, e_twin) >= bound - 1e-9)
+    assert e_twin.mean() < 6.0 < 10.0 < e_bent.mean()  # measured 3.3 and 13.9 (48: 3.6, 12.9)
 
 
 def test_a_wrong_prior_pulls_only_as_far_as_its_uncertainty_allows():
