@@ -33,7 +33,8 @@ Three measurements (docs/adaptive.md, "Physical ranges and the car's prior"):
     of a pair (:func:`pair_bound`), and ``adaptive``'s and ``wiener``'s errors on each; and,
     for the nominal car in closed form, each twin's distance from the bent road and its
     spectrum's distance from one ISO slope and its ratio to the bent road's
-    (:func:`twin_shapes`).
+    (:func:`twin_shapes`), and how a second drive at another speed tells the twins apart
+    (:func:`second_speed`).
 ``paper``
     The paper's cell (class C, m1, k1, c1 +-60 %, 54 km/h, 9.5 dB, a1 + a2 + deflection), by
     experiments/adaptive_study.py's ``recordings`` (the study's own samples,
@@ -313,6 +314,39 @@ def twin_shapes(kappas=(0.4, 0.5, 0.6, 0.8, 1.0, 1.25, 1.6, 2.0)) -> list[dict]:
     return out
 
 
+def second_speed(speeds=(10.0, 20.0)) -> list[dict]:
+    """What a second drive over the same road tells the twins apart by, in closed form for the
+    nominal car: the twin (:data:`TWIN_KAPPAS`) of a drive at the bench's speed, driven again
+    at another speed, records a PSD ``|den(f) / den'(f)|^2 |den'(f v1/v) / den(f v1/v)|^2``
+    times the true car's (``den`` the true car's, ``den'`` the twin's; 1 at the first
+    speed). Per speed and twin: its range in dB over 0.5 to 20 Hz, and the Whittle
+    likelihood's expected log ratio per frequency bin there, ``mean(r - 1 - ln r)``."""
+    car = vehicle.PAPER_CAR
+    v1 = _bench().SIM_SPEED
+    s = 2j * np.pi * np.linspace(0.5, 20.0, 2000)
+
+    def den(s, kappa):
+        return quarter_car_denominator(
+            s, kappa * car.m1, kappa * car.k1, kappa * car.c1, car.m2, car.k2, car.c2
+        )
+
+    out = []
+    for v in speeds:
+        for kappa in TWIN_KAPPAS:
+            r = np.abs(den(s, 1) / den(s, kappa)) ** 2
+            r = r * np.abs(den(s * v1 / v, kappa) / den(s * v1 / v, 1)) ** 2
+            db = 10 * np.log10(r)
+            out.append(
+                {
+                    "second speed m/s": v,
+                    "twin kappa": kappa,
+                    "dB min / max": (float(db.min()), float(db.max())),
+                    "log ratio per bin": float(np.mean(r - 1 - np.log(r))),
+                }
+            )
+    return out
+
+
 def run_twin(n: int, seed: int) -> list[dict]:
     """The bent road's recordings and their twins: per car variation and twin, whether the
     twin's recording is the same (largest relative difference of the clean signals), the
@@ -469,7 +503,7 @@ def main() -> None:
     elif a.what == "bent-priors":
         rows = run_bent_priors(a.samples, a.seed)
     elif a.what == "twin":
-        rows = twin_shapes() + run_twin(a.samples, a.seed)
+        rows = twin_shapes() + second_speed() + run_twin(a.samples, a.seed)
     else:
         rows = [run_paper(a.samples, a.seed, options)]
     for r in rows:
