@@ -245,22 +245,31 @@ def quarter_car_denominator(s, m1, k1, c1, m2, k2, c2):
     return (s**2 + q * s + p) * (m2 * s**2 + c2 * s + k2) + m1 * s**2 * (q * s + p)
 
 
-def _car_col(car: dict, key: str, kappa: float = 1.0):
-    value = np.asarray(car[key], dtype=float)[:, None]
-    return value * kappa if key in ("m1", "k1", "c1") else value
+def scaled(car: dict, kappa: float) -> dict:
+    """``car`` (a dict of per-sample values) with m1, k1 and c1 times ``kappa``."""
+    return {**car, **{k: np.asarray(car[k]) * kappa for k in ("m1", "k1", "c1")}}
 
 
-def twin_road(road: np.ndarray, dx: float, speed: float, car: dict, kappa: float):
-    """The road that the twin car (m1, k1, c1 times ``kappa``) must drive at ``speed`` to give,
-    sensor for sensor, the recording ``car`` gives on ``road`` (m, ``(samples, n)`` on a
-    grid of ``dx`` m): ``R' = R den(twin) / den(car)``, applied by FFT with the road padded to
-    twice its length. The ratio tends to 1 at both ends of the spectrum."""
+def body_response(s, m1, k1, c1, m2, k2, c2):
+    """The quarter car's body displacement per unit road, ``X1 / R = (q s + p)(c2 s + k2) /
+    den`` (:func:`quarter_car_denominator`); a1's is ``s^2`` times it."""
+    p, q = k1 / m1, c1 / m1
+    return (q * s + p) * (c2 * s + k2) / quarter_car_denominator(s, m1, k1, c1, m2, k2, c2)
+
+
+def twin_road(road: np.ndarray, dx: float, speed: float, car: dict, twin: dict) -> np.ndarray:
+    """The road that ``twin`` must drive at ``speed`` for its body to move as ``car``'s does
+    on ``road`` (m, ``(samples, n)`` on a grid of ``dx`` m; cars as dicts of per-sample m1,
+    k1, c1, m2, k2, c2): ``R' = R X1(car) / X1(twin)`` (:func:`body_response`), applied by FFT
+    with the road padded to twice its length. a1 is then the same; when the two cars share
+    ``k1 / m1`` and ``c1 / m1`` (:func:`scaled`) the ratio is ``den(twin) / den(car)`` and
+    every sensor's signal is the same."""
     n = road.shape[-1]
     size = 2 * n
     s = 2j * np.pi * np.fft.rfftfreq(size, dx) * speed
     keys = ("m1", "k1", "c1", "m2", "k2", "c2")
-    ratio = quarter_car_denominator(s, *(_car_col(car, k, kappa) for k in keys))
-    ratio = ratio / quarter_car_denominator(s, *(_car_col(car, k) for k in keys))
+    ratio = body_response(s, *(np.asarray(car[k], dtype=float)[:, None] for k in keys))
+    ratio = ratio / body_response(s, *(np.asarray(twin[k], dtype=float)[:, None] for k in keys))
     return np.fft.irfft(np.fft.rfft(road, size, axis=-1) * ratio, size, axis=-1)[:, :n]
 
 
@@ -350,11 +359,10 @@ def second_speed(speeds=(10.0, 20.0)) -> list[dict]:
 def run_twin(n: int, seed: int) -> list[dict]:
     """The bent road's recordings and their twins: per car variation and twin, whether the
     twin's recording is the same (largest relative difference of the clean signals), the
-    pair's bound (:func:`pair_bound`) over the samples whose twin car lies within
-    ``adaptive``'s physical ranges, and ``adaptive``'s and ``wiener``'s errors against the
-    bent road and the twin road (one estimate each, since the recording is one)."""
-    from roadest.estimators import adaptive
-
+    pair's bound (:func:`pair_bound`) over the samples whose twin car lies within the
+    physical ranges (``roadest.vehicle.PHYSICAL_RANGES``), and ``adaptive``'s and
+    ``wiener``'s errors against the bent road and the twin road (one estimate each, since
+    the recording is one)."""
     b = _bench()
     nom = vehicle.PAPER_CAR
     h = b.DT / b.SUB
@@ -368,11 +376,11 @@ def run_twin(n: int, seed: int) -> list[dict]:
         }
         twins = {}
         for kappa in TWIN_KAPPAS:
-            rt = twin_road(road, dx, v, car, kappa)
-            twin_car = {**car, **{k: car[k] * kappa for k in ("m1", "k1", "c1")}}
+            twin_car = scaled(car, kappa)
+            rt = twin_road(road, dx, v, car, twin_car)
             clean_t, _ = b._simulate(twin_car, rt, np.gradient(rt, h / 2, axis=-1), h)
             twins[kappa] = rt[:, :: 2 * b.SUB]
-            lo, hi = adaptive.PLAUSIBLE
+            lo, hi = vehicle.PHYSICAL_RANGES["m1_over_nominal"]
             ok = (kappa * car["m1"] / nom.m1 >= lo) & (kappa * car["m1"] / nom.m1 <= hi)
             bound = pair_bound(truth, twins[kappa], dt, v)[ok]
             rec = {"var %": 100 * var, "twin kappa": kappa, "pairs": int(ok.sum())}

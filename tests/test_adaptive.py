@@ -789,6 +789,22 @@ def _experiment(name: str):
     return module
 
 
+def _twin_signals(ri, road, twin_values):
+    """The nominal car's clean signals on ``road`` and the twin's on its twin road."""
+    keys = ("m1", "k1", "c1", "m2", "k2", "c2")
+    n = road.shape[0]
+    cars = {k: np.full(n, getattr(NOMINAL, k)) for k in keys}
+    twins = {**cars, **{k: np.full(n, v) for k, v in twin_values.items()}}
+    twin = ri.twin_road(road, SPEED * DT, SPEED, cars, twins)
+    clean = vehicle.simulate(NOMINAL.replace(m1=cars["m1"]), road, DT).sensors()
+    clean_twin = vehicle.simulate(NOMINAL.replace(**twins), twin, DT).sensors()
+    rel = {
+        s: np.linalg.norm(clean_twin[s] - clean[s], axis=-1) / np.linalg.norm(clean[s], axis=-1)
+        for s in clean
+    }
+    return twin, rel
+
+
 def test_one_speed_cannot_tell_the_bent_road_from_its_twin(bent):
     """The twin car (m1, k1, c1 0.6 times the truth's) on the twin road records what the true
     car records on the bent road: checked with roadest's own integrator against the closed
@@ -798,16 +814,9 @@ def test_one_speed_cannot_tell_the_bent_road_from_its_twin(bent):
     twin's road."""
     ri = _experiment("real_identification")
     road, obs = bent
-    n = road.shape[0]
-    cars = {k: np.full(n, getattr(NOMINAL, k)) for k in ("m1", "k1", "c1", "m2", "k2", "c2")}
-    twin = ri.twin_road(road, SPEED * DT, SPEED, cars, 0.6)
-    true_car = NOMINAL.replace(m1=cars["m1"], m2=cars["m2"])
-    twin_car = true_car.replace(m1=0.6 * cars["m1"], k1=0.6 * NOMINAL.k1, c1=0.6 * NOMINAL.c1)
-    clean = vehicle.simulate(true_car, road, DT).sensors()
-    clean_twin = vehicle.simulate(twin_car, twin, DT).sensors()
+    twin, rel = _twin_signals(ri, road, {k: 0.6 * getattr(NOMINAL, k) for k in ("m1", "k1", "c1")})
     for s in ("a1", "a2", "deflection"):
-        diff = np.linalg.norm(clean_twin[s] - clean[s], axis=-1)
-        assert np.all(diff < 1e-3 * np.linalg.norm(clean[s], axis=-1)), s  # measured 4e-4 (a2)
+        assert np.all(rel[s] < 1e-3), s  # measured 4e-4 (a2)
     bound = ri.pair_bound(road, twin, DT, SPEED)
     assert bound.mean() > 6.0  # measured 6.55 (the bench's 48 roads: 6.58)
     est = estimators.estimate("adaptive", obs, DT, SPEED, NOMINAL)
@@ -816,6 +825,18 @@ def test_one_speed_cannot_tell_the_bent_road_from_its_twin(bent):
     )
     assert np.all(np.maximum(e_bent, e_twin) >= bound - 1e-9)
     assert e_twin.mean() < 6.0 < 10.0 < e_bent.mean()  # measured 3.3 and 13.9 (48: 3.6, 12.9)
+
+
+def test_with_a1_alone_a_car_of_another_body_frequency_has_a_twin(bent):
+    """a1 alone: a car with a stiffer spring and a softer damper (body frequency 1.93 against
+    1.58 Hz, damping ratio 0.26 against 0.45, both within the physical ranges) records the
+    nominal car's a1 on its twin road, while its wheel (a2) moves otherwise; roadest's
+    integrator against the closed form."""
+    ri = _experiment("real_identification")
+    road, _ = bent
+    _, rel = _twin_signals(ri, road, {"k1": 1.5 * NOMINAL.k1, "c1": 0.7 * NOMINAL.c1})
+    assert np.all(rel["a1"] < 1e-3)  # measured 9e-5
+    assert np.all(rel["a2"] > 0.1)  # measured 0.42
 
 
 def test_a_wrong_prior_pulls_only_as_far_as_its_uncertainty_allows():
