@@ -374,7 +374,7 @@ def run_twin(n: int, seed: int) -> list[dict]:
             "adaptive": estimators.estimate("adaptive", obs, dt, v, nom),
             "wiener (nominal car)": estimators.estimate("wiener", obs, dt, v, nom),
         }
-        twins = {}
+        twins, physical = {}, {}
         for kappa in TWIN_KAPPAS:
             twin_car = scaled(car, kappa)
             rt = twin_road(road, dx, v, car, twin_car)
@@ -382,6 +382,7 @@ def run_twin(n: int, seed: int) -> list[dict]:
             twins[kappa] = rt[:, :: 2 * b.SUB]
             lo, hi = vehicle.PHYSICAL_RANGES["m1_over_nominal"]
             ok = (kappa * car["m1"] / nom.m1 >= lo) & (kappa * car["m1"] / nom.m1 <= hi)
+            physical[kappa] = ok
             bound = pair_bound(truth, twins[kappa], dt, v)[ok]
             rec = {"var %": 100 * var, "twin kappa": kappa, "pairs": int(ok.sum())}
             rec["recording difference"] = max(
@@ -400,11 +401,13 @@ def run_twin(n: int, seed: int) -> list[dict]:
                 rec[f"{name} bent / twin mean %"] = (float(e_bent.mean()), float(e_twin.mean()))
             out.append(rec)
         k0, k1 = TWIN_KAPPAS
-        both = pair_bound(twins[k0], twins[k1], dt, v)
+        ok = physical[k0] & physical[k1]
+        both = pair_bound(twins[k0], twins[k1], dt, v)[ok]
         out.append(
             {
                 "var %": 100 * var,
                 "twins": TWIN_KAPPAS,
+                "pairs": int(ok.sum()),
                 "bound mean / max %": (float(both.mean()), float(both.max())),
             }
         )
