@@ -58,8 +58,10 @@ NPERSEG_S = 5.12
 """Welch segment length, s (Hann, half overlap): 0.2 Hz bins, 10 segments in 30 s."""
 KNOT_STEP = 0.4
 """Knot spacing of the road shape's cubic B-spline, in ln n (a factor 1.5 in n)."""
-SMOOTH = 30.0
-"""Weight of the squared second differences of the shape's coefficients (units of -log L)."""
+SMOOTH = 1.0
+"""Weight of the squared second differences of the shape's coefficients (units of -log L).
+On ``sim``'s bent road, pooled m1 rms error 8 to 18 % at 1 and 30, 11 to 37 % at 300 (a stiff
+shape cannot bend with the road); at 0.1 the single-speed fit loses the car (m1 45 %)."""
 STARTS = {"m1": (0.5, 1.0, 1.7), "f": (1.0, 1.5, 2.3), "zeta": (0.2, 0.45)}
 """Starting cars of the search: m1 / nominal, body frequency (Hz), damping ratio."""
 BOUND_TOL = 1e-3
@@ -119,21 +121,23 @@ def _ln_gain(phys, f, nominal=vehicle.PAPER_CAR):
     return np.log(np.abs(a) ** 2)
 
 
-def welch_bins(x, dt):
-    """Welch PSD (one-sided, (m/s^2)^2/Hz) in the fit band: f, I, number of segments."""
+def welch_bins(x, dt, band=FIT_BAND_HZ):
+    """Welch PSD (one-sided, (m/s^2)^2/Hz) in ``band`` (Hz): f, I, number of segments."""
     n = int(round(NPERSEG_S / dt))
     f, p = signal.welch(x, fs=1 / dt, nperseg=n, noverlap=n // 2, window="hann")
-    keep = (f >= FIT_BAND_HZ[0]) & (f <= FIT_BAND_HZ[1])
+    keep = (f >= band[0]) & (f <= band[1])
     segs = 1 + (x.size - n) // (n - n // 2)
     return f[keep], p[keep], float(segs)
 
 
 class Pooled:
     """The pooled likelihood of windows ``(f, I, nu, v)``: its parameters are the car (3),
-    the shape's spline coefficients (J), levels of windows 1.. (K - 1) and ln noise (K)."""
+    the shape's spline coefficients (J), levels of windows 1.. (K - 1), ln noise (K) and,
+    with ``tilt``, a slope in ln n of windows 1.. (K - 1): each window's road then differs
+    from the shared shape by a power law, not by a level only."""
 
-    def __init__(self, bins, speeds, nominal=vehicle.PAPER_CAR, smooth=SMOOTH):
-        self.nominal, self.smooth = nominal, smooth
+    def __init__(self, bins, speeds, nominal=vehicle.PAPER_CAR, smooth=SMOOTH, tilt=False):
+        self.nominal, self.smooth, self.tilt = nominal, smooth, tilt
         self.K = len(bins)
         self.f = np.concatenate([b[0] for b in bins])
         self.I = np.concatenate([b[1] for b in bins])
@@ -149,24 +153,34 @@ class Pooled:
         self.J = self.B.shape[1]
         self.D2 = np.diff(np.eye(self.J), 2, axis=0)
         self.lnv = np.log(self.v)[self.win]
+        self.u = u - u.mean()
 
     def split(self, th):
         J, K = self.J, self.K
         car, c = th[:3], th[3 : 3 + J]
         level = np.r_[0.0, th[3 + J : 2 + J + K]]
-        lnN = th[2 + J + K :]
-        return car, c, level, lnN
+        lnN = th[2 + J + K : 2 + J + 2 * K]
+        slope = np.r_[0.0, th[2 + J + 2 * K :]] if self.tilt else np.zeros(K)
+        return car, c, level, lnN, slope
+
+    def _road(self, th):
+        """ln of the road term without the car: level + tilt + shape, per bin."""
+        car, c, level, lnN, slope = self.split(th)
+        return level[self.win] + slope[self.win] * self.u + self.B @ c
 
     def nll(self, th):
-        car, c, level, lnN = self.split(th)
+        car, c, level, lnN, slope = self.split(th)
         h = 1e-5
         g0 = _ln_gain(car, self.f, self.nominal)
         dg = [
-            (_ln_gain(car + h * e, self.f, self.nominal) - _ln_gain(car - h * e, self.f, self.nominal))
+            (
+                _ln_gain(car + h * e, self.f, self.nominal)
+                - _ln_gain(car - h * e, self.f, self.nominal)
+            )
             / (2 * h)
             for e in np.eye(3)
         ]
-        R = np.exp(g0 - self.lnv + level[self.win] + self.B @ c)
+        R = np.exp(g0 - self.lnv + self._road(th))
         N = np.exp(lnN)[self.win]
         P = R + N
         pen = self.smooth * np.sum((self.D2 @ c) ** 2)
@@ -178,13 +192,14 @@ class Pooled:
             self.B.T @ wr + 2 * self.smooth * self.D2.T @ (self.D2 @ c),
             np.bincount(self.win, wr, self.K)[1:],
             np.bincount(self.win, w * N, self.K),
+            np.bincount(self.win, wr * self.u, self.K)[1:] if self.tilt else [],
         ])  # fmt: skip
         return val, grad
 
     def start(self, car):
         """A start for the road given a car: the floor from the top third of the band, the
         shape and levels by penalised least squares on ln(I - floor) - ln gain."""
-        top = self.f > 0.67 * FIT_BAND_HZ[1]
+        top = self.f > 0.67 * self.f.max()
         lnN = np.array([np.log(0.5 * np.median(self.I[(self.win == k) & top]) + 1e-30)
                         for k in range(self.K)])  # fmt: skip
         y = np.log(np.maximum(self.I - np.exp(lnN)[self.win], 0.1 * self.I))
@@ -192,17 +207,19 @@ class Pooled:
         L = np.zeros((self.f.size, self.K - 1))
         rows = self.win > 0
         L[rows, self.win[rows] - 1] = 1.0
-        X = np.hstack([self.B, L])
+        X = np.hstack([self.B, L, L * self.u[:, None]] if self.tilt else [self.B, L])
         reg = np.zeros((X.shape[1], X.shape[1]))
         reg[: self.J, : self.J] = self.D2.T @ self.D2
         sol = np.linalg.solve(X.T @ X + reg + 1e-8 * np.eye(X.shape[1]), X.T @ y)
-        return np.r_[car, sol, lnN]
+        J, K = self.J, self.K
+        return np.r_[car, sol[: J + K - 1], lnN, sol[J + K - 1 :]]
 
     def bounds(self):
         lo, hi = car_bounds(self.nominal)
         lnI = np.log(self.I)
         b = list(zip(lo, hi)) + [(None, None)] * (self.J + self.K - 1)
-        return b + [(lnI.min() - 12, lnI.max() + 2)] * self.K
+        b += [(lnI.min() - 12, lnI.max() + 2)] * self.K
+        return b + [(-4.0, 4.0)] * ((self.K - 1) if self.tilt else 0)
 
     def fit(self, starts=None):
         if starts is None:
@@ -221,10 +238,10 @@ class Pooled:
 
     def residual(self, th) -> float:
         """rms over third-octave bands (and windows) of ln(mean I / mean P)."""
-        car, c, level, lnN = self.split(th)
-        P = np.exp(_ln_gain(car, self.f, self.nominal) - self.lnv + level[self.win] + self.B @ c)
+        car, lnN = self.split(th)[0], self.split(th)[3]
+        P = np.exp(_ln_gain(car, self.f, self.nominal) - self.lnv + self._road(th))
         P += np.exp(lnN)[self.win]
-        band = np.floor(3 * np.log2(self.f / FIT_BAND_HZ[0])).astype(int)
+        band = np.floor(3 * np.log2(self.f / self.f.min())).astype(int)
         key = self.win * 1000 + band
         _, inv = np.unique(key, return_inverse=True)
         r = np.log(np.bincount(inv, self.I) / np.bincount(inv, P))
@@ -232,7 +249,7 @@ class Pooled:
 
 
 def report(model: Pooled, res) -> dict:
-    car, c, level, lnN = model.split(res.x)
+    car, lnN = model.split(res.x)[0], model.split(res.x)[3]
     lo, hi = car_bounds(model.nominal)
     out = {k: float(v) for k, v in car_of(car).items()}
     out["m1 / nominal"] = out["m1"] / model.nominal.m1
@@ -240,19 +257,22 @@ def report(model: Pooled, res) -> dict:
     out["on bound"] = [n for n, x, a, b in zip(names, car, lo, hi)
                        if x - a < BOUND_TOL or b - x < BOUND_TOL]  # fmt: skip
     lnI = np.log(model.I)
-    out["noise floors on bound"] = int(np.sum((lnN - lnI.min() + 12 < BOUND_TOL)))
+    out["noise floors on bound"] = int(np.sum(lnN - lnI.min() + 12 < BOUND_TOL))
     out["residual (rms ln, 1/3 oct)"] = model.residual(res.x)
     out["converged"] = bool(res.success)
     return out
 
 
-def fit_windows(rows, dt, speeds, **kw) -> dict:
+def fit_windows(rows, dt, speeds, band=FIT_BAND_HZ, starts=None, **kw) -> dict:
     """The pooled fit of a1 windows ``rows`` (step ``dt`` s, one for all or one per window)
-    at ``speeds`` (m/s): :func:`report`'s car and flags."""
+    at ``speeds`` (m/s): :func:`report`'s car and flags. ``starts``: cars (m1 / nominal,
+    body frequency Hz, damping ratio) to start from, default the grid :data:`STARTS`."""
     dts = np.broadcast_to(np.asarray(dt, float), (len(rows),))
-    bins = [welch_bins(x, d) for x, d in zip(rows, dts)]
+    bins = [welch_bins(x, d, band) for x, d in zip(rows, dts)]
     model = Pooled(bins, speeds, **kw)
-    return report(model, model.fit())
+    if starts is not None:
+        starts = [np.log([model.nominal.m1 * m, f, z]) for m, f, z in starts]
+    return report(model, model.fit(starts))
 
 
 # ------------------------------------------------------------------------------------------
@@ -288,43 +308,57 @@ def sim_windows(speed, cars, n_road, psd, seed):
     return a1.reshape(nc, n_road, -1), 10 * b.DT
 
 
-def run_sim(reps: int, seed: int, roads: list[str]) -> list[dict]:
+def _truth(c, nom=vehicle.PAPER_CAR) -> dict:
+    t = {"m1": nom.m1 * c[0], "k1": nom.k1 * c[1], "c1": nom.c1 * c[2]}
+    t["f_body_hz"] = np.sqrt(t["k1"] / t["m1"]) / (2 * np.pi)
+    t["zeta"] = t["c1"] / (2 * np.sqrt(t["k1"] * t["m1"]))
+    return t
+
+
+def _sim_row(fits, true, reps) -> dict:
+    row = {}
+    for k in ("m1", "f_body_hz", "zeta"):
+        e = np.array([r[k] / true[k] - 1 for r in fits])
+        row[f"{k} rms rel err %"] = float(100 * np.sqrt(np.mean(e**2)))
+        row[f"{k} mean rel err %"] = float(100 * np.mean(e))
+    row["fits on a car bound"] = sum(bool(r["on bound"]) for r in fits)
+    row["residual mean"] = float(np.mean([r["residual (rms ln, 1/3 oct)"] for r in fits]))
+    return row
+
+
+def run_sim(
+    reps, seed, roads, speeds, per_speed, smooths, cars=SIM_CARS, band=FIT_BAND_HZ, tilt=False
+):
+    """Per road, car and smoothing weight: the pooled fit (``per_speed`` windows at each of
+    ``speeds``) and the single-speed fit (as many windows at the middle speed)."""
     ri = _module("real_identification")
     b = _module("adaptive_study")
     psds = {"bent": ri.bent_psd(), "iso w=2": b._iso_psd(b.GD_C, 2.0)}
-    nom = vehicle.PAPER_CAR
+    mid, K = speeds[len(speeds) // 2], per_speed * len(speeds)
     out = []
     for road in roads:
         data, dt = {}, None
-        for v in SIM_SPEEDS:
-            n_road = reps * (6 if v == 15.0 else 2)
-            data[v], dt = sim_windows(v, SIM_CARS, n_road, psds[road], seed)
-        for ci, c in enumerate(SIM_CARS):
-            true = {"m1": nom.m1 * c[0], "k1": nom.k1 * c[1], "c1": nom.c1 * c[2]}
-            true["f_body_hz"] = np.sqrt(true["k1"] / true["m1"]) / (2 * np.pi)
-            true["zeta"] = true["c1"] / (2 * np.sqrt(true["k1"] * true["m1"]))
-            for mode in ("pooled 10+15+20", "single 15"):
-                errs = {"m1": [], "f_body_hz": [], "zeta": []}
-                bound = resid = 0
-                for r in range(reps):
-                    if mode.startswith("pooled"):
-                        rows = [data[v][ci, 2 * r + j] for v in SIM_SPEEDS for j in range(2)]
-                        speeds = [v for v in SIM_SPEEDS for _ in range(2)]
-                    else:
-                        rows = [data[15.0][ci, 6 * r + j] for j in range(6)]
-                        speeds = [15.0] * 6
-                    rec = fit_windows(rows, dt, speeds)
-                    for k in errs:
-                        errs[k].append(rec[k] / true[k] - 1)
-                    bound += bool(rec["on bound"])
-                    resid += rec["residual (rms ln, 1/3 oct)"] / reps
-                row = {"road": road, "car (m1,k1,c1)/nom": list(c), "fit": mode, "reps": reps}
-                for k, e in errs.items():
-                    e = np.asarray(e)
-                    row[f"{k} rms rel err %"] = float(100 * np.sqrt(np.mean(e**2)))
-                    row[f"{k} mean rel err %"] = float(100 * np.mean(e))
-                row["fits on a car bound"] = bound
-                row["residual mean"] = resid
+        for v in speeds:
+            n_road = reps * (K if v == mid else per_speed)
+            data[v], dt = sim_windows(v, cars, n_road, psds[road], seed)
+        for (ci, c), smooth in itertools.product(enumerate(cars), smooths):
+            modes = {
+                "pooled " + "+".join(f"{v:g}" for v in speeds): [
+                    ([data[v][ci, per_speed * r + j] for v in speeds for j in range(per_speed)],
+                     [v for v in speeds for _ in range(per_speed)])
+                    for r in range(reps)
+                ],
+                f"single {mid:g}": [
+                    ([data[mid][ci, K * r + j] for j in range(K)], [mid] * K) for r in range(reps)
+                ],
+            }  # fmt: skip
+            for mode, sets in modes.items():
+                fits = [
+                    fit_windows(rows, dt, v, band, smooth=smooth, tilt=tilt) for rows, v in sets
+                ]
+                row = {"road": road, "car (m1,k1,c1)/nom": list(c), "fit": mode}
+                row.update(smooth=smooth, tilt=tilt, windows=K, reps=reps)
+                row.update(_sim_row(fits, _truth(c), reps))
                 print(json.dumps(row), flush=True)
                 out.append(row)
     return out
@@ -333,7 +367,7 @@ def run_sim(reps: int, seed: int, roads: list[str]) -> list[dict]:
 # ------------------------------------------------------------------------------------------
 # real
 # ------------------------------------------------------------------------------------------
-def run_real(root: Path) -> list[dict]:
+def run_real(root: Path, band=FIT_BAND_HZ, smooth=SMOOTH, tilt=False) -> list[dict]:
     ri = _module("real_identification")
     out, allrows, alldt, allv = [], [], [], []
     for folder in sorted(p for p in root.iterdir() if (p / "Accelerometer.csv").is_file()):
@@ -341,8 +375,12 @@ def run_real(root: Path) -> list[dict]:
         rows, speeds = ri.windows(a1, dt, speed)
         if len(rows) < 2:
             continue
-        rec = {"run": folder.name, "windows": len(rows), "speed min/max": [min(speeds), max(speeds)]}
-        rec.update(fit_windows(rows, dt, speeds))
+        rec = {
+            "run": folder.name,
+            "windows": len(rows),
+            "speed min/max": [min(speeds), max(speeds)],
+        }
+        rec.update(fit_windows(rows, dt, speeds, band, smooth=smooth, tilt=tilt))
         print(json.dumps(rec), flush=True)
         out.append(rec)
         allrows += rows
@@ -354,7 +392,7 @@ def run_real(root: Path) -> list[dict]:
     print(json.dumps(spread), flush=True)
     out.append(spread)
     rec = {"run": "all pooled", "windows": len(allrows), "speed min/max": [min(allv), max(allv)]}
-    rec.update(fit_windows(allrows, alldt, allv))
+    rec.update(fit_windows(allrows, alldt, allv, band, smooth=smooth, tilt=tilt))
     print(json.dumps(rec), flush=True)
     out.append(rec)
     return out
@@ -367,11 +405,27 @@ def main() -> None:
     ap.add_argument("--reps", type=int, default=8)
     ap.add_argument("--seed", type=int, default=11)
     ap.add_argument("--roads", nargs="+", default=["bent", "iso w=2"])
+    ap.add_argument("--speeds", nargs="+", type=float, default=list(SIM_SPEEDS))
+    ap.add_argument("--per-speed", type=int, default=2, help="sim: windows per speed")
+    ap.add_argument("--smooth", nargs="+", type=float, default=[SMOOTH])
+    ap.add_argument("--band", nargs=2, type=float, default=list(FIT_BAND_HZ), help="Hz")
+    ap.add_argument("--tilt", action="store_true", help="a power-law tilt per window")
+    ap.add_argument("--cars", type=int, default=len(SIM_CARS), help="sim: the first N cars")
     a = ap.parse_args()
     if a.what == "sim":
-        run_sim(a.reps, a.seed, a.roads)
+        run_sim(
+            a.reps,
+            a.seed,
+            a.roads,
+            a.speeds,
+            a.per_speed,
+            a.smooth,
+            SIM_CARS[: a.cars],
+            tuple(a.band),
+            a.tilt,
+        )
     else:
-        run_real(a.folder)
+        run_real(a.folder, tuple(a.band), a.smooth[0], a.tilt)
 
 
 if __name__ == "__main__":
