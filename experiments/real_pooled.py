@@ -21,7 +21,8 @@ L-BFGS-B from a grid of cars, the car in ``(log m1, log f_body, log zeta)`` boxe
     experiments/adaptive_study.py's independent road synthesis and RK4 quarter car: the bent
     road of experiments/real_identification.py (ISO class C level, waviness 1.3 below 0.3
     cycles/m, 5.6 above) and an ISO w = 2 road; 30 s windows (after 3 s dropped) of one road
-    shape, a new realisation per window; 9.5 dB white noise on a1 at 1 kHz, then
+    shape, a new realisation per window (``mixed``: the windows alternate between the two
+    shapes, which the model's one shape does not describe); 9.5 dB white noise on a1 at 1 kHz, then
     scipy.signal.decimate to 100 Hz. Cars: the nominal and four off by up to 40 % on m1, k1,
     c1. Per car and road: the pooled fit (two windows at each of 10, 15, 20 m/s) against the
     same likelihood with six windows at 15 m/s only.
@@ -30,6 +31,21 @@ L-BFGS-B from a grid of cars, the car in ``(log m1, log f_body, log zeta)`` boxe
     5 m/s), each run's windows pooled, then every run's together; the car, its flags, the
     window speeds, the spread of m1 across runs, and the fit's residual (rms over third-octave
     bands of ln(mean I / mean P)) with the same residual of the simulation for comparison.
+
+Measured (8 repetitions per cell, smoothing 1, six 30 s windows; m1 rms relative error):
+
+- bent road, five cars: pooled over 10, 15, 20 m/s 8 to 18 % (body frequency 3 to 8 %,
+  damping ratio 4 to 11 %), one speed (15 m/s) 20 to 47 % (damping ratio 8 to 225 %); twelve
+  windows, the nominal car: pooled 9 %, one speed 44 % at smoothing 0.1. Over 8, 14, 25 m/s:
+  pooled 5 and 7 %, one speed (14 m/s) 39 and 41 % (the nominal and the 1.4 car).
+- ISO w = 2 road: pooled 12 and 16 %, one speed 19 and 21 %.
+- mixed (windows alternating between the two shapes): pooled m1 biased -22 % (rms 24 and
+  26 %), the residual 0.42 to 0.48 against 0.20 to 0.24 where the shape is shared.
+- real runs: m1 on the upper bound (2 times nominal) in q1_00, q2_01, test_00 and all pooled,
+  the damping ratio on its bound in q3_01; residual 0.26 to 0.61. With m1 held, -log L rises
+  by 75 (q1_00), 28 (q2_01), 12 (test_00) from twice the nominal to the nominal: a pull, not a
+  flat likelihood. A tyre twice as stiff (``--k2 2``) lowers -log L by 388 on q1_00 and frees
+  m1 in four runs, but the cars disagree (m1 332 to 693 kg, body frequency 1.7 to 2.8 Hz).
 
 Usage::
 
@@ -65,6 +81,7 @@ shape cannot bend with the road); at 0.1 the single-speed fit loses the car (m1 
 STARTS = {"m1": (0.5, 1.0, 1.7), "f": (1.0, 1.5, 2.3), "zeta": (0.2, 0.45)}
 """Starting cars of the search: m1 / nominal, body frequency (Hz), damping ratio."""
 BOUND_TOL = 1e-3
+PROFILE_M1 = (0.5, 0.75, 1.0, 1.5, 2.0)
 SIM_SPEEDS = (10.0, 15.0, 20.0)
 SIM_WINDOW_S = 30.0
 SIM_DROP_S = 3.0
@@ -98,7 +115,7 @@ def body_response(f, m1, k1, c1, m2, k2):
     return s**2 * k2 * K / D
 
 
-def car_of(phys, nominal=vehicle.PAPER_CAR) -> dict:
+def car_of(phys) -> dict:
     """(log m1, log f_body, log zeta) to m1, k1, c1 (SI) and the three physical numbers."""
     m1, fb, z = np.exp(phys)
     k1 = m1 * (2 * np.pi * fb) ** 2
@@ -107,6 +124,7 @@ def car_of(phys, nominal=vehicle.PAPER_CAR) -> dict:
 
 
 def car_bounds(nominal=vehicle.PAPER_CAR):
+    """Bounds of (log m1, log f_body, log zeta): :data:`roadest.vehicle.PHYSICAL_RANGES`."""
     r = vehicle.PHYSICAL_RANGES
     lo = [np.log(nominal.m1 * r["m1_over_nominal"][0]), np.log(r["body_frequency_hz"][0]),
           np.log(r["damping_ratio"][0])]  # fmt: skip
@@ -116,6 +134,7 @@ def car_bounds(nominal=vehicle.PAPER_CAR):
 
 
 def _ln_gain(phys, f, nominal=vehicle.PAPER_CAR):
+    """ln |A1(f)|^2 of the car ``phys`` (log m1, log f_body, log zeta) on nominal's m2, k2."""
     c = car_of(phys)
     a = body_response(f, c["m1"], c["k1"], c["c1"], nominal.m2, nominal.k2)
     return np.log(np.abs(a) ** 2)
@@ -214,14 +233,19 @@ class Pooled:
         J, K = self.J, self.K
         return np.r_[car, sol[: J + K - 1], lnN, sol[J + K - 1 :]]
 
-    def bounds(self):
+    def bounds(self, m1=None):
+        """L-BFGS-B's bounds; ``m1`` (kg): the mass held there."""
         lo, hi = car_bounds(self.nominal)
+        if m1 is not None:
+            lo[0] = hi[0] = np.log(m1)
         lnI = np.log(self.I)
         b = list(zip(lo, hi)) + [(None, None)] * (self.J + self.K - 1)
         b += [(lnI.min() - 12, lnI.max() + 2)] * self.K
         return b + [(-4.0, 4.0)] * ((self.K - 1) if self.tilt else 0)
 
-    def fit(self, starts=None):
+    def fit(self, starts=None, m1=None):
+        """The best of L-BFGS-B's searches from ``starts`` (log car), ``m1`` (kg) held if
+        given."""
         if starts is None:
             starts = [
                 np.log([self.nominal.m1 * m, f, z])
@@ -229,8 +253,9 @@ class Pooled:
             ]
         best = None
         for s in starts:
-            r = optimize.minimize(self.nll, self.start(np.asarray(s)), jac=True,
-                                  method="L-BFGS-B", bounds=self.bounds(),
+            s = np.r_[np.log(m1), s[1:]] if m1 is not None else np.asarray(s)
+            r = optimize.minimize(self.nll, self.start(s), jac=True,
+                                  method="L-BFGS-B", bounds=self.bounds(m1),
                                   options={"maxiter": 3000, "maxfun": 6000})  # fmt: skip
             if best is None or r.fun < best.fun:
                 best = r
@@ -260,19 +285,29 @@ def report(model: Pooled, res) -> dict:
     out["noise floors on bound"] = int(np.sum(lnN - lnI.min() + 12 < BOUND_TOL))
     out["residual (rms ln, 1/3 oct)"] = model.residual(res.x)
     out["converged"] = bool(res.success)
+    out["-log L"] = float(res.fun)
     return out
 
 
-def fit_windows(rows, dt, speeds, band=FIT_BAND_HZ, starts=None, **kw) -> dict:
+def fit_windows(rows, dt, speeds, band=FIT_BAND_HZ, starts=None, profile=False, **kw) -> dict:
     """The pooled fit of a1 windows ``rows`` (step ``dt`` s, one for all or one per window)
     at ``speeds`` (m/s): :func:`report`'s car and flags. ``starts``: cars (m1 / nominal,
-    body frequency Hz, damping ratio) to start from, default the grid :data:`STARTS`."""
+    body frequency Hz, damping ratio) to start from, default the grid :data:`STARTS`.
+    ``profile``: also -log L with m1 held at each of :data:`PROFILE_M1` times the nominal."""
     dts = np.broadcast_to(np.asarray(dt, float), (len(rows),))
     bins = [welch_bins(x, d, band) for x, d in zip(rows, dts)]
     model = Pooled(bins, speeds, **kw)
     if starts is not None:
         starts = [np.log([model.nominal.m1 * m, f, z]) for m, f, z in starts]
-    return report(model, model.fit(starts))
+    best = model.fit(starts)
+    out = report(model, best)
+    if profile:
+        key = "-log L over m1 / nominal, held (minus the best)"
+        out[key] = {
+            f"{x:.2f}": float(model.fit(starts, x * model.nominal.m1).fun - best.fun)
+            for x in PROFILE_M1
+        }
+    return out
 
 
 # ------------------------------------------------------------------------------------------
@@ -340,7 +375,13 @@ def run_sim(
         data, dt = {}, None
         for v in speeds:
             n_road = reps * (K if v == mid else per_speed)
-            data[v], dt = sim_windows(v, cars, n_road, psds[road], seed)
+            if road == "mixed":  # windows alternate: bent, ISO w = 2, bent, ...
+                parts = [sim_windows(v, cars, n_road // 2, psds[k], seed + i)[0]
+                         for i, k in enumerate(("bent", "iso w=2"))]  # fmt: skip
+                data[v] = np.stack(parts, axis=2).reshape(len(cars), n_road, -1)
+                dt = 10 * b.DT
+            else:
+                data[v], dt = sim_windows(v, cars, n_road, psds[road], seed)
         for (ci, c), smooth in itertools.product(enumerate(cars), smooths):
             modes = {
                 "pooled " + "+".join(f"{v:g}" for v in speeds): [
@@ -367,7 +408,11 @@ def run_sim(
 # ------------------------------------------------------------------------------------------
 # real
 # ------------------------------------------------------------------------------------------
-def run_real(root: Path, band=FIT_BAND_HZ, smooth=SMOOTH, tilt=False) -> list[dict]:
+def run_real(root: Path, band=FIT_BAND_HZ, smooth=SMOOTH, tilt=False, profile=False, k2=1.0):
+    """Each run's windows pooled, then all runs'; ``k2``: the tyre's stiffness assumed, times
+    the nominal's (a diagnostic: the model's m2 and k2 are the nominal car's)."""
+    car = vehicle.PAPER_CAR.replace(k2=vehicle.PAPER_CAR.k2 * k2)
+    kw = dict(smooth=smooth, tilt=tilt, nominal=car)
     ri = _module("real_identification")
     out, allrows, alldt, allv = [], [], [], []
     for folder in sorted(p for p in root.iterdir() if (p / "Accelerometer.csv").is_file()):
@@ -380,7 +425,7 @@ def run_real(root: Path, band=FIT_BAND_HZ, smooth=SMOOTH, tilt=False) -> list[di
             "windows": len(rows),
             "speed min/max": [min(speeds), max(speeds)],
         }
-        rec.update(fit_windows(rows, dt, speeds, band, smooth=smooth, tilt=tilt))
+        rec.update(fit_windows(rows, dt, speeds, band, profile=profile, **kw))
         print(json.dumps(rec), flush=True)
         out.append(rec)
         allrows += rows
@@ -392,7 +437,7 @@ def run_real(root: Path, band=FIT_BAND_HZ, smooth=SMOOTH, tilt=False) -> list[di
     print(json.dumps(spread), flush=True)
     out.append(spread)
     rec = {"run": "all pooled", "windows": len(allrows), "speed min/max": [min(allv), max(allv)]}
-    rec.update(fit_windows(allrows, alldt, allv, band, smooth=smooth, tilt=tilt))
+    rec.update(fit_windows(allrows, alldt, allv, band, **kw))
     print(json.dumps(rec), flush=True)
     out.append(rec)
     return out
@@ -404,11 +449,13 @@ def main() -> None:
     ap.add_argument("folder", nargs="?", type=Path)
     ap.add_argument("--reps", type=int, default=8)
     ap.add_argument("--seed", type=int, default=11)
-    ap.add_argument("--roads", nargs="+", default=["bent", "iso w=2"])
+    ap.add_argument("--roads", nargs="+", default=["bent", "iso w=2"], help="or mixed")
     ap.add_argument("--speeds", nargs="+", type=float, default=list(SIM_SPEEDS))
     ap.add_argument("--per-speed", type=int, default=2, help="sim: windows per speed")
     ap.add_argument("--smooth", nargs="+", type=float, default=[SMOOTH])
     ap.add_argument("--band", nargs=2, type=float, default=list(FIT_BAND_HZ), help="Hz")
+    ap.add_argument("--profile", action="store_true", help="real: -log L over held m1")
+    ap.add_argument("--k2", type=float, default=1.0, help="real: tyre stiffness / nominal")
     ap.add_argument("--tilt", action="store_true", help="a power-law tilt per window")
     ap.add_argument("--cars", type=int, default=len(SIM_CARS), help="sim: the first N cars")
     a = ap.parse_args()
@@ -425,7 +472,7 @@ def main() -> None:
             a.tilt,
         )
     else:
-        run_real(a.folder, tuple(a.band), a.smooth[0], a.tilt)
+        run_real(a.folder, tuple(a.band), a.smooth[0], a.tilt, a.profile, a.k2)
 
 
 if __name__ == "__main__":
