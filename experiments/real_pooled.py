@@ -40,7 +40,8 @@ Measured (8 repetitions per cell, smoothing 1, six 30 s windows; m1 rms relative
   pooled 5 and 7 %, one speed (14 m/s) 39 and 41 % (the nominal and the 1.4 car).
 - ISO w = 2 road: pooled 12 and 16 %, one speed 19 and 21 %.
 - mixed (windows alternating between the two shapes): pooled m1 biased -22 % (rms 24 and
-  26 %), the residual 0.42 to 0.48 against 0.20 to 0.24 where the shape is shared.
+  26 %), the residual 0.42 to 0.48 against 0.20 to 0.24 where the shape is shared; with a
+  tilt per window (``--tilt``) m1 rms 20 and 13 % (biases +15 and -9 %), body frequency 12 %.
 - real runs: m1 on the upper bound (2 times nominal) in q1_00, q2_01, test_00 and all pooled,
   the damping ratio on its bound in q3_01; residual 0.26 to 0.61. With m1 held, -log L rises
   by 75 (q1_00), 28 (q2_01), 12 (test_00) from twice the nominal to the nominal: a pull, not a
