@@ -288,24 +288,33 @@ def pair_bound(a: np.ndarray, b: np.ndarray, dt: float, speed: float) -> np.ndar
     return 100 * norm(ba - bb, axis=-1) / (norm(ba, axis=-1) + norm(bb, axis=-1))
 
 
+def _nominal_den_ratio(s, kappa: float):
+    """``den(twin) / den(nominal)`` at the Laplace variable s for the nominal car's twin of
+    ``kappa`` (:func:`quarter_car_denominator`)."""
+    car = vehicle.PAPER_CAR
+
+    def den(k):
+        return quarter_car_denominator(
+            s, k * car.m1, k * car.k1, k * car.c1, car.m2, car.k2, car.c2
+        )
+
+    return den(kappa) / den(1.0)
+
+
 def twin_shapes(kappas=(0.4, 0.5, 0.6, 0.8, 1.0, 1.25, 1.6, 2.0)) -> list[dict]:
     """For the nominal car on the bent road, in closed form over the metric's band: each
     twin's distance from the bent road (percent of its band-limited rms; the pair's bound is
     about half of it) and how far its spectrum lies from a single ISO slope (rms of the log
     PSD about the least-squares line in log-log; the bent road itself is ``kappa = 1``), and
     the least and largest ratio of its PSD to the bent road's."""
-    car = vehicle.PAPER_CAR
     v = _bench().SIM_SPEED
     n = np.geomspace(*metrics.DEFAULT_BAND, 2000)
     s = 2j * np.pi * n * v
     psd, dn = bent_psd()(n), np.gradient(n)
-    tyre = (car.m2, car.k2, car.c2)
-    den = quarter_car_denominator(s, car.m1, car.k1, car.c1, *tyre)
     line = np.stack([np.ones_like(n), np.log(n)], axis=-1)
     out = []
     for kappa in kappas:
-        ratio = quarter_car_denominator(s, kappa * car.m1, kappa * car.k1, kappa * car.c1, *tyre)
-        ratio = ratio / den
+        ratio = _nominal_den_ratio(s, kappa)
         log_psd = np.log(psd * np.abs(ratio) ** 2)
         resid = log_psd - line @ np.linalg.lstsq(line, log_psd, rcond=None)[0]
         dist = np.sqrt(np.sum(psd * np.abs(1 - ratio) ** 2 * dn) / np.sum(psd * dn))
@@ -330,20 +339,12 @@ def second_speed(speeds=(10.0, 20.0)) -> list[dict]:
     times the true car's (``den`` the true car's, ``den'`` the twin's; 1 at the first
     speed). Per speed and twin: its range in dB over 0.5 to 20 Hz, and the Whittle
     likelihood's expected log ratio per frequency bin there, ``mean(r - 1 - ln r)``."""
-    car = vehicle.PAPER_CAR
     v1 = _bench().SIM_SPEED
     s = 2j * np.pi * np.linspace(0.5, 20.0, 2000)
-
-    def den(s, kappa):
-        return quarter_car_denominator(
-            s, kappa * car.m1, kappa * car.k1, kappa * car.c1, car.m2, car.k2, car.c2
-        )
-
     out = []
     for v in speeds:
         for kappa in TWIN_KAPPAS:
-            r = np.abs(den(s, 1) / den(s, kappa)) ** 2
-            r = r * np.abs(den(s * v1 / v, kappa) / den(s * v1 / v, 1)) ** 2
+            r = np.abs(_nominal_den_ratio(s * v1 / v, kappa) / _nominal_den_ratio(s, kappa)) ** 2
             db = 10 * np.log10(r)
             out.append(
                 {

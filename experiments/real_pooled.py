@@ -104,16 +104,11 @@ def _module(name: str):
 # The model
 # ------------------------------------------------------------------------------------------
 def body_response(f, m1, k1, c1, m2, k2):
-    """Road displacement to body acceleration of the quarter car, complex, 1/s^2.
-
-    From m1 x1'' = -k1 (x1 - x2) - c1 (x1' - x2') and m2 x2'' = k1 (x1 - x2) + c1 (x1' - x2')
-    + k2 (r - x2): with s = 2 pi i f and K = k1 + c1 s, X1 / R = k2 K / D where
-    D = (m2 s^2 + k2)(m1 s^2 + K) + m1 s^2 K, and A1 = s^2 X1 / R.
-    """
+    """Road displacement to body acceleration of the quarter car (no tyre damping), complex,
+    1/s^2: ``s^2`` times experiments/real_identification.py's ``body_response`` (X1 / R) at
+    ``s = 2 pi i f`` Hz."""
     s = 2j * np.pi * np.asarray(f, float)
-    K = k1 + c1 * s
-    D = (m2 * s**2 + k2) * (m1 * s**2 + K) + m1 * s**2 * K
-    return s**2 * k2 * K / D
+    return s**2 * _module("real_identification").body_response(s, m1, k1, c1, m2, k2, 0.0)
 
 
 def car_of(phys) -> dict:

@@ -54,7 +54,7 @@ def test_body_response_matches_state_space():
         warnings.simplefilter("ignore", signal.BadCoefficients)
         _, h = signal.freqresp(_state_space(m1, k1, c1), 2 * np.pi * f)
     got = rp.body_response(f, m1, k1, c1, NOM.m2, NOM.k2)
-    assert np.max(np.abs(got / h - 1)) < 1e-9  # measured 4e-14
+    assert np.max(np.abs(got / h - 1)) < 1e-9  # measured 6e-12
 
 
 def _windows(car, speeds, per_speed, seconds, seed):
