@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from roadest import cli, iri, iso8608, noise, vehicle
+from roadest import cli, drive, iri, iso8608, noise, vehicle
 from roadest import recording as recording_mod
 
 SPEED = 15.0
@@ -637,6 +637,29 @@ def test_default_estimator_is_adaptive_and_says_what_it_identified(tmp_path, cap
         assert 1 / 1.5 < ident[k] / getattr(vehicle.PAPER_CAR, k) < 1.5
     # and within three of its stated standard deviations (the Fisher information's)
     assert abs(math.log(ident["m1"] / vehicle.PAPER_CAR.m1)) < 3 * ident["m1_sd_pct"] / 100
+
+
+def test_a_car_identified_from_a1_alone_says_the_recording_does_not_determine_it(
+    tmp_path, capsys, recording
+):
+    """adaptive on a1 alone says, in the text and the JSON, that the car comes from its road
+    prior (every car has a twin road at one speed: tests/test_adaptive.py); with the wheel's
+    sensors, or with wiener (which identifies nothing), it does not."""
+    runs = {
+        "a1 adaptive": (recording[["time", "a1"]], "adaptive"),
+        "a1 wiener": (recording[["time", "a1"]], "wiener"),
+        "wheel adaptive": (recording, "adaptive"),
+    }
+    for label, (df, name) in runs.items():
+        path = write(tmp_path, df, f"{label.replace(' ', '_')}.csv")
+        argv = ["estimate", str(path), "--speed", str(SPEED), "--estimator", name]
+        assert cli.main(argv) == 0
+        said = capsys.readouterr().err
+        assert cli.main([*argv, "--json"]) == 0
+        notes = json.loads(capsys.readouterr().out)["car_notes"]
+        expected = label == "a1 adaptive"
+        assert (drive.A1_CAR_NOTE in notes) is expected, label
+        assert ("does not determine the car" in said) is expected, label
 
 
 def test_wiener_still_runs_on_request(tmp_path, capsys, recording):

@@ -102,6 +102,7 @@ def test_json_keys_and_strict_values(stop_drive):
         "stops",
         "segments",
         "sections",
+        "car_notes",
         "calibrated",
         "calibration",
         "calibration_note",

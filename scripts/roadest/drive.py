@@ -53,6 +53,14 @@ below the band only, the estimated road in distance on both sides. Confined abov
 noise floor is filtered away and the identification ends on a physical bound (measured with
 experiments/how_far.py: the car 40 % off, a1 alone at 1 kHz, 18.5 % IRI error with every road
 falling back to the nominal car, against 2.5 % confined below only)."""
+A1_CAR_NOTE = (
+    "from a1 alone the recording does not determine the car: at one speed every car within "
+    "the physical ranges has a road on which it records the same a1, so the car identified "
+    "here comes from the estimator's road prior (docs/adaptive.md, 'at one speed the bent road "
+    "has twins'); state what you know of the car (its uncertainties in the car file) or "
+    "calibrate it on a reference road"
+)
+"""Said where an estimator identifies the car (:data:`FROM_ABOVE_BAND`) from ``a1`` alone."""
 UNCALIBRATED_NOTE = (
     "the IRI comes from an UNCALIBRATED car (the nominal quarter-car: the paper's, or --car); "
     "on a half-car with a phone in the cabin (the realism study, Table 9: a sedan +-60 % on "
@@ -77,6 +85,12 @@ SEGMENT_TABLE_UNITS = "m, m/km, m^3, m/s"
 def default_estimator(sensors) -> str:
     """The default estimator for a recording's sensors (:data:`DEFAULT_ESTIMATORS`)."""
     return DEFAULT_ESTIMATORS["wheel" if set(sensors) - {"a1"} else "a1"]
+
+
+def car_notes(estimator: str, sensors) -> list[str]:
+    """What to say of the car an estimator identifies from these sensors: :data:`A1_CAR_NOTE`
+    for an identifying estimator (:data:`FROM_ABOVE_BAND`) on ``a1`` alone, else nothing."""
+    return [A1_CAR_NOTE] if estimator in FROM_ABOVE_BAND and set(sensors) == {"a1"} else []
 
 
 def confined_options(estimator: str, sensors) -> dict:
@@ -401,6 +415,7 @@ class DriveReport:
             "stops": [dict(s) for s in self.stops],
             "segments": [dict(r) for r in self.segments],
             "sections": None if self.sections is None else [dict(r) for r in self.sections],
+            "car_notes": car_notes(self.estimator, self.recording.sensors),
             "calibrated": self.calibration is not None,
             "calibration": self.calibration,
             "calibration_note": UNCALIBRATED_NOTE if self.calibration is None else None,
@@ -926,6 +941,8 @@ __all__ = [
     "IDENTIFIED",
     "IRI_GAIN_NOTE",
     "UNCALIBRATED_NOTE",
+    "A1_CAR_NOTE",
+    "car_notes",
     "IriGain",
     "calibrated_drive",
     "calibration_record",

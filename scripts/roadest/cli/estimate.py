@@ -378,6 +378,8 @@ def run(args) -> int:
         c.say(
             quiet, f"estimating the road with {est.name!r} on {car_label}, stretch by stretch ..."
         )
+        for note in drive.car_notes(est.name, rec.sensors):
+            c.say(quiet, f"  note: {note}")
     try:
         report = drive.drive_report(
             rec,
