@@ -95,3 +95,24 @@ def test_pooled_speeds_recover_the_car(factors):
     assert abs(got["m1"] / car[0] - 1) < 0.4  # 3 times the rms error (seed 3: 6.6, 4.7 %)
     assert abs(got["f_body_hz"] / fb - 1) < 0.12
     assert abs(got["zeta"] / zeta - 1) < 0.2
+
+
+@pytest.mark.parametrize("factors", [(1.0, 1.0, 1.0), (1.4, 1.4, 1.4)])
+def test_speeds_tell_the_car_from_the_road_where_one_speed_does_not(factors):
+    """The same likelihood over six windows at one speed (15 m/s) against two at each of 10,
+    15 and 20 m/s, over 8 seeds: at one speed the road's shape absorbs the car (its twin,
+    docs/adaptive.md). Measured m1 rms error, pooled against one speed: 11.5 against 45.8 %
+    (nominal car), 14.1 against 33.5 % (1.4 times)."""
+    car = [getattr(NOM, k) * x for k, x in zip(("m1", "k1", "c1"), factors)]
+    rms = {}
+    for speeds in ((10.0, 15.0, 20.0), (15.0, 15.0, 15.0)):
+        err = []
+        for seed in range(8):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", signal.BadCoefficients)
+                rows, vs = _windows(car, speeds, 2, 30.0, seed=seed)
+            got = rp.fit_windows(rows, 0.01, vs, smooth=1.0, starts=STARTS)
+            err.append(got["m1"] / car[0] - 1)
+        rms[speeds[0]] = np.sqrt(np.mean(np.square(err)))
+    assert rms[10.0] < 0.25  # measured 0.115 and 0.141
+    assert rms[10.0] < 0.6 * rms[15.0]  # measured ratio 0.25 and 0.42
