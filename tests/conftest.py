@@ -1,7 +1,10 @@
 """Fixtures shared by the workflow tests: a fresh copy of the project, and one clean tiny
 run (tests/config/tiny.yaml, target ``all``) per test session that several test files
-compare against (tests/test_workflow.py, tests/test_reliability.py)."""
+compare against (tests/test_workflow.py, tests/test_reliability.py); and the experiment
+scripts as modules, for the tests that pin what they measure."""
 
+import functools
+import importlib.util
 import os
 import shutil
 import subprocess
@@ -14,6 +17,17 @@ ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = str(Path(sys.executable).parent / "snakemake")
 TINY = "tests/config/tiny.yaml"
 COPY = ("Snakefile", "workflow", "scripts", "config", "profiles", "tests/config")
+
+
+@functools.cache
+def experiment(name: str):
+    """experiments/<name>.py as a module (loaded once; registered in ``sys.modules``, where
+    its dataclasses look their module up)."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / "experiments" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
 
 
 def copy_project(dest: Path) -> Path:

@@ -6,14 +6,12 @@ law), scipy's optimisers and numpy's least squares on the time-domain equations,
 nominal-model ``wiener`` estimator on the same recordings.
 """
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
 import scipy.fft
 import scipy.optimize
 
+from conftest import experiment
 from roadest import estimators, iso8608, metrics, noise, vehicle
 from roadest.estimators import _adaptive_filter as filt
 from roadest.estimators import _adaptive_ident as ident
@@ -27,7 +25,6 @@ LENGTH = 100.0
 MARGIN = 20.0
 N_SAMPLES = 20
 NOMINAL = vehicle.PAPER_CAR
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def _recording(seed, off, snr_db, n=N_SAMPLES, length=LENGTH, waviness=2.0, **car_fields):
@@ -781,14 +778,6 @@ def test_the_car_prior_keeps_a_known_car_where_a_bent_road_misleads(bent):
     assert err.mean() < ref.mean() + 1.0 < err_weak.mean()
 
 
-def _experiment(name: str):
-    """experiments/<name>.py as a module."""
-    spec = importlib.util.spec_from_file_location(name, ROOT / "experiments" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def _twin_signals(ri, road, twin_values):
     """The nominal car's clean signals on ``road`` and the twin's on its twin road."""
     keys = ("m1", "k1", "c1", "m2", "k2", "c2")
@@ -812,7 +801,7 @@ def test_one_speed_cannot_tell_the_bent_road_from_its_twin(bent):
     One estimate serves both roads, so its errors on the two are bounded below by the pair's
     distance (the triangle inequality), above the 6 % target; ``adaptive`` returns the
     twin's road."""
-    ri = _experiment("real_identification")
+    ri = experiment("real_identification")
     road, obs = bent
     twin, rel = _twin_signals(ri, road, {k: 0.6 * getattr(NOMINAL, k) for k in ("m1", "k1", "c1")})
     for s in ("a1", "a2", "deflection"):
@@ -832,7 +821,7 @@ def test_with_a1_alone_a_car_of_another_body_frequency_has_a_twin(bent):
     1.58 Hz, damping ratio 0.26 against 0.45, both within the physical ranges) records the
     nominal car's a1 on its twin road, while its wheel (a2) moves otherwise; roadest's
     integrator against the closed form."""
-    ri = _experiment("real_identification")
+    ri = experiment("real_identification")
     road, _ = bent
     _, rel = _twin_signals(ri, road, {"k1": 1.5 * NOMINAL.k1, "c1": 0.7 * NOMINAL.c1})
     assert np.all(rel["a1"] < 1e-3)  # measured 9e-5

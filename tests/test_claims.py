@@ -12,11 +12,13 @@ function on fewer samples. Each test names the README sentence it pins.
 from __future__ import annotations
 
 import re
+import shlex
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from conftest import experiment
 from roadest import (
     conditions,
     config,
@@ -225,11 +227,7 @@ def test_how_far_to_trust_it_with_a_car_that_is_off():
     given), made by ``experiments/how_far.py`` on four roads: the same script's functions on
     the first two of them, each mean within 3 standard errors (these segments' spread) of
     the README's (measured here: wiener 18.2, adaptive 3.0 %)."""
-    import sys
-
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "experiments"))
-    import how_far
-
+    how_far = experiment("how_far")
     rate, sensors = how_far.RECORDINGS["1 kHz, a1, a2, deflection"]
     row = dict(
         zip(
@@ -256,11 +254,7 @@ def test_how_far_adaptive_finds_a_car_that_is_off_from_a1_alone():
     (``a1`` confined below the road's band only), ends on no bound, finds m1, k1 and c1
     (measured within 5, 2 and 9 % of the truth) and an IRI per 100 m within 4.0 and 0.7 %
     mean, where ``wiener`` with the nominal car is 18 % off."""
-    import sys
-
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "experiments"))
-    import how_far
-
+    how_far = experiment("how_far")
     from roadest import drive, recording, vehicle
 
     rate, sensors = how_far.RECORDINGS["1 kHz, a1"]
@@ -283,36 +277,27 @@ def test_how_far_adaptive_finds_a_car_that_is_off_from_a1_alone():
 
 
 def test_the_worked_example_prints_what_the_readme_shows(tmp_path, monkeypatch, capsys):
-    """The README's first worked example (``roadest simulate ... --seed 42``, then
-    ``roadest estimate recording.csv --speed 15``) run as written: the true road's Gd(n0)
+    """The README's first worked example, its two commands read from the README
+    (``roadest simulate ... --seed 42``, then ``roadest estimate recording.csv --speed 15
+    ...``) and run as written: the true road's Gd(n0)
     and IRI, the identified m1 and the estimate's Gd(n0), IRI and per-segment IRI, as the
     README quotes them (to their printed digits)."""
     from roadest import cli
 
     block = README.split("### A worked example", 1)[1].split("**A drive at a varying speed", 1)[0]
+    commands = [
+        shlex.split(line.removeprefix("$ .venv/bin/roadest "))
+        for line in block.splitlines()
+        if line.startswith("$ .venv/bin/roadest ")
+    ]
+    simulate, estimate = commands[:2]
+    assert simulate[0] == "simulate" and estimate[0] == "estimate"
     monkeypatch.chdir(tmp_path)
-    assert (
-        cli.main(
-            [
-                "simulate",
-                "--class",
-                "C",
-                "--speed",
-                "15",
-                "--length",
-                "340",
-                "--seed",
-                "42",
-                "--out",
-                "recording.csv",
-            ]
-        )
-        == 0
-    )
+    assert cli.main(simulate) == 0
     truth = re.search(r"Gd\(n0\) = ([\d.]+)e-6 m\^3, class C, IRI = ([\d.]+) m/km", block)
     out = capsys.readouterr()
     assert truth and truth.group(0) in out.out + out.err
-    assert cli.main(["estimate", "recording.csv", "--speed", "15"]) == 0
+    assert cli.main(estimate) == 0
     out = capsys.readouterr()
     text = out.out + out.err
     for pattern in (

@@ -8,31 +8,19 @@ state-space equations held over each 1 ms step (scipy.signal.cont2discrete, sosf
 scipy.signal.decimate to 100 Hz as a phone would log it.
 """
 
-import importlib.util
-import sys
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy import signal
 
+from conftest import experiment
 from roadest import vehicle
 
-ROOT = Path(__file__).resolve().parents[1]
 NOM = vehicle.PAPER_CAR
 
 
-def _module(name):
-    """experiments/<name>.py as a module."""
-    spec = importlib.util.spec_from_file_location(name, ROOT / "experiments" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod
-    spec.loader.exec_module(mod)
-    return mod
-
-
-rp = _module("real_pooled")
+rp = experiment("real_pooled")
 
 
 def _state_space(m1, k1, c1, m2=NOM.m2, k2=NOM.k2):
@@ -59,8 +47,8 @@ def test_body_response_matches_state_space():
 
 def _windows(car, speeds, per_speed, seconds, seed):
     """a1 at 100 Hz of ``car`` (m1, k1, c1) on a new stretch of the bent road per window."""
-    bench = _module("adaptive_study")
-    psd = _module("real_identification").bent_psd()
+    bench = experiment("adaptive_study")
+    psd = experiment("real_identification").bent_psd()
     rng = np.random.default_rng(seed)
     dt, n = 1e-3, int(round((seconds + 3) / 1e-3))
     sos = signal.zpk2sos(*signal.ss2zpk(*signal.cont2discrete(_state_space(*car), dt)[:4]))

@@ -14,26 +14,18 @@ Targets the drives do not reach are ``xfail(strict=True)`` with the measured val
 fail the suite when they start to hold, so the README's numbers get updated.
 """
 
-import importlib.util
 from pathlib import Path
 
 import pytest
 
+from conftest import experiment
 from roadest import vehicle
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data" / "phyphox-gyor"
 
 
-def _experiment(name: str):
-    """experiments/<name>.py as a module."""
-    spec = importlib.util.spec_from_file_location(name, ROOT / "experiments" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-rd = _experiment("real_drives")
+rd = experiment("real_drives")
 
 
 @pytest.fixture(scope="module")
@@ -97,7 +89,7 @@ def test_the_two_passes_recordings_differ_as_their_iri_does(tmp_path):
     the same wheel path driven back gives under 1 % (the simulated floor: 0.8 % proxy)."""
     import numpy as np
 
-    rr = _experiment("real_repeat")
+    rr = experiment("real_repeat")
     case = rr.repeat_case(DATA / "q2_01.zip", tmp_path)
     headings = [np.median([case["per"][k][i]["heading"] for i in case["both"]]) for k in (0, 1)]
     assert abs(headings[0]) < 20.0 and abs(abs(headings[1]) - 180.0) < 20.0, headings

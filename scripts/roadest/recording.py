@@ -879,14 +879,15 @@ def confine(signals: dict[str, np.ndarray], step: float, band: tuple[float, floa
     low, high = float(band[0]), min(float(band[1]), 0.4 / step)
     if not 0.0 < low < high:
         raise ValueError(f"the band {band} must have 0 < low < high <= 0.4 / step = {0.4 / step:g}")
-    out = {}
+    out, gains = {}, {}  # the gain once per length
     for k, v in signals.items():
         v = np.asarray(v, dtype=float)
         v = v - np.mean(v)
         n = v.size
+        if n not in gains:
+            gains[n] = band_gain(scipy.fft.rfftfreq(2 * n, step), (low, high))
         mirrored = np.concatenate([v, v[::-1]])
-        gain = band_gain(scipy.fft.rfftfreq(2 * n, step), (low, high))
-        out[k] = scipy.fft.irfft(scipy.fft.rfft(mirrored) * gain, 2 * n)[:n]
+        out[k] = scipy.fft.irfft(scipy.fft.rfft(mirrored) * gains[n], 2 * n)[:n]
     return out
 
 

@@ -70,10 +70,10 @@ RANGE_KEYS = ("m1_over_nominal", "body_frequency_hz", "damping_ratio")
 """The physical ranges (:data:`roadest.vehicle.PHYSICAL_RANGES`) in the order of the search's
 physical coordinates ``(log m1, log k1/m1, log(c1 / sqrt(k1 m1)))``."""
 HELD_NAMES = ("m1", "body_frequency", "damping_ratio")
+"""Names of those coordinates in ``info["bound"]`` and ``info["fallback"]``."""
 SD_NAMES = ("m1", "body_frequency_hz", "damping_ratio")
 """``info["<name>_sd_pct"]``: the relative standard deviation (%) of each identified
 quantity (:func:`_adaptive_ident.car_sd`; NaN where held at the nominal car's value)."""
-"""Names of those coordinates in ``info["bound"]`` and ``info["fallback"]``."""
 BOUND_TOL = 1e-3
 """A coordinate within this (in its log) of its range's end has ended on the bound."""
 CAR_PRIOR_KEYS = ("m1", "k1", "c1")
