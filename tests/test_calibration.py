@@ -42,6 +42,16 @@ SUV_TRUE = halfcar.HalfCar(
     holder_zeta=0.06,
 )  # fmt: skip
 
+# A loaded estate car, stiff, with the phone on a holder on the centre console behind the
+# centre of gravity: its response is mostly the rear axle's, so the alignment with the nominal
+# car (phone ahead of the centre of gravity) takes the rear wheel for the front one.
+ESTATE_TRUE = halfcar.HalfCar(
+    m_body=1040.0, i_pitch=1340.0, a=1.29, b=1.40, k_front=50e3, c_front=4200.0, k_rear=73e3,
+    c_rear=5100.0, k_tyre_front=265e3, k_tyre_rear=280e3, m_wheel_front=36.0,
+    m_wheel_rear=50.0, c_tyre_front=12.0, c_tyre_rear=165.0, x_phone=-0.41, holder_hz=13.0,
+    holder_zeta=0.12,
+)  # fmt: skip
+
 
 def _record(car, prof, x0, speed, length, rng):
     t = np.arange(int(length / speed / DT_SIM)) * DT_SIM
@@ -154,6 +164,25 @@ def test_iri_target_holds_for_an_suv():
               f"{100 * e.max():.1f} % | uncalibrated mean {100 * u.mean():.1f} % max "
               f"{100 * u.max():.1f} %")  # fmt: skip
         assert e.mean() < 0.10 and e.max() < 0.20, v  # measured mean <= 1.2 %, max <= 2.1 %
+
+
+def test_calibration_finds_the_front_wheel_when_the_rear_axle_dominates():
+    prof, drives = _calibration_drives(ESTATE_TRUE, seed=5)
+    nominal = _nominal_for(ESTATE_TRUE)
+    for d in drives:  # the alignment alone is one wheelbase short
+        off = cal.align(nominal, prof, DX, d)[0]
+        print(f"\nestate: aligned at {off - OFFSET:+.2f} m from the truth")
+        assert off - OFFSET == pytest.approx(-ESTATE_TRUE.wheelbase, abs=0.5)
+    c = cal.calibrate(drives, prof, DX, nominal)
+    print(f"estate fit: R^2 {np.round(c.r2, 4)}, offsets {np.round(c.offsets_m, 3)}, "
+          f"on bound {c.on_bound}")  # fmt: skip
+    assert np.allclose(c.offsets_m, OFFSET, atol=0.1) and c.on_bound == ()  # measured 0.02 m
+    assert min(c.r2) > 0.99  # measured 0.995; 0.88 and the gain on its bound from the alignment
+    for v, (e, u) in _survey_errors(c, ESTATE_TRUE, seed=13).items():
+        print(f"estate {v:4.0f} m/s: calibrated mean {100 * e.mean():.1f} % max "
+              f"{100 * e.max():.1f} % | uncalibrated mean {100 * u.mean():.1f} % max "
+              f"{100 * u.max():.1f} %")  # fmt: skip
+        assert e.mean() < 0.10 and e.max() < 0.20, v  # measured mean <= 3.8 %, max <= 4.6 %
 
 
 def test_iri_gain_from_reference_sections(sedan_calibration, sedan_survey):

@@ -17,7 +17,14 @@ at each sample (or a constant speed).
    nominal model's acceleration along the whole profile is computed at the drive's mean
    speed, read at ``offset + distance`` for every candidate offset (steps of a quarter of a
    sample's travel), and the offset of the highest correlation with the recording is kept
-   (refined by a parabola through the peak); reported in m.
+   (refined by a parabola through the peak); reported in m. The peak can be one wheelbase
+   off: for a phone behind the centre of gravity the response is mostly the rear axle's, and
+   the nominal car's prediction then matches the recording best with the rear wheel taken
+   for the front one (measured on a stiff estate car with the phone 0.41 m behind the centre
+   of gravity: 2.6 m short on both drives, and fitted from there R^2 0.88 with the gain on
+   its bound). So the fit starts from the aligned offsets and from them shifted by one
+   wheelbase either way (the same shift for every drive), runs :data:`SCREEN_NFEV`
+   evaluations from each, and converges from the best (R^2 0.995 on that car).
 2. Fit: ``scipy.optimize.least_squares`` (trust region, physical bounds :data:`BOUNDS`) on
    the Hann-windowed spectra of the recorded and the predicted acceleration over the fit band
    (default 0.5 to 20 Hz: above the drift of a GPS distance, below the logger's anti-alias
@@ -26,8 +33,9 @@ at each sample (or a constant speed).
    wheelbase behind), started 5 s before the recording on the same profile, so any speed
    profile is handled. Fitted: the springs and dampers of both axles, the pitch inertia, the
    position of the centre of gravity along the (known) wheelbase, the phone's position, the
-   holder's frequency and damping ratio, a gain (the accelerometer's scale) and a small
-   offset correction per drive; the masses, tyres and wheelbase stay nominal (the
+   holder's frequency and damping ratio (the phone's position is fitted ahead of the
+   wheelbase's midpoint, so that its bound holds wherever the centre of gravity goes), a
+   gain (the accelerometer's scale) and a small offset correction per drive; the masses, tyres and wheelbase stay nominal (the
    acceleration's response to the road depends on ratios such as ``k / M``: scaling every
    mass, stiffness and damping together changes nothing, so one scale must be fixed).
 3. Report: R^2 of the predicted against the recorded acceleration in the band, per drive;
@@ -125,6 +133,9 @@ PREROLL_S = 5.0
 """Road simulated before the recording's first sample, s (the car's memory)."""
 MAX_OFFSET_FIX_M = 0.5
 """Largest correction of an alignment offset the fit may make, m."""
+SCREEN_NFEV = 10
+"""Evaluations of the fit from each start (the aligned offsets, and one wheelbase either way)
+before the best start is fitted to convergence."""
 MIN_SPEED = recording.MIN_SPEED
 """Default slowest speed :func:`estimate_profile` inverts, m/s (slower samples are stops)."""
 MIN_RUN = 64
@@ -152,7 +163,9 @@ def bounds(nominal: HalfCar) -> dict[str, tuple[float, float]]:
     Springs 5 to 150 kN/m and dampers 0.2 to 15 kN s/m (passenger cars to light trucks); the
     dynamic index ``I / (M a b)`` 0.4 to 2.5; the centre of gravity 20 % to 80 % of the
     wheelbase behind the front axle; the phone between 0.5 m behind the rear axle and 0.5 m
-    ahead of the front one; the holder 3 to 40 Hz with a damping ratio 0.01 to 1.
+    ahead of the front one (fitted as ``phone_ahead_of_mid``, its position ahead of the
+    wheelbase's midpoint, m, so that the bound holds wherever the centre of gravity is); the
+    holder 3 to 40 Hz with a damping ratio 0.01 to 1.
     """
     L, M = nominal.wheelbase, nominal.m_body
     return {
@@ -162,7 +175,7 @@ def bounds(nominal: HalfCar) -> dict[str, tuple[float, float]]:
         "c_rear": (200.0, 1.5e4),
         "i_pitch": (0.4 * M * (0.2 * L) * (0.8 * L), 2.5 * M * (0.5 * L) ** 2),
         "a": (0.2 * L, 0.8 * L),
-        "x_phone": (-0.8 * L - 0.5, 0.8 * L + 0.5),
+        "phone_ahead_of_mid": (-0.5 * L - 0.5, 0.5 * L + 0.5),
         "holder_hz": (3.0, 40.0),
         "holder_zeta": (0.01, 1.0),
         "gain": (0.5, 2.0),
@@ -425,16 +438,28 @@ class Calibration:
 
 
 def _fit_names(nominal: HalfCar) -> list[str]:
-    names = list(FIT_FIELDS)
+    names = ["phone_ahead_of_mid" if n == "x_phone" else n for n in FIT_FIELDS]
     if nominal.holder_hz is None:
         names = [n for n in names if not n.startswith("holder")]
     return names + ["gain"]
+
+
+def _phone_ahead_of_mid(car: HalfCar) -> float:
+    """The phone's position ahead of the wheelbase's midpoint, m."""
+    return car.x_phone - 0.5 * (car.a - car.b)
+
+
+def _start(nominal: HalfCar, names: list[str]) -> list[float]:
+    """The nominal car's value of each fitted parameter (the gain 1)."""
+    named = {"phone_ahead_of_mid": _phone_ahead_of_mid(nominal), "gain": 1.0}
+    return [named[n] if n in named else getattr(nominal, n) for n in names]
 
 
 def _unpack(p, names, scales, nominal: HalfCar):
     vals = dict(zip(names, p[: len(names)] * scales[: len(names)]))
     gain = vals.pop("gain")
     vals["b"] = nominal.wheelbase - vals["a"]
+    vals["x_phone"] = vals.pop("phone_ahead_of_mid") + 0.5 * (vals["a"] - vals["b"])
     return nominal.replace(**vals), gain, p[len(names) :] * scales[len(names) :]
 
 
@@ -500,26 +525,40 @@ def calibrate(
         align(nominal, profile, dx, d)[0] if o is None else float(o) for d, o in zip(drives, given)
     ]
     band = _fit_band(min(d.dt for d in drives), band_hz)
-    preds = [_Predictor(d, profile, dx, o, nominal.wheelbase, band) for d, o in zip(drives, offs)]
     names = _fit_names(nominal)
     lims = bounds(nominal)
-    x0 = np.array([getattr(nominal, n) for n in names[:-1]] + [1.0] + [0.0] * len(drives))
-    scales = np.array([max(abs(getattr(nominal, n)), 0.1) for n in names[:-1]] + [1.0])
-    scales = np.r_[scales, [0.1] * len(drives)]
-    lo = np.array([lims[n][0] for n in names] + [-MAX_OFFSET_FIX_M] * len(drives))
-    hi = np.array([lims[n][1] for n in names] + [MAX_OFFSET_FIX_M] * len(drives))
-    x0 = np.clip(x0, lo, hi)
+    x0 = np.array(_start(nominal, names) + [0.0] * len(drives))
+    scales = np.r_[np.maximum(np.abs(x0[: len(names) - 1]), 0.1), 1.0, [0.1] * len(drives)]
+    lo = np.array([lims[n][0] for n in names] + [-MAX_OFFSET_FIX_M] * len(drives)) / scales
+    hi = np.array([lims[n][1] for n in names] + [MAX_OFFSET_FIX_M] * len(drives)) / scales
+    x0 = np.clip(x0 / scales, lo, hi)
 
-    def residual(p):
-        car, gain, shifts = _unpack(p, names, scales, nominal)
-        return np.concatenate([q.residual(car, gain, s) for q, s in zip(preds, shifts)])
+    def fit(preds, start, max_nfev=None):
+        def residual(p):
+            car, gain, shifts = _unpack(p, names, scales, nominal)
+            return np.concatenate([q.residual(car, gain, s) for q, s in zip(preds, shifts)])
 
-    sol = scipy.optimize.least_squares(
-        residual, x0 / scales, bounds=(lo / scales, hi / scales), x_scale="jac", method="trf"
-    )
+        return scipy.optimize.least_squares(
+            residual, start, bounds=(lo, hi), x_scale="jac", method="trf", max_nfev=max_nfev
+        )
+
+    # The start one wheelbase either way too: where the phone's response is mostly the rear
+    # axle's (a phone behind the centre of gravity), the recording matches the road also
+    # with the rear wheel taken for the front one.
+    span = (profile.size - 1) * dx
+    tries = []
+    for k in (0.0, -1.0, 1.0):
+        starts = [o + k * nominal.wheelbase for o in offs]
+        if not k or all(0.0 <= o <= span - d.distance[-1] for o, d in zip(starts, drives)):
+            preds = [
+                _Predictor(d, profile, dx, o, nominal.wheelbase, band)
+                for d, o in zip(drives, starts)
+            ]
+            tries.append((fit(preds, x0, SCREEN_NFEV), starts, preds))
+    screened, offs, preds = min(tries, key=lambda t: t[0].cost)
+    sol = fit(preds, screened.x)
     car, gain, shifts = _unpack(sol.x, names, scales, nominal)
-    width = (hi - lo) / scales
-    edge = np.minimum(sol.x - lo / scales, hi / scales - sol.x) < 1e-3 * width
+    edge = np.minimum(sol.x - lo, hi - sol.x) < 1e-3 * (hi - lo)
     labels = names + [f"offset_fix_{i}" for i in range(len(drives))]
     r2, trusted = [], []
     for q, d, s in zip(preds, drives, shifts):

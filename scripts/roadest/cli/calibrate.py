@@ -138,7 +138,11 @@ def _profile_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
         drives.append(d)
         offs.append(off)
         corrs.append(corr)
-    c.say(quiet, f"fitting the half-car from {label} to {len(drives)} drive(s) ...")
+    c.say(
+        quiet,
+        f"fitting the half-car from {label} to {len(drives)} drive(s), from these positions and "
+        "one wheelbase either way ...",
+    )
     try:
         cal = calibration.calibrate(drives, gy, dx, nominal, offsets_m=offs)
     except ValueError as exc:
