@@ -185,6 +185,18 @@ def test_calibration_finds_the_front_wheel_when_the_rear_axle_dominates():
         assert e.mean() < 0.10 and e.max() < 0.20, v  # measured mean <= 3.8 %, max <= 4.6 %
 
 
+def test_a_phone_without_a_holder_is_fitted_on_a_rigid_mount():
+    # A phone lying on the floor behind the centre of gravity; the nominal car has a holder,
+    # whose fit ends at 40 Hz and a damping ratio of 1 (both bounds, R^2 0.9974).
+    car = SEDAN_TRUE.replace(holder_hz=None, x_phone=-0.3)
+    prof, drives = _calibration_drives(car, seed=7)
+    c = cal.calibrate(drives, prof, DX, _nominal_for(car))
+    assert c.car.holder_hz is None and c.on_bound == ()
+    assert min(c.r2) > 0.999  # measured 0.9992
+    for v, (e, _) in _survey_errors(c, car, seed=14).items():
+        assert e.mean() < 0.10 and e.max() < 0.20, v  # measured mean <= 1.8 %, max <= 2.9 %
+
+
 def test_iri_gain_from_reference_sections(sedan_calibration, sedan_survey):
     # A reference IRI per section only: one gain on the uncalibrated IRI, fitted at 15 m/s on
     # the reference road, then applied on other roads at 10, 15 and 20 m/s.

@@ -502,9 +502,13 @@ def calibrate(
         Spacing, m.
     nominal : HalfCar
         Starting point and the fixed masses, tyres and wheelbase (measure the wheelbase).
+        Where its holder's frequency or damping ratio ends on a bound, the holder's
+        resonance is not seen in the fit band: the rigid mount (``holder_hz=None``) is fitted
+        too and kept if fewer parameters end on a bound.
     offsets_m : list, optional
-        Known position of the front axle on the profile at each drive's first sample, m
-        (None entries, or None: found by :func:`align`).
+        Position of the front axle on the profile at each drive's first sample, m, where the
+        fit starts (None entries, or None: found by :func:`align`); it corrects each by up to
+        :data:`MAX_OFFSET_FIX_M` and also starts one wheelbase either way (module docstring).
     band_hz : (float, float), optional
         Fit band, Hz (default :data:`BAND_HZ`).
 
@@ -525,6 +529,17 @@ def calibrate(
         align(nominal, profile, dx, d)[0] if o is None else float(o) for d, o in zip(drives, given)
     ]
     band = _fit_band(min(d.dt for d in drives), band_hz)
+    fitted = _fit(drives, profile, dx, nominal, offs, band)
+    holder_bound = [n for n in fitted.on_bound if n.startswith("holder")]
+    if holder_bound:
+        rigid = _fit(drives, profile, dx, nominal.replace(holder_hz=None), offs, band)
+        if len(rigid.on_bound) < len(fitted.on_bound):
+            return rigid
+    return fitted
+
+
+def _fit(drives, profile, dx: float, nominal: HalfCar, offs, band) -> Calibration:
+    """:func:`calibrate`'s fit from the nominal car and the aligned offsets (m)."""
     names = _fit_names(nominal)
     lims = bounds(nominal)
     x0 = np.array(_start(nominal, names) + [0.0] * len(drives))

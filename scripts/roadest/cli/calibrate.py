@@ -189,6 +189,11 @@ def _profile_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
         )
         + f", gain = {cal.gain:.4g}"
     )
+    if nominal.holder_hz is not None and cal.car.holder_hz is None:
+        lines.append(
+            "  the holder's resonance was not seen in the fit band (its frequency or damping "
+            "ended on a bound): the phone is fitted as on a rigid mount"
+        )
     lines.append(
         "  kept nominal: "
         + ", ".join(
