@@ -23,8 +23,9 @@ at each sample (or a constant speed).
    for the front one (measured on a stiff estate car with the phone 0.41 m behind the centre
    of gravity: 2.6 m short on both drives, and fitted from there R^2 0.88 with the gain on
    its bound). So the fit starts from the aligned offsets and from them shifted by one
-   wheelbase either way (the same shift for every drive), runs :data:`SCREEN_NFEV`
-   evaluations from each, and converges from the best (R^2 0.995 on that car).
+   wheelbase either way (the same shift for every aligned drive; offsets given are kept),
+   runs :data:`SCREEN_NFEV` evaluations from each, and converges from the best (R^2 0.995
+   on that car).
 2. Fit: ``scipy.optimize.least_squares`` (trust region, physical bounds :data:`BOUNDS`) on
    the Hann-windowed spectra of the recorded and the predicted acceleration over the fit band
    (default 0.5 to 20 Hz: above the drift of a GPS distance, below the logger's anti-alias
@@ -506,9 +507,10 @@ def calibrate(
         resonance is not seen in the fit band: the rigid mount (``holder_hz=None``) is fitted
         too and kept if fewer parameters end on a bound.
     offsets_m : list, optional
-        Position of the front axle on the profile at each drive's first sample, m, where the
-        fit starts (None entries, or None: found by :func:`align`); it corrects each by up to
-        :data:`MAX_OFFSET_FIX_M` and also starts one wheelbase either way (module docstring).
+        Known position of the front axle on the profile at each drive's first sample, m
+        (None entries, or None: found by :func:`align`, and then also tried one wheelbase
+        either way, module docstring); the fit corrects each by up to
+        :data:`MAX_OFFSET_FIX_M`.
     band_hz : (float, float), optional
         Fit band, Hz (default :data:`BAND_HZ`).
 
@@ -529,17 +531,19 @@ def calibrate(
         align(nominal, profile, dx, d)[0] if o is None else float(o) for d, o in zip(drives, given)
     ]
     band = _fit_band(min(d.dt for d in drives), band_hz)
-    fitted = _fit(drives, profile, dx, nominal, offs, band)
+    aligned = [o is None for o in given]
+    fitted = _fit(drives, profile, dx, nominal, offs, aligned, band)
     holder_bound = [n for n in fitted.on_bound if n.startswith("holder")]
     if holder_bound:
-        rigid = _fit(drives, profile, dx, nominal.replace(holder_hz=None), offs, band)
+        rigid = _fit(drives, profile, dx, nominal.replace(holder_hz=None), offs, aligned, band)
         if len(rigid.on_bound) < len(fitted.on_bound):
             return rigid
     return fitted
 
 
-def _fit(drives, profile, dx: float, nominal: HalfCar, offs, band) -> Calibration:
-    """:func:`calibrate`'s fit from the nominal car and the aligned offsets (m)."""
+def _fit(drives, profile, dx: float, nominal: HalfCar, offs, aligned, band) -> Calibration:
+    """:func:`calibrate`'s fit from the nominal car and the offsets (m); those that were
+    ``aligned`` (not given) are also tried one wheelbase either way."""
     names = _fit_names(nominal)
     lims = bounds(nominal)
     x0 = np.array(_start(nominal, names) + [0.0] * len(drives))
@@ -557,21 +561,26 @@ def _fit(drives, profile, dx: float, nominal: HalfCar, offs, band) -> Calibratio
             residual, start, bounds=(lo, hi), x_scale="jac", method="trf", max_nfev=max_nfev
         )
 
-    # The start one wheelbase either way too: where the phone's response is mostly the rear
-    # axle's (a phone behind the centre of gravity), the recording matches the road also
-    # with the rear wheel taken for the front one.
+    # The aligned offsets one wheelbase either way too: where the phone's response is mostly
+    # the rear axle's (a phone behind the centre of gravity), the recording matches the road
+    # also with the rear wheel taken for the front one.
     span = (profile.size - 1) * dx
     tries = []
-    for k in (0.0, -1.0, 1.0):
-        starts = [o + k * nominal.wheelbase for o in offs]
+    for k in (0.0, -1.0, 1.0) if any(aligned) else (0.0,):
+        starts = [o + k * nominal.wheelbase * a for o, a in zip(offs, aligned)]
         if not k or all(0.0 <= o <= span - d.distance[-1] for o, d in zip(starts, drives)):
             preds = [
                 _Predictor(d, profile, dx, o, nominal.wheelbase, band)
                 for d, o in zip(drives, starts)
             ]
-            tries.append((fit(preds, x0, SCREEN_NFEV), starts, preds))
-    screened, offs, preds = min(tries, key=lambda t: t[0].cost)
-    sol = fit(preds, screened.x)
+            tries.append((starts, preds))
+    if len(tries) > 1:
+        screened = [fit(preds, x0, SCREEN_NFEV) for _, preds in tries]
+        k = int(np.argmin([sol.cost for sol in screened]))
+        x0 = screened[k].x
+        tries = [tries[k]]
+    offs, preds = tries[0]
+    sol = fit(preds, x0)
     car, gain, shifts = _unpack(sol.x, names, scales, nominal)
     edge = np.minimum(sol.x - lo, hi - sol.x) < 1e-3 * (hi - lo)
     labels = names + [f"offset_fix_{i}" for i in range(len(drives))]

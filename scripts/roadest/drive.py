@@ -67,7 +67,7 @@ UNCALIBRATED_NOTE = (
     "mass, springs and dampers, the phone on a dashboard holder or on the floor) it was off by "
     "37 and 39 % on average (wiener; worst samples 200 and 66 %), and it moves with speed (a "
     "sedan: 31.7 / 19.3 / 12.7 % at 10 / 15 / 20 m/s); calibrated on a reference road it was "
-    "within 1.8 and 2.4 %: calibrate the car once on a known road (roadest calibrate) and "
+    "within 1.8 and 2.3 %: calibrate the car once on a known road (roadest calibrate) and "
     "estimate with --calibration"
 )
 """What an estimate without a calibration is worth: printed and put in the JSON (Table 9's

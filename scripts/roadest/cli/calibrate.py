@@ -124,7 +124,7 @@ def _profile_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
     dx = profiles.spacing(x)
     gx, gy = profiles.resample(x, y, dx)
     recs = _recordings(args, quiet)
-    drives, offs, corrs = [], [], []
+    drives, corrs = [], []
     for path, rec in zip(args.recordings, recs):
         try:
             d = calibration.drive(rec.sensors["a1"], rec.dt, distance=rec.distance)
@@ -136,7 +136,6 @@ def _profile_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
             f"  {path} starts at {gx[0] + off:.2f} m on {args.reference} (correlation {corr:.3f})",
         )
         drives.append(d)
-        offs.append(off)
         corrs.append(corr)
     c.say(
         quiet,
@@ -144,7 +143,7 @@ def _profile_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
         "one wheelbase either way ...",
     )
     try:
-        cal = calibration.calibrate(drives, gy, dx, nominal, offsets_m=offs)
+        cal = calibration.calibrate(drives, gy, dx, nominal)  # aligns again, as above
     except ValueError as exc:
         raise CLIError(str(exc)) from None
     lims = calibration.bounds(nominal)
