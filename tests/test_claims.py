@@ -317,7 +317,7 @@ def test_table9_calibrated_row(cond, readme_col):
     """Pins README Table 9's ``calibrated`` row on the half-car conditions: the mean band
     error of the cell's first 12 samples, each calibrated on its own reference drives (the
     study's: :func:`roadest.pipeline.simulation.references`), within 3 standard errors of
-    the README's mean of all 500 (measured here 14.1 and 21.3 %, standard errors 1.4 and 5.1)."""
+    the README's mean of all 500 (measured here 14.1 and 21.7 %, standard errors 1.4 and 5.2)."""
     from roadest import settings
     from roadest.pipeline import jobs, simulation
 
