@@ -36,9 +36,11 @@ at each sample (or a constant speed).
    position of the centre of gravity along the (known) wheelbase, the phone's position, the
    holder's frequency and damping ratio (the phone's position is fitted ahead of the
    wheelbase's midpoint, so that its bound holds wherever the centre of gravity goes), a
-   gain (the accelerometer's scale) and a small offset correction per drive; the masses, tyres and wheelbase stay nominal (the
-   acceleration's response to the road depends on ratios such as ``k / M``: scaling every
-   mass, stiffness and damping together changes nothing, so one scale must be fixed).
+   gain (the accelerometer's scale) and a small offset correction per drive; the masses,
+   tyres and wheelbase stay nominal (the acceleration's response to the road depends on
+   ratios such as ``k / M``: scaling every mass, stiffness and damping together changes
+   nothing, so one scale must be fixed). Where the holder's frequency or damping ratio ends
+   on a bound, the rigid mount is fitted too (:func:`calibrate`).
 3. Report: R^2 of the predicted against the recorded acceleration in the band, per drive;
    the band where the two are coherent (``scipy.signal.coherence`` >= :data:`COHERENCE_MIN`),
    in Hz and in cycles/m at each drive's speed; and every parameter that ended on a bound
@@ -533,8 +535,7 @@ def calibrate(
     band = _fit_band(min(d.dt for d in drives), band_hz)
     aligned = [o is None for o in given]
     fitted = _fit(drives, profile, dx, nominal, offs, aligned, band)
-    holder_bound = [n for n in fitted.on_bound if n.startswith("holder")]
-    if holder_bound:
+    if any(n.startswith("holder") for n in fitted.on_bound):
         rigid = _fit(drives, profile, dx, nominal.replace(holder_hz=None), offs, aligned, band)
         if len(rigid.on_bound) < len(fitted.on_bound):
             return rigid

@@ -204,7 +204,8 @@ def _profile_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
 
 
 def _unit(name: str) -> str:
-    return {"1": ""}.get(halfcar.UNITS.get(name, ""), halfcar.UNITS.get(name, ""))
+    unit = halfcar.UNITS.get(name, "m" if name == "phone_ahead_of_mid" else "")
+    return "" if unit == "1" else unit
 
 
 def _read_reference_iri(path: str) -> list[tuple[float, float, float]]:
