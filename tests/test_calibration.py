@@ -114,6 +114,15 @@ def _survey_errors(c, car, seed):
     return out
 
 
+def _assert_survey_target(label, c, car, seed):
+    """The target at every survey speed: IRI per 100 m within 10 % mean, 20 % worst."""
+    for v, (e, u) in _survey_errors(c, car, seed=seed).items():
+        print(f"{label} {v:4.0f} m/s: calibrated mean {100 * e.mean():.1f} % max "
+              f"{100 * e.max():.1f} % | uncalibrated mean {100 * u.mean():.1f} % max "
+              f"{100 * u.max():.1f} %")  # fmt: skip
+        assert e.mean() < 0.10 and e.max() < 0.20, (label, v)
+
+
 def test_calibration_recovers_known_parameters():
     # Masses, tyres and wheel masses as the nominal car's (the set the fit keeps fixed): the
     # fitted parameters must be the true ones.
@@ -159,11 +168,7 @@ def test_iri_target_holds_for_an_suv():
     c = cal.calibrate(drives, prof, DX, _nominal_for(SUV_TRUE))
     print(f"\nSUV fit: R^2 {np.round(c.r2, 4)}, on bound {c.on_bound}")
     assert c.on_bound == () and min(c.r2) > 0.99
-    for v, (e, u) in _survey_errors(c, SUV_TRUE, seed=12).items():
-        print(f"SUV {v:4.0f} m/s: calibrated mean {100 * e.mean():.1f} % max "
-              f"{100 * e.max():.1f} % | uncalibrated mean {100 * u.mean():.1f} % max "
-              f"{100 * u.max():.1f} %")  # fmt: skip
-        assert e.mean() < 0.10 and e.max() < 0.20, v  # measured mean <= 1.2 %, max <= 2.1 %
+    _assert_survey_target("SUV", c, SUV_TRUE, seed=12)  # measured mean <= 1.2 %, max <= 2.1 %
 
 
 def test_calibration_finds_the_front_wheel_when_the_rear_axle_dominates():
@@ -178,11 +183,7 @@ def test_calibration_finds_the_front_wheel_when_the_rear_axle_dominates():
           f"on bound {c.on_bound}")  # fmt: skip
     assert np.allclose(c.offsets_m, OFFSET, atol=0.1) and c.on_bound == ()  # measured 0.02 m
     assert min(c.r2) > 0.99  # measured 0.995; 0.88 and the gain on its bound from the alignment
-    for v, (e, u) in _survey_errors(c, ESTATE_TRUE, seed=13).items():
-        print(f"estate {v:4.0f} m/s: calibrated mean {100 * e.mean():.1f} % max "
-              f"{100 * e.max():.1f} % | uncalibrated mean {100 * u.mean():.1f} % max "
-              f"{100 * u.max():.1f} %")  # fmt: skip
-        assert e.mean() < 0.10 and e.max() < 0.20, v  # measured mean <= 3.8 %, max <= 4.6 %
+    _assert_survey_target("estate", c, ESTATE_TRUE, seed=13)  # measured <= 3.8 / 4.6 %
 
 
 def test_a_phone_without_a_holder_is_fitted_on_a_rigid_mount():
@@ -193,8 +194,7 @@ def test_a_phone_without_a_holder_is_fitted_on_a_rigid_mount():
     c = cal.calibrate(drives, prof, DX, _nominal_for(car))
     assert c.car.holder_hz is None and c.on_bound == ()
     assert min(c.r2) > 0.999  # measured 0.9992
-    for v, (e, _) in _survey_errors(c, car, seed=14).items():
-        assert e.mean() < 0.10 and e.max() < 0.20, v  # measured mean <= 1.8 %, max <= 2.9 %
+    _assert_survey_target("floor", c, car, seed=14)  # measured mean <= 1.8 %, max <= 2.9 %
 
 
 def test_iri_gain_from_reference_sections(sedan_calibration, sedan_survey):
