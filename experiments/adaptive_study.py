@@ -1,7 +1,7 @@
 """Measure the ``adaptive`` estimator's goal table (docs/adaptive.md).
 
 Every cell is a cell of the study drawn as its workflow draws it
-(:func:`roadest.pipeline.simulate` on the default config, with the cell's seed and road
+(:func:`roadest.study.simulate` on the default config, with the cell's seed and road
 method): class C roads (ISO 8608, dx = 0.05 m, first 5 m tapered), 140 m runs, dt = 1e-3 s,
 metrics on the central 100 m (margin_m = 20) in the default band (0.05 to 1 cycles/m); the
 varied parameters of m1, k1 and c1 drawn uniformly within +-var % of the paper's car; white
@@ -120,7 +120,7 @@ def study_config(seed: int, cell: Cell) -> config.Config:
 
 def recordings(cell: Cell, n: int, seed: int, condition: str = "paper"):
     """One cell's first ``n`` samples as the study's workflow draws them
-    (:func:`roadest.pipeline.simulate`, class C, 140 m runs, the default config with
+    (:func:`roadest.study.simulate`, class C, 140 m runs, the default config with
     :func:`study_config`'s changes): the true road on the recorded grid, the true cars, the
     recorded sensors of the cell, the speed, the step and the clean signals as recorded."""
     cfg = study_config(seed, cell)
@@ -547,7 +547,7 @@ an asymmetric damper, whose true force is removed."""
 def study_bound(n: int) -> list[dict]:
     """ORACLE: :func:`oracle` on the default study's realism cells (class C, m1, k1 and c1
     +-60 %, 54 km/h, 9.5 dB), their first ``n`` samples as the workflow draws them
-    (:func:`roadest.pipeline.simulate`), beside ``adaptive`` on the same samples, both over
+    (:func:`roadest.study.simulate`), beside ``adaptive`` on the same samples, both over
     the samples adaptive does not flag (as Table 9).
 
     For each condition whose road follows one ISO 8608 law (its waviness given to the

@@ -18,7 +18,8 @@ import argparse
 import numpy as np
 import pandas as pd
 
-from roadest import conditions, drive, iri, iso8608, noise, recording, vehicle
+from roadest import drive, iri, iso8608, noise, recording, vehicle
+from roadest.study import conditions
 
 DX, DT, SPEED, LENGTH = 0.05, 1e-3, 15.0, 600.0
 OFF = vehicle.PAPER_CAR.replace(

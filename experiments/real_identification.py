@@ -38,7 +38,7 @@ Three measurements (docs/adaptive.md, "Physical ranges and the car's prior"):
 ``paper``
     The paper's cell (class C, m1, k1, c1 +-60 %, 54 km/h, 9.5 dB, a1 + a2 + deflection), by
     experiments/adaptive_study.py's ``recordings`` (the study's own samples,
-    :func:`roadest.pipeline.simulate`): mean and max band-limited error.
+    :func:`roadest.study.simulate`): mean and max band-limited error.
 
 Usage::
 

@@ -6,8 +6,9 @@ import sys
 import pyarrow as pa
 
 sys.path.insert(0, os.path.dirname(os.path.realpath(__file__)))  # this checkout's library first
-import _adapter  # noqa: E402
-from roadest import io, settings  # noqa: E402
+from roadest import io  # noqa: E402
+from roadest.study import adapter as _adapter  # noqa: E402
+from roadest.study import settings  # noqa: E402
 
 KEYS = ["road_class", "param", "var_pct", "speed_kmh", "snr_db", "condition", "estimator"]
 """The errors table's order: by cell, estimator and sample."""

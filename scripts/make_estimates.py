@@ -17,9 +17,9 @@ import numpy as np
 import scipy.signal  # noqa: F401  scoring's band-pass: loaded with the job, not in its first block
 
 sys.path.insert(0, os.path.dirname(os.path.realpath(__file__)))  # this checkout's library first
-import _adapter  # noqa: E402
 from roadest import io  # noqa: E402
-from roadest.pipeline import estimation, jobs  # noqa: E402
+from roadest.study import adapter as _adapter  # noqa: E402
+from roadest.study import estimation, jobs  # noqa: E402
 
 
 def main(snakemake):

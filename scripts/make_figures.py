@@ -6,8 +6,8 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.realpath(__file__)))  # this checkout's library first
-import _adapter  # noqa: E402
 from roadest import io, report  # noqa: E402
+from roadest.study import adapter as _adapter  # noqa: E402
 
 
 def main(snakemake):

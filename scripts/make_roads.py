@@ -7,9 +7,9 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.realpath(__file__)))  # this checkout's library first
-import _adapter  # noqa: E402
 from roadest import io  # noqa: E402
-from roadest.pipeline import jobs, simulation  # noqa: E402
+from roadest.study import adapter as _adapter  # noqa: E402
+from roadest.study import jobs, simulation  # noqa: E402
 
 
 def main(snakemake):

@@ -614,8 +614,9 @@ def test_a_100_hz_logger_at_9_5_db_is_beyond_the_realism_target():
     power) and the logger's anti-alias filter. The study's cell: 140 m runs at 15 m/s, m1,
     k1, c1 uniform within +-60 %.
     """
-    from roadest import conditions, recorder
+    from roadest import recorder
     from roadest.estimators import wiener
+    from roadest.study import conditions
 
     rng = np.random.default_rng(12)
     n, length, snr = 40, 140.0, 9.5

@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from roadest import conditions, estimators, io, vehicle
+from roadest import estimators, io, vehicle
+from roadest.study import conditions
 
 pytestmark = pytest.mark.slow
 CELL = "param~mkc/var~60/speed~54"

@@ -17,7 +17,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from roadest import config, design, io
+from roadest import config, io
+from roadest.study import design
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
@@ -60,7 +61,7 @@ def _estimator(results_: Path, cell: str, name: str, cpu: float, rows: int, step
 
 
 def _record(results_: Path, job: str, end: float, wall: float, startup: float, **parts) -> Path:
-    """A job record as scripts/_adapter.logged writes it, modified at ``end``."""
+    """A job record as roadest.study.adapter.logged writes it, modified at ``end``."""
     path = results_ / "logs" / f"{job}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     stage = job.split("/")[0]

@@ -2,7 +2,7 @@
 
 Where a README number comes from the full study (500 samples per cell), the test draws the
 *first* samples of the same cell with the workflow's own seeds and library calls
-(:func:`study_samples`: :func:`roadest.pipeline.simulate`, what the roads, responses, truth
+(:func:`study_samples`: :func:`roadest.study.simulate`, what the roads, responses, truth
 and noisy stages store), so those samples are the study's own: their mean must be within a few standard
 errors (the spread measured on these samples) of the README's mean, and their max cannot
 exceed the README's max. Where a number comes from a docs script, the test runs that script's
@@ -38,7 +38,7 @@ CFG = config.load([])
 def study_samples(cond: str, samples, cfg=CFG):
     """The samples ``samples`` (indices, or a count: the first ones) of a study's realism cell
     under condition ``cond`` (class C, m1, k1, c1 +-60 %, 54 km/h, 9.5 dB), as the workflow's
-    artifacts hold them (:func:`roadest.pipeline.simulate`): what its noisy stage records, the
+    artifacts hold them (:func:`roadest.study.simulate`): what its noisy stage records, the
     true road at the recorded instants, the true cars, the recording's step, the speed and
     the clean signals as the condition's logger records them."""
     samples = np.arange(samples) if np.ndim(samples) == 0 else np.asarray(samples)
@@ -316,10 +316,9 @@ def test_the_worked_example_prints_what_the_readme_shows(tmp_path, monkeypatch, 
 def test_table9_calibrated_row(cond, readme_col):
     """Pins README Table 9's ``calibrated`` row on the half-car conditions: the mean band
     error of the cell's first 12 samples, each calibrated on its own reference drives (the
-    study's: :func:`roadest.pipeline.simulation.references`), within 3 standard errors of
+    study's: :func:`roadest.study.simulation.references`), within 3 standard errors of
     the README's mean of all 500 (measured here 14.1 and 21.7 %, standard errors 1.4 and 5.2)."""
-    from roadest import settings
-    from roadest.pipeline import jobs, simulation
+    from roadest.study import jobs, settings, simulation
 
     readme_mean, _ = readme_row("phone on a dashboard holder", "calibrated")[readme_col]
     n = 12

@@ -1,6 +1,6 @@
-"""Tests of the study's layout and bookkeeping: cells and shards (roadest.design), seeds and
-vehicle variation draws (roadest.seeds), each stage's settings (roadest.settings) and the
-library sources of each stage (workflow/sources.py)."""
+"""Tests of the study's layout and bookkeeping: cells and shards (roadest.study.design), seeds and
+vehicle variation draws (roadest.study.seeds), each stage's settings (roadest.study.settings) and the
+library sources of each stage (scripts/roadest/study/sources.py)."""
 
 import itertools
 import json
@@ -15,10 +15,8 @@ import pytest
 import scipy.stats
 import yaml
 
-from roadest import design, metrics, seeds, settings, vehicle
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "workflow"))
-import sources  # noqa: E402
+from roadest import metrics, vehicle
+from roadest.study import design, seeds, settings, sources
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -327,7 +325,7 @@ def test_stage_sources_follow_the_imports():
     est = sources.stage_sources("estimates", "wiener")
     assert "scripts/roadest/estimators/wiener.py" in est
     assert "scripts/roadest/estimators/kalman.py" not in est
-    assert "scripts/roadest/metrics.py" in est and "scripts/_adapter.py" in est
+    assert "scripts/roadest/metrics.py" in est and "scripts/roadest/study/adapter.py" in est
     ica = sources.stage_sources("estimates", "ica")
     assert "scripts/roadest/estimators/wiener.py" in ica  # ica's blind reference
     assert "scripts/roadest/report/figures.py" not in est

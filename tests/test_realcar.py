@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from roadest import config, design, estimators, halfcar, reference, seeds, settings
-from roadest.pipeline import jobs, simulation
+from roadest import config, estimators, halfcar, reference
+from roadest.study import design, jobs, seeds, settings, simulation
 
 TINY = "tests/config/tiny.yaml"
 

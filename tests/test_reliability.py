@@ -12,7 +12,7 @@
    what is wrong; the tables are not rebuilt from it.
 5. Non-physical draws: with ``distribution: normal`` and a 99 % variation, the clipped
    draws (recomputed here from ``numpy.random.SeedSequence`` and the documented rule, not
-   with roadest.seeds) are the ones marked ``bounded``, and the tables count them.
+   with roadest.study.seeds) are the ones marked ``bounded``, and the tables count them.
 6. Numerical faults: an estimator that returns NaN for one sample gets that sample flagged
    and zeroed (library level), and the tables count it and leave it out of every statistic
    (library and workflow level).
@@ -103,7 +103,7 @@ def read_all_artifacts(wd: Path) -> int:
 def n_estimates_artifacts(cfg) -> int:
     """Estimates artifacts of a complete run: one per cell, shard and estimator run (with
     those whose fits another reuses: ica for ica_oracle)."""
-    from roadest import settings
+    from roadest.study import settings
 
     return (
         len(study_cells(cfg))
@@ -362,7 +362,7 @@ def normal_factor(seed: int, sample: int, var_pct: float) -> tuple[float, bool]:
     """m1's factor of one sample, recomputed from the documented rule (config/README.md):
     z from SeedSequence(seed, spawn_key=(vehicle stage, sample)), factor 1 + p/300 z,
     clipped to [0.05, 1.95]."""
-    from roadest.seeds import STAGE_IDS
+    from roadest.study.seeds import STAGE_IDS
 
     z = np.random.default_rng(
         np.random.SeedSequence(seed, spawn_key=(STAGE_IDS["vehicle"], sample))

@@ -293,7 +293,8 @@ def test_editing_one_estimator_recomputes_only_it(tiny_run):
     touches every output of a job that ran, so their times change)."""
     wd, _ = tiny_run
     cfg = load(wd / TINY)
-    from roadest import estimators, settings
+    from roadest import estimators
+    from roadest.study import settings
 
     def source_of(e):
         return wd / "scripts" / Path(*estimators.get(e).module.split(".")).with_suffix(".py")
@@ -341,12 +342,12 @@ def test_editing_one_estimator_recomputes_only_it(tiny_run):
 
 @pytest.mark.slow
 def test_simulate_gives_the_numbers_the_artifacts_hold(tiny_run):
-    """roadest.pipeline.simulate, outside Snakemake, for sample indices in any order, gives
+    """roadest.study.simulate, outside Snakemake, for sample indices in any order, gives
     exactly (bit for bit) the roads, responses, true cars, true roads and observed signals the
     workflow stored for those samples."""
-    from roadest import config, design, settings
+    from roadest import config
     from roadest import io as rio
-    from roadest.pipeline import simulate
+    from roadest.study import design, settings, simulate
 
     wd, _ = tiny_run
     cfg = config.load([wd / TINY])

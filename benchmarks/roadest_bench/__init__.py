@@ -38,7 +38,7 @@ reported beside the benchmark file's figure; Snakemake's own CPU is the study's 
 children's.
 
 The in-process figures (section 4) are measured in the jobs' environment (one BLAS thread,
-``roadest.design.JOB_ENVIRONMENT``: the script re-executes itself with it); Snakemake runs
+``roadest.study.design.JOB_ENVIRONMENT``: the script re-executes itself with it); Snakemake runs
 with the caller's environment.
 
 Usage: ``python benchmarks/run.py [--skip-study] [--skip-scale] [--skip-cli] [--config

@@ -14,8 +14,8 @@ from .settings import ROOT
 STARTUP_IMPORTS = {
     "interpreter": "pass",
     "every job (roadest.io: numpy, pyarrow)": "from roadest import io",
-    "an estimates job": "import _adapter; from roadest import estimators, io;"
-    " from roadest.pipeline import estimation, jobs; import scipy.signal, sklearn.decomposition",
+    "an estimates job": "from roadest.study import adapter; from roadest import estimators, io;"
+    " from roadest.study import estimation, jobs; import scipy.signal, sklearn.decomposition",
     "scipy.signal": "import scipy.signal",
     "scikit-learn": "import sklearn.decomposition",
 }

@@ -36,9 +36,9 @@ def copy_project(dest: Path) -> Path:
 
 
 def job_environment() -> dict[str, str]:
-    """The environment of the workflow's jobs (roadest.design.JOB_ENVIRONMENT, one BLAS
+    """The environment of the workflow's jobs (roadest.study.design.JOB_ENVIRONMENT, one BLAS
     thread as Snakemake gives a 1-thread job), a user's own settings winning."""
-    from roadest import design
+    from roadest.study import design
 
     env = {**design.JOB_ENVIRONMENT, **dict.fromkeys(THREAD_VARS, "1")}
     return {k: os.environ.get(k, v) for k, v in env.items()}

@@ -27,9 +27,10 @@ import types
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from . import design, vehicle
-from .design import to_float
-from .seeds import FACTOR_BOUNDS
+from . import vehicle
+from .study import design
+from .study.design import to_float
+from .study.seeds import FACTOR_BOUNDS
 from .units import KMH, SENSORS
 
 SCHEMA = Path(__file__).resolve().parents[2] / "workflow" / "schemas" / "config.schema.yaml"
@@ -363,8 +364,8 @@ def check_conditions(raw: Mapping) -> None:
     recorder's other settings valid; :class:`ConfigError` on the first failure."""
     import numpy as np
 
-    from . import conditions as cond
     from . import features, recorder
+    from .study import conditions as cond
 
     defined = raw.get("conditions") or {}
     if cond.PAPER in defined:
@@ -446,13 +447,13 @@ def check_conditions(raw: Mapping) -> None:
 
 
 def check_car_condition(car: Mapping, nominal: vehicle.QuarterCar, raw: Mapping, key: str) -> None:
-    """A condition's ``car`` part: the quarter-car's departures (:func:`roadest.conditions.
+    """A condition's ``car`` part: the quarter-car's departures (:func:`roadest.study.conditions.
     true_car`), or a half-car (``model: halfcar``): its fields valid (:func:`roadest.
     conditions.half_car`), no quarter-car field, ``dt`` within a tenth of the fastest mode of
     its most extreme variation, and, if a study runs it, every estimator able to run on ``a1``
     alone."""
-    from . import conditions as cond
     from . import estimators, halfcar
+    from .study import conditions as cond
 
     if not cond.is_half_car(car):
         extra = sorted(

@@ -20,7 +20,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.signal
 
-from . import conditions, halfcar, iso8608, noise, seeds, vehicle
+from . import halfcar, iso8608, noise, vehicle
+from .study import conditions, seeds
 
 ROAD_CLASS = "C"
 """ISO 8608 class of the reference road."""

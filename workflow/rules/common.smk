@@ -1,8 +1,8 @@
 # The workflow's shared part: the checked config, the study's cells, wildcards, paths and
 # input functions. The config's checks, the study's layout and each stage's settings and
-# digest live in the library (roadest.config, roadest.design, roadest.settings), where the
+# digest live in the library (roadest.config, roadest.study.design, roadest.study.settings), where the
 # command line and the tests use them too; the library sources each stage runs are found
-# by workflow/sources.py.
+# by scripts/roadest/study/sources.py.
 
 import os
 import re
@@ -10,12 +10,11 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(workflow.basedir) / "scripts"))  # this checkout's library
-sys.path.insert(0, str(Path(workflow.basedir) / "workflow"))  # its build logic
 
 import roadest.config  # noqa: E402
-import roadest.design as design  # noqa: E402
-import roadest.settings as settings  # noqa: E402
-import sources  # noqa: E402
+import roadest.study.design as design  # noqa: E402
+import roadest.study.settings as settings  # noqa: E402
+import roadest.study.sources as sources  # noqa: E402
 
 for _key, _value in design.JOB_ENVIRONMENT.items():  # a user's own settings win
     os.environ.setdefault(_key, _value)

@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import conditions, config, iso8608, noise, recording, vehicle
+from .. import config, iso8608, noise, recording, vehicle
+from ..study import conditions
 from ..units import BAND, KMH, SENSOR_UNITS
 from . import _common as c
 from ._common import CLIError

@@ -139,7 +139,7 @@ def study_cells(study: Mapping, name: str = "study") -> pd.DataFrame:
         ``condition`` (the last, fastest-varying key) if the study lists ``conditions``; a
         study without that list is at condition ``"paper"`` only.
     """
-    from ..design import to_float
+    from ..study.design import to_float
 
     lists = [
         [str(v) for v in study[cfg]] if key in ("road_class", "param") else

@@ -12,10 +12,10 @@ import time
 import numpy as np
 
 from .. import estimators, metrics
-from ..design import block_rows
+from .design import block_rows
 from .jobs import EstimatesJob
 
-LOG = logging.getLogger("roadest.pipeline")
+LOG = logging.getLogger("roadest.study")
 FAILURES = (ArithmeticError, np.linalg.LinAlgError, RuntimeError, ValueError)
 """What an estimator may raise on a sample it cannot estimate (the sample is then flagged)."""
 PARTS = ("truth_bandpass", "estimating", "scoring")
@@ -153,7 +153,7 @@ def estimate_shard(
         whose ``fit_from`` is up to date and not run again.
     references : callable, optional
         ``references(rows) -> dict``: the calibration drives of the shard's rows
-        (:func:`roadest.pipeline.simulation.references`), for the estimators that take them
+        (:func:`roadest.study.simulation.references`), for the estimators that take them
         (``reference``); made only for those, and their CPU counted in those estimators'.
 
     Returns
@@ -391,7 +391,7 @@ def read_inputs(job: EstimatesJob, todo, inputs, upstream, settings, paths) -> t
 def reference_drives(job: EstimatesJob, todo, responses: dict, noisy: dict | None):
     """For the estimators to run that take a calibration drive (``Estimator.reference``), a
     function of the block's rows giving each sample's drives over its own reference road
-    (:func:`roadest.pipeline.simulation.references`: the sample's own car, the condition's
+    (:func:`roadest.study.simulation.references`: the sample's own car, the condition's
     logger and the cell's noise); None when none of them does.
 
     Parameters

@@ -1,11 +1,11 @@
 """The study's simulation chain, stage by stage: roads, true vehicles and their clean
 responses, the true road on the recorded grid, and what the logger records with sensor noise.
 
-Each function takes a stage's typed job (:mod:`roadest.pipeline.jobs`) and the previous
+Each function takes a stage's typed job (:mod:`roadest.study.jobs`) and the previous
 stage's values as the workflow stores them (float32), works in blocks of samples
-(:func:`roadest.design.block_rows`, bounded memory; each sample is computed on its own, so
+(:func:`roadest.study.design.block_rows`, bounded memory; each sample is computed on its own, so
 blocks give the numbers of one batch), and draws its random numbers from the study's one
-scheme (:func:`roadest.seeds.sample_rng`).
+scheme (:func:`roadest.study.seeds.sample_rng`).
 """
 
 from __future__ import annotations
@@ -14,8 +14,9 @@ import dataclasses
 
 import numpy as np
 
-from .. import conditions, halfcar, metrics, noise, seeds, vehicle
-from ..design import Cell, block_rows
+from .. import halfcar, metrics, noise, vehicle
+from . import conditions, seeds
+from .design import Cell, block_rows
 from .jobs import NoisyJob, ResponsesJob, RoadsJob, TruthJob
 
 
@@ -64,7 +65,7 @@ def true_cars(job: ResponsesJob, samples) -> tuple[vehicle.QuarterCar, np.ndarra
 
 def true_half_cars(job: ResponsesJob, samples) -> list:
     """The true half-cars of some samples of a half-car condition: its nominal half-car with
-    the cell's variation factors (the quarter-car cells' draws, :func:`roadest.conditions.
+    the cell's variation factors (the quarter-car cells' draws, :func:`roadest.study.conditions.
     true_half_cars`)."""
     draws = seeds.standard_draws(job.seed, samples, job.distribution)
     factors, _ = seeds.variation_factors(draws, job.param, job.var_pct, job.distribution)
@@ -261,7 +262,7 @@ def simulate(cfg, cell: Cell, samples) -> Simulation:
     ----------
     cfg : roadest.config.Config
         A checked configuration (:func:`roadest.config.load`).
-    cell : roadest.design.Cell
+    cell : roadest.study.design.Cell
         A cell of the study (its condition defined in ``cfg``).
     samples : sequence of int
         Sample indices, >= 0.
@@ -270,7 +271,7 @@ def simulate(cfg, cell: Cell, samples) -> Simulation:
     -------
     Simulation
     """
-    from .. import settings
+    from . import settings
 
     samples = np.asarray(samples, dtype=np.int64).reshape(-1)
     r, c, p = cell.road_class, cell.condition, cell.param

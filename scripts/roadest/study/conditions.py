@@ -30,8 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import halfcar, iso8608, vehicle
-from .units import BAND
+from .. import halfcar, iso8608, vehicle
+from ..units import BAND
 
 PAPER = "paper"
 """The paper's world: no departure (the condition of Tables 3 to 8)."""
@@ -117,7 +117,7 @@ def measured_profile(path: str | Path, dx: float) -> np.ndarray:
     ndarray
         Elevation, m, on ``x = i dx``.
     """
-    from . import profiles
+    from .. import profiles
 
     distance, elevation, _ = profiles.read_profile(path)
     _, z = profiles.resample(distance, elevation, dx)
@@ -196,7 +196,7 @@ def road(
     ndarray
         Elevation, m, at ``x = i dx``.
     """
-    from . import features
+    from .. import features
 
     n = iso8608.n_points(length_m, dx)
     if "profile" in spec:
@@ -251,7 +251,7 @@ def true_half_cars(spec: Mapping, factors: Mapping[str, np.ndarray]) -> list[hal
     """The true half-cars of some samples: the condition's nominal half-car (:func:`half_car`)
     with body mass and pitch inertia scaled by the m1 factor, both springs by k1's and both
     dampers by c1's (:data:`HALF_CAR_SCALED`; ``factors`` from
-    :func:`roadest.seeds.variation_factors`)."""
+    :func:`roadest.study.seeds.variation_factors`)."""
     nominal = half_car(spec)
     n = len(next(iter(factors.values())))
     return [
@@ -293,7 +293,7 @@ def record(signals: Mapping[str, np.ndarray], dt: float, spec: Mapping):
     with the ``recorder`` part as its keywords); ``(signals, dt)`` unchanged for ``{}``."""
     if not spec:
         return dict(signals), dt
-    from . import recorder
+    from .. import recorder
 
     return recorder.record(signals, dt, **dict(spec))
 

@@ -59,7 +59,7 @@ def file_digest(path: str) -> str:
 
 def condition_settings(cfg: Mapping, cond: str, stage: str) -> dict:
     """What a stage's artifacts of condition ``cond`` depend on: its name as the stage
-    shares it (:func:`roadest.conditions.stage_condition`) and the parts of its spec that
+    shares it (:func:`roadest.study.conditions.stage_condition`) and the parts of its spec that
     stage uses (a measured profile with the digest of its file)."""
     spec = conditions.stage_spec(cfg.get("conditions"), cond, stage)
     path = spec.get("road", {}).get("profile")
@@ -83,7 +83,7 @@ def recorded_dt(cfg: Mapping, cond: str) -> float:
 
 def sensors(cfg: Mapping, cond: str) -> list[str]:
     """The sensors condition ``cond`` records: the config's ``sensors``, or for a half-car
-    condition the phone's ``a1`` only (:func:`roadest.conditions.sensors_of`)."""
+    condition the phone's ``a1`` only (:func:`roadest.study.conditions.sensors_of`)."""
     car = conditions.spec_of(cfg.get("conditions"), cond).get("car", {})
     return list(conditions.sensors_of(car, cfg["sensors"]))
 
@@ -211,7 +211,7 @@ def estimates_settings(
     plug-in also records its distribution and version, so an upgrade re-runs it); ``code``
     is the digest of the source files the estimator's stage runs (the workflow computes it
     from their contents), so editing an estimator re-runs that estimator only."""
-    from . import estimators
+    from .. import estimators
 
     up = noisy_settings(cfg, road, cond, param, var, speed, snr, shard)
     keep = ("road_class", "condition", "param", "var_pct", "speed_kmh", "snr_db", "dt")
@@ -259,7 +259,7 @@ def errors_settings(
 def run_estimators(names) -> list[str]:
     """The estimators a study runs: the named ones and those whose fits they reuse
     (``fit_from``: ica_oracle takes ica's FastICA fits instead of fitting again)."""
-    from . import estimators
+    from .. import estimators
 
     out = []
     for name in names:

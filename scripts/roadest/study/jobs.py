@@ -1,5 +1,5 @@
 """Typed, read-only settings of each stage's job, made from the stage's settings mapping
-(:mod:`roadest.settings`, the form that is hashed, passed by the workflow and stored in an
+(:mod:`roadest.study.settings`, the form that is hashed, passed by the workflow and stored in an
 artifact's metadata) in one place, so no caller rebuilds cars or cells from strings."""
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ from collections.abc import Mapping
 import numpy as np
 
 from ..config import thawed
-from ..design import Cell
 from ..units import BAND, KMH
 from ..vehicle import QuarterCar
+from .design import Cell
 
 
 def _part(settings: Mapping, part: str) -> Mapping:
@@ -64,7 +64,7 @@ class RoadsJob:
 
     @classmethod
     def of(cls, s: Mapping) -> RoadsJob:
-        """The job of :func:`roadest.settings.roads_settings`."""
+        """The job of :func:`roadest.study.settings.roads_settings`."""
         band = tuple(float(b) for b in s.get("band_cycles_per_m", BAND))
         return cls(
             s["road_class"], s["condition"], _part(s, "road"), int(s["seed"]), s["method"],
@@ -92,7 +92,7 @@ class ResponsesJob:
 
     @classmethod
     def of(cls, s: Mapping) -> ResponsesJob:
-        """The job of :func:`roadest.settings.responses_settings`."""
+        """The job of :func:`roadest.study.settings.responses_settings`."""
         return cls(
             s["road_class"], s["condition"], s["param"], float(s["var_pct"]),
             float(s["speed_kmh"]), int(s["seed"]), s["distribution"],
@@ -120,7 +120,7 @@ class TruthJob:
 
     @classmethod
     def of(cls, s: Mapping) -> TruthJob:
-        """The job of :func:`roadest.settings.truth_settings`."""
+        """The job of :func:`roadest.study.settings.truth_settings`."""
         return cls(
             float(s["speed_kmh"]), float(s["dt"]), float(s["dt_simulation"]), float(s["dx_m"]),
             tuple(float(b) for b in s["band_cycles_per_m"]), float(s["margin_m"]), Samples.of(s),
@@ -146,7 +146,7 @@ class NoisyJob:
 
     @classmethod
     def of(cls, s: Mapping) -> NoisyJob:
-        """The job of :func:`roadest.settings.noisy_settings` (the noise of sample ``i`` is
+        """The job of :func:`roadest.study.settings.noisy_settings` (the noise of sample ``i`` is
         the same in every condition: the cell's condition is not in its seed key)."""
         cell = Cell(s["road_class"], s["param"], s["var_pct"], s["speed_kmh"], s["snr_db"])
         return cls(
@@ -171,7 +171,7 @@ class EstimatesJob:
     @classmethod
     def of(cls, estimates: Mapping, errors: Mapping) -> EstimatesJob:
         """The job of the estimates and errors settings of every estimator (name -> the
-        mapping of :func:`roadest.settings.estimates_settings`, and of ``errors_settings``)."""
+        mapping of :func:`roadest.study.settings.estimates_settings`, and of ``errors_settings``)."""
         names = tuple(estimates)
         s, e = estimates[names[0]], errors[names[0]]
         cell = Cell(

@@ -17,9 +17,9 @@ import struct
 
 import numpy as np
 
+from ..units import SENSORS
+from ..vehicle import QuarterCar
 from .design import PARAMS, Cell
-from .units import SENSORS
-from .vehicle import QuarterCar
 
 PARAM_FIELDS = {"m": ("m1",), "k": ("k1",), "c": ("c1",), "mkc": ("m1", "k1", "c1")}
 """The vehicle fields each parameter set varies."""
@@ -135,7 +135,7 @@ def variation_factors(
     draws : ndarray
         Standard draws, shape ``(samples, 3)`` (:func:`standard_draws`).
     param : str
-        Varied set (:data:`roadest.design.PARAMS`): only its fields get a factor other than 1.
+        Varied set (:data:`roadest.study.design.PARAMS`): only its fields get a factor other than 1.
     var_pct : float
         Variation p, percent, in [0, 100).
     distribution : {"uniform", "normal"}

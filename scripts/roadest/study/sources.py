@@ -4,7 +4,7 @@ Snakemake judges a ``script:`` by its own mtime and never sees the modules it im
 the workflow declares the library files each stage imports as its inputs: editing one
 re-runs the stages that import it, and nothing else. The files are found by following the
 imports in the sources' syntax trees (no module is imported to find them). The digest of an
-estimator's files enters its estimates' settings (``roadest.settings.estimates_settings``),
+estimator's files enters its estimates' settings (``roadest.study.settings.estimates_settings``),
 so a job that runs every estimator of a cell recomputes only those whose code changed.
 """
 
@@ -16,7 +16,7 @@ import hashlib
 import importlib.util
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 """The checkout's root (the workflow's working directory); library files are named relative
 to it."""
 SCRIPTS = ROOT / "scripts"
@@ -24,8 +24,6 @@ _NO_FOLLOW = {"roadest", "roadest.estimators._modules"}
 """Package aggregators: their files are listed, their imports not followed."""
 STAGES = ("roads", "responses", "truth", "noisy", "estimates", "errors_table", "tables", "figures")
 """The workflow's stages; stage ``x`` runs the adapter ``scripts/make_x.py``."""
-ADAPTER_HELPER = "_adapter"
-"""The adapters' shared module (``scripts/_adapter.py``), a source of every stage."""
 
 
 @functools.cache
@@ -108,17 +106,14 @@ def stage_sources(stage: str, estimator: str | None = None) -> tuple[str, ...]:
     ``"estimates"``, also the estimator's own module and what it imports."""
     if stage not in STAGES:
         raise ValueError(f"stage must be one of {', '.join(STAGES)}, got {stage!r}")
-    helper = SCRIPTS / f"{ADAPTER_HELPER}.py"
     mods = set(_imports_of(f"make_{stage}", SCRIPTS / f"make_{stage}.py"))
-    mods |= _imports_of(ADAPTER_HELPER, helper)
     if stage == "estimates":
         from roadest import estimators
 
         if estimator is None:
             raise ValueError("the estimates stage's sources depend on the estimator: name it")
         mods.add(estimators.get(estimator).module)
-    files = library_closure(*sorted(mods)) + [str(helper.relative_to(ROOT))]
-    return tuple(sorted(files))
+    return tuple(library_closure(*sorted(mods)))
 
 
 def estimator_code(estimator: str) -> str:

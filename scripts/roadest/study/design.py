@@ -68,7 +68,7 @@ class Cell:
     snr_db : float
         Signal-to-noise ratio of every sensor, dB (``inf``: clean).
     condition : str
-        Realism condition (:mod:`roadest.conditions`; ``"paper"``: the paper's world).
+        Realism condition (:mod:`roadest.study.conditions`; ``"paper"``: the paper's world).
     """
 
     road_class: str
