@@ -1,14 +1,10 @@
 """Snakemake adapter: every errors shard of the study into results/tables/errors.parquet."""
 
-import os
-import sys
-
 import pyarrow as pa
 
-sys.path.insert(0, os.path.dirname(os.path.realpath(__file__)))  # this checkout's library first
-from roadest import io  # noqa: E402
-from roadest.study import adapter as _adapter  # noqa: E402
-from roadest.study import settings  # noqa: E402
+from roadest import io
+from roadest.study import adapter as _adapter
+from roadest.study import settings
 
 KEYS = ["road_class", "param", "var_pct", "speed_kmh", "snr_db", "condition", "estimator"]
 """The errors table's order: by cell, estimator and sample."""

@@ -10,16 +10,12 @@ already carry the digests it would write now is not run again. The job's timings
 the CPU of reading, the true road's band-pass, estimating, scoring and writing.
 """
 
-import os
-import sys
-
 import numpy as np
 import scipy.signal  # noqa: F401  scoring's band-pass: loaded with the job, not in its first block
 
-sys.path.insert(0, os.path.dirname(os.path.realpath(__file__)))  # this checkout's library first
-from roadest import io  # noqa: E402
-from roadest.study import adapter as _adapter  # noqa: E402
-from roadest.study import estimation, jobs  # noqa: E402
+from roadest import io
+from roadest.study import adapter as _adapter
+from roadest.study import estimation, jobs
 
 
 def main(snakemake):

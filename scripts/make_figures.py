@@ -3,11 +3,9 @@ for every road class (:func:`roadest.report.figures.figure_samples`) drawn by
 :func:`roadest.report.write_figures`."""
 
 import os
-import sys
 
-sys.path.insert(0, os.path.dirname(os.path.realpath(__file__)))  # this checkout's library first
-from roadest import io, report  # noqa: E402
-from roadest.study import adapter as _adapter  # noqa: E402
+from roadest import io, report
+from roadest.study import adapter as _adapter
 
 
 def main(snakemake):

@@ -2,15 +2,11 @@
 responses (the condition's recorder; none for the paper's ideal recorder), with white
 sensor noise at the cell's SNR (:func:`roadest.pipeline.simulation.recorded`)."""
 
-import os
-import sys
-
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.realpath(__file__)))  # this checkout's library first
-from roadest import io, units  # noqa: E402
-from roadest.study import adapter as _adapter  # noqa: E402
-from roadest.study import jobs, simulation  # noqa: E402
+from roadest import io, units
+from roadest.study import adapter as _adapter
+from roadest.study import jobs, simulation
 
 
 def main(snakemake):

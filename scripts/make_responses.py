@@ -2,15 +2,11 @@
 (the true vehicles and the configured sensors; the road itself is in the truth stage, one
 copy per class and speed), :func:`roadest.pipeline.simulation.responses`."""
 
-import os
-import sys
-
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.realpath(__file__)))  # this checkout's library first
-from roadest import io, units  # noqa: E402
-from roadest.study import adapter as _adapter  # noqa: E402
-from roadest.study import jobs, simulation  # noqa: E402
+from roadest import io, units
+from roadest.study import adapter as _adapter
+from roadest.study import jobs, simulation
 
 
 def main(snakemake):

@@ -1,15 +1,11 @@
 """Snakemake adapter of the roads stage: the road profiles of one shard of one class and
 condition (:func:`roadest.pipeline.simulation.roads`)."""
 
-import os
-import sys
-
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.realpath(__file__)))  # this checkout's library first
-from roadest import io  # noqa: E402
-from roadest.study import adapter as _adapter  # noqa: E402
-from roadest.study import jobs, simulation  # noqa: E402
+from roadest import io
+from roadest.study import adapter as _adapter
+from roadest.study import jobs, simulation
 
 
 def main(snakemake):

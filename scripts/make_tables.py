@@ -1,11 +1,9 @@
 """Snakemake adapter of the tables target: Tables 3 to 8 from results/tables/errors.parquet."""
 
 import os
-import sys
 
-sys.path.insert(0, os.path.dirname(os.path.realpath(__file__)))  # this checkout's library first
-from roadest import io, report  # noqa: E402
-from roadest.study import adapter as _adapter  # noqa: E402
+from roadest import io, report
+from roadest.study import adapter as _adapter
 
 
 def main(snakemake):

@@ -2,15 +2,11 @@
 recorded time grid, with what every estimator's errors need of it (IRI, fitted Gd(n0), ISO
 class), computed once (:func:`roadest.pipeline.simulation.true_roads`)."""
 
-import os
-import sys
-
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.realpath(__file__)))  # this checkout's library first
-from roadest import io  # noqa: E402
-from roadest.study import adapter as _adapter  # noqa: E402
-from roadest.study import jobs, simulation  # noqa: E402
+from roadest import io
+from roadest.study import adapter as _adapter
+from roadest.study import jobs, simulation
 
 
 def main(snakemake):

@@ -43,6 +43,14 @@ def copy_project(dest: Path) -> Path:
     return dest
 
 
+def project_env(wd: Path, **extra: str) -> dict:
+    """The environment of a Snakemake run in a copy of the project (:func:`copy_project`):
+    the copy's own library first on the path (the workflow stops when the ``roadest`` it
+    imports is not the one in its checkout), and no bytecode written into the copy."""
+    path = os.pathsep.join(p for p in (str(wd / "scripts"), os.environ.get("PYTHONPATH")) if p)
+    return {**os.environ, "PYTHONDONTWRITEBYTECODE": "1", "PYTHONPATH": path, **extra}
+
+
 def study_cells(cfg) -> set:
     """Every (road, param, var_pct, speed_kmh, snr_db, condition) cell of a config: the union
     of the products of each study's lists (``conditions`` ["paper"] when a study lists
@@ -83,7 +91,7 @@ def tiny_run(tmp_path_factory):
         capture_output=True,
         text=True,
         timeout=900,
-        env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"},
+        env=project_env(wd),
     )
     if proc.returncode != 0:
         raise AssertionError(

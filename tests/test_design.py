@@ -322,11 +322,17 @@ def test_stage_sources_follow_the_imports():
     """The files a stage runs, found from the sources' syntax trees, checked here against
     what Python itself imports: for every stage, the modules its adapter names
     (``from roadest... import ...``), imported in a fresh interpreter, load only declared files."""
-    est = sources.stage_sources("estimates", "wiener")
+    from roadest import estimators
+
+    def estimates(*names):
+        mods = tuple(estimators.get(n).module for n in names)
+        return sources.stage_sources(str(ROOT), "estimates", mods)
+
+    est = estimates("wiener")
     assert "scripts/roadest/estimators/wiener.py" in est
     assert "scripts/roadest/estimators/kalman.py" not in est
     assert "scripts/roadest/metrics.py" in est and "scripts/roadest/study/adapter.py" in est
-    ica = sources.stage_sources("estimates", "ica")
+    ica = estimates("ica")
     assert "scripts/roadest/estimators/wiener.py" in ica  # ica's blind reference
     assert "scripts/roadest/report/figures.py" not in est
     for stage in sources.STAGES:
@@ -342,14 +348,12 @@ def test_stage_sources_follow_the_imports():
         )
         imported = {str(Path(f).resolve().relative_to(ROOT)) for f in json.loads(out.stdout) if f}
         if stage == "estimates":  # the registry loads every estimator; the job runs them all
-            from roadest import estimators
-
-            declared = {f for e in estimators.NAMES for f in sources.stage_sources(stage, e)}
+            declared = set(estimates(*estimators.NAMES))
         else:
-            declared = set(sources.stage_sources(stage))
+            declared = set(sources.stage_sources(str(ROOT), stage))
         assert imported <= declared, (stage, imported - declared)
     with pytest.raises(ValueError, match="stage must be one of"):
-        sources.stage_sources("nowhere")
+        sources.stage_sources(str(ROOT), "nowhere")
 
 
 def test_conditions_share_the_stages_they_do_not_change():

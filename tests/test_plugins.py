@@ -168,7 +168,7 @@ def test_the_plugin_runs_through_the_tiny_study(site, tmp_path):
     probe_dir.mkdir()
     env = {
         **os.environ,
-        "PYTHONPATH": str(site),
+        "PYTHONPATH": os.pathsep.join([str(wd / "scripts"), str(site)]),
         "PYTHONDONTWRITEBYTECODE": "1",
         "ROADEST_PROBE_DIR": str(probe_dir),
     }

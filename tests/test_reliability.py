@@ -38,11 +38,10 @@ import yaml
 
 import roadest.config
 from bad_configs import BAD
-from conftest import ROOT, SNAKEMAKE, TINY, copy_project, study_cells
+from conftest import ROOT, SNAKEMAKE, TINY, copy_project, project_env, study_cells
 
 PROFILE = ("--profile", "profiles/default")
 TABLE_CSVS = [f"results/tables/table{n}.csv" for n in range(3, 9)]
-ENV = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
 
 
 def load(path):
@@ -51,7 +50,12 @@ def load(path):
 
 def smk(workdir, *args, timeout=900):
     return subprocess.run(
-        [SNAKEMAKE, *args], cwd=workdir, capture_output=True, text=True, timeout=timeout, env=ENV
+        [SNAKEMAKE, *args],
+        cwd=workdir,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=project_env(Path(workdir)),
     )
 
 
@@ -78,7 +82,7 @@ def make_tables(wd: Path, configfile: str = TINY, jobs: int = 2, timeout: int = 
         capture_output=True,
         text=True,
         timeout=timeout,
-        env=ENV,
+        env=project_env(wd),
     )
 
 
@@ -209,7 +213,7 @@ def interrupt_and_resume(tmp_path_factory, sig, name):
     proc = subprocess.Popen(
         [SNAKEMAKE, *PROFILE, "--configfile", TINY, "-j2", "tables"],
         cwd=wd,
-        env=ENV,
+        env=project_env(wd),
         stdout=log,
         stderr=subprocess.STDOUT,
         start_new_session=True,
@@ -408,7 +412,7 @@ def one_cell_run(tmp_path_factory, shard_size, jobs, block=None):
     (wd / "scripts/roadest/estimators/diverge_probe.py").write_text(PROBE)
     cfg = one_cell_config(shard_size)
     (wd / "one_cell.yaml").write_text(yaml.safe_dump(cfg))
-    env = ENV if block is None else {**ENV, "ROADEST_BLOCK_SAMPLES": str(block)}
+    env = project_env(wd) if block is None else project_env(wd, ROADEST_BLOCK_SAMPLES=str(block))
     proc = subprocess.run(
         [SNAKEMAKE, *PROFILE, "--configfile", "one_cell.yaml", f"-j{jobs}", "tables"],
         cwd=wd,

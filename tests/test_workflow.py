@@ -20,7 +20,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from conftest import copy_project, shared_condition, study_cells
+from conftest import copy_project, project_env, shared_condition, study_cells
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
@@ -35,7 +35,7 @@ def smk(workdir, *args, check=True, timeout=600):
         capture_output=True,
         text=True,
         timeout=timeout,
-        env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"},
+        env=project_env(Path(workdir)),
     )
     if check and proc.returncode != 0:
         raise AssertionError(

@@ -86,6 +86,10 @@ def run_measured(cmd: Sequence[str], cwd: Path, name: str, hook: bool = True) ->
     logs.mkdir(exist_ok=True)
     proclog = logs / f"{name}.proc.jsonl"
     env = user_environment(os.environ)
+    if (cwd / "scripts" / "roadest").is_dir():  # a copy of the project runs its own library
+        env["PYTHONPATH"] = os.pathsep.join(
+            filter(None, [str(cwd / "scripts"), env.get("PYTHONPATH")])
+        )
     env = _hooked(env, cwd, proclog) if hook else env
     load, busy0, t0 = os.getloadavg(), _cpu_busy(), time.perf_counter()
     with open(logs / f"{name}.out", "w") as out, open(logs / f"{name}.err", "w") as err:

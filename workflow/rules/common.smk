@@ -1,17 +1,27 @@
 # The workflow's shared part: the checked config, the study's cells, wildcards, paths and
 # input functions. The config's checks, the study's layout and each stage's settings and
-# digest live in the library (roadest.config, roadest.study.design, roadest.study.settings), where the
-# command line and the tests use them too; the library sources each stage runs are found
-# by scripts/roadest/study/sources.py.
+# digest live in the library (roadest.config, roadest.study), where the command line and
+# the tests use them too; the library sources each stage runs are found in this checkout's
+# files by roadest.study.sources.
 
 import os
 import re
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(workflow.basedir) / "scripts"))  # this checkout's library
+import roadest
+
+ROOT = str(Path(workflow.basedir).resolve())  # the checkout: its library files are the sources
+_LIBRARY = Path(ROOT, "scripts", "roadest")
+if Path(roadest.__file__).resolve().parent != _LIBRARY:
+    sys.exit(
+        f"roadest is imported from {Path(roadest.__file__).parent}, not this checkout's"
+        f" {_LIBRARY}: install the checkout (make .venv/.installed) or run with"
+        f" PYTHONPATH={_LIBRARY.parent}"
+    )
 
 import roadest.config  # noqa: E402
+import roadest.estimators  # noqa: E402
 import roadest.study.design as design  # noqa: E402
 import roadest.study.settings as settings  # noqa: E402
 import roadest.study.sources as sources  # noqa: E402
@@ -130,12 +140,22 @@ def all_errors_keys():
 # ---- input functions -------------------------------------------------------------------
 
 
+def estimator_modules(names):
+    """The modules of some estimators (what an estimates job runs beyond its adapter)."""
+    return tuple(sorted({roadest.estimators.get(e).module for e in names}))
+
+
 def lib_sources(stage):
-    """The library files a stage imports (for the estimates stage, every estimator's)."""
+    """The library files a stage runs (for the estimates stage, every estimator's)."""
     if stage in ("estimates", "estimates_extra"):
         names = RUN_ESTIMATORS if stage == "estimates" else EXTRA_ESTIMATORS
-        return sorted({f for e in names for f in sources.stage_sources("estimates", e)})
-    return sources.stage_sources(stage)
+        return sources.stage_sources(ROOT, "estimates", estimator_modules(names))
+    return sources.stage_sources(ROOT, stage)
+
+
+def estimator_code(estimator):
+    """The digest of the files an estimator's estimates run: its stage's and its own."""
+    return sources.stage_code(ROOT, "estimates", estimator_modules([estimator]))
 
 
 def upstream(stage, w):
@@ -174,12 +194,12 @@ def observed_settings(w):
 
 
 def estimates_settings(w, estimator):
-    code = sources.estimator_code(estimator)  # its source files' digest
+    code = estimator_code(estimator)  # its source files' digest
     return settings.estimates_settings(CFG, *cell_keys(w), estimator, w.shard, code)
 
 
 def errors_settings(w, estimator):
-    code = sources.estimator_code(estimator)
+    code = estimator_code(estimator)
     return settings.errors_settings(CFG, *cell_keys(w), estimator, w.shard, code)
 
 

@@ -1,6 +1,6 @@
 """Shared plumbing of the Snakemake adapters (scripts/make_*.py): logging, timings, reading
-an upstream artifact, and the library of this checkout on sys.path. Adapters hold no
-science: they read artifacts, call roadest and write artifacts."""
+an upstream artifact. Adapters hold no science: they read artifacts, call roadest and write
+artifacts."""
 
 from __future__ import annotations
 
@@ -8,12 +8,9 @@ import contextlib
 import json
 import logging
 import os
-import sys
 import time
 
-HERE = os.path.dirname(os.path.realpath(__file__))
-if HERE not in sys.path[:1]:
-    sys.path.insert(0, HERE)
+from .. import io
 
 
 class JobLog(logging.LoggerAdapter):
@@ -40,11 +37,9 @@ def timings_path(log_path: str) -> str:
 
 
 def write_json(path: str, data: dict) -> None:
-    """Write ``data`` as JSON under a temporary name, then rename it (never half-written)."""
-    tmp = f"{path}.{os.getpid()}.tmp"
-    with open(tmp, "w") as f:
+    """Write ``data`` as JSON, never half-written (:func:`roadest.io.atomic_path`)."""
+    with io.atomic_path(path) as tmp, open(tmp, "w") as f:
         json.dump(data, f, indent=1, sort_keys=True)
-    os.replace(tmp, path)
 
 
 @contextlib.contextmanager
@@ -103,8 +98,6 @@ GRID_KEYS = ("sample_start", "sample_stop", "shard")
 def read_upstream(path: str, settings: dict, n: int, stage: str, keys=(), **kw):
     """An upstream artifact of ``n`` samples, checked against its stage's ``settings`` (its
     digest, :data:`GRID_KEYS` and ``keys``); ``kw`` as :func:`roadest.io.read_artifact`."""
-    from roadest import io
-
     meta = {"config_hash": settings["hash"], **expected(settings, GRID_KEYS + tuple(keys))}
     return io.read_artifact(path, n, meta, stage=stage, **kw)
 
