@@ -39,19 +39,9 @@ import time
 
 import numpy as np
 
-from roadest import (
-    conditions,
-    config,
-    design,
-    estimators,
-    iso8608,
-    metrics,
-    noise,
-    pipeline,
-    recorder,
-    vehicle,
-)
+from roadest import config, estimators, iso8608, metrics, noise, recorder, vehicle
 from roadest.estimators import wiener
+from roadest.study import chain, conditions, design
 
 DT = 1e-3
 DX = 0.05
@@ -124,7 +114,7 @@ def recordings(cell: Cell, n: int, seed: int, condition: str = "paper"):
     :func:`study_config`'s changes): the true road on the recorded grid, the true cars, the
     recorded sensors of the cell, the speed, the step and the clean signals as recorded."""
     cfg = study_config(seed, cell)
-    sim = pipeline.simulate(
+    sim = chain.simulate(
         cfg,
         design.Cell("C", cell.params, cell.var_pct, cell.speed_kmh, cell.snr_db, condition),
         np.arange(n),
@@ -564,7 +554,7 @@ def study_bound(n: int) -> list[dict]:
         if set(car_keys) - set(BOUND_CAR_KEYS) or set(spec.get("road", {})) - {"waviness"}:
             continue  # a nonlinear car or a road off the ISO law: no bound here
         cell = design.Cell("C", "mkc", 60.0, 54.0, 9.5, cond)
-        sim = pipeline.simulate(cfg, cell, np.arange(n))
+        sim = chain.simulate(cfg, cell, np.arange(n))
         rec = spec.get("recorder", {})
         clean, _ = conditions.record(
             {k: v.astype(float) for k, v in sim.responses.items()}, cfg.dt, rec

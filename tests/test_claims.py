@@ -19,18 +19,9 @@ import numpy as np
 import pytest
 
 from conftest import experiment
-from roadest import (
-    conditions,
-    config,
-    design,
-    estimators,
-    iso8608,
-    metrics,
-    noise,
-    pipeline,
-    recorder,
-)
+from roadest import config, estimators, iso8608, metrics, noise, recorder
 from roadest.estimators import wiener
+from roadest.study import chain, conditions, design
 
 CFG = config.load([])
 
@@ -42,7 +33,7 @@ def study_samples(cond: str, samples, cfg=CFG):
     true road at the recorded instants, the true cars, the recording's step, the speed and
     the clean signals as the condition's logger records them."""
     samples = np.arange(samples) if np.ndim(samples) == 0 else np.asarray(samples)
-    sim = pipeline.simulate(cfg, design.Cell("C", "mkc", 60.0, 54.0, 9.5, cond), samples)
+    sim = chain.simulate(cfg, design.Cell("C", "mkc", 60.0, 54.0, 9.5, cond), samples)
     rec_spec = conditions.spec_of(cfg.conditions, cond).get("recorder", {})
     clean, _ = conditions.record(
         {k: v.astype(float) for k, v in sim.responses.items()}, cfg.dt, rec_spec
@@ -316,16 +307,16 @@ def test_the_worked_example_prints_what_the_readme_shows(tmp_path, monkeypatch, 
 def test_table9_calibrated_row(cond, readme_col):
     """Pins README Table 9's ``calibrated`` row on the half-car conditions: the mean band
     error of the cell's first 12 samples, each calibrated on its own reference drives (the
-    study's: :func:`roadest.study.simulation.references`), within 3 standard errors of
+    study's: :func:`roadest.study.references.references`), within 3 standard errors of
     the README's mean of all 500 (measured here 14.1 and 21.7 %, standard errors 1.4 and 5.2)."""
-    from roadest.study import jobs, settings, simulation
+    from roadest.study import jobs, references, settings
 
     readme_mean, _ = readme_row("phone on a dashboard holder", "calibrated")[readme_col]
     n = 12
     obs, true, _, dt, speed, _ = study_samples(cond, n)
     rjob = jobs.ResponsesJob.of(settings.responses_settings(CFG, "C", cond, "mkc", 60, 54, 0))
     noisy = settings.noisy_settings(CFG, "C", cond, "mkc", 60, 54, 9.5, 0)
-    ref = simulation.references(rjob, dict(jobs.NoisyJob.of(noisy).recorder), 9.5, np.arange(n))
+    ref = references.references(rjob, dict(jobs.NoisyJob.of(noisy).recorder), 9.5, np.arange(n))
     road = estimators.estimate(
         "calibrated", {"a1": obs["a1"]}, dt, speed, CFG.nominal_car, reference=ref
     )

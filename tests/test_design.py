@@ -225,24 +225,24 @@ def _roads_and_estimates(n=6, speed=15.0, dt=1e-3):
 def test_sample_errors_match_the_metric_functions_applied_directly():
     """The errors computed from the truth summary equal metrics.all_metrics, iri.iri and
     iso8608.fit_gd_n0 / classify applied to both roads on the central window."""
-    from roadest import iri, iso8608, metrics
+    from roadest import iri, iso8608, metrics, truth
 
     true, est, speed, dt = _roads_and_estimates()
     band, margin = (0.05, 1.0), 10.0
-    truth = metrics.truth_summary(true, dt, speed, band, margin)
+    summary = truth.summary(true, dt, speed, band, margin)
     with np.errstate(divide="ignore", invalid="ignore"):
-        got = metrics.sample_errors(true, est, dt, speed, band, margin, truth)
+        got = metrics.sample_errors(true, est, dt, speed, band, margin, summary)
         want = metrics.all_metrics(true, est, dt, speed, band, margin)
     k = int(round(margin / (speed * dt)))
     w = slice(k, true.shape[1] - k)
     dx = speed * dt
     for name in metrics.NAMES:
         np.testing.assert_allclose(got[name], want[name], rtol=1e-12, equal_nan=True)
-    np.testing.assert_allclose(truth["iri_true"], iri.iri(true[:, w], dx), rtol=1e-12)
+    np.testing.assert_allclose(summary["iri_true"], iri.iri(true[:, w], dx), rtol=1e-12)
     np.testing.assert_allclose(got["iri_est"], iri.iri(est[:, w], dx), rtol=1e-12)
     gd_true = iso8608.fit_gd_n0(true[:, w], dx, band)
-    np.testing.assert_allclose(truth["gd_true"], gd_true, rtol=1e-12)
-    assert list(truth["class_true"]) == list(iso8608.classify(gd_true))
+    np.testing.assert_allclose(summary["gd_true"], gd_true, rtol=1e-12)
+    assert list(summary["class_true"]) == list(iso8608.classify(gd_true))
     gd_est = iso8608.fit_gd_n0(est[:-1, w], dx, band)
     assert list(got["class_est"][:-1]) == list(iso8608.classify(gd_est))
     assert got["class_est"][-1] == ""  # the all-zero estimate has no class

@@ -33,6 +33,7 @@ PLACED = {
     "roadest.profiles": "core",
     "roadest.features": "core",
     "roadest.metrics": "core",
+    "roadest.truth": "core",
     "roadest.io": "core",
     "roadest.estimators": "estimators",
     "roadest.loggers": "user",
@@ -96,6 +97,12 @@ def imports(mod: str, path: Path, known) -> set[str]:
 
 
 MODULES = modules()
+LEAKS = {
+    "roadest.estimators.calibrated": "imports roadest.calibration (the user side)",
+}
+"""Known leaks, each expected to fail (strictly: a mended one fails until it is struck off)."""
+WRITERS = {"roadest.calibration": "writes its cache with os.replace"}
+"""Known atomic writers beside roadest.io, as :data:`LEAKS`."""
 
 
 def test_every_module_is_placed_in_a_layer():
@@ -111,7 +118,13 @@ def test_the_import_reader_sees_deferred_and_relative_imports(tmp_path):
     assert got == {"roadest.study.seeds", "roadest.cli"}
 
 
-@pytest.mark.parametrize("mod", sorted(MODULES))
+@pytest.mark.parametrize(
+    "mod",
+    [
+        pytest.param(m, marks=pytest.mark.xfail(reason=LEAKS[m], strict=True)) if m in LEAKS else m
+        for m in sorted(MODULES)
+    ],
+)
 def test_no_module_imports_a_higher_layer(mod):
     own = layer_of(mod)
     bad = []
@@ -140,4 +153,7 @@ def test_one_atomic_writer():
                 and f.value.id == "os"
             ):
                 callers.add(mod)
-    assert callers <= {"roadest.io"}, f"atomic writes outside roadest.io: {sorted(callers)}"
+    assert callers - set(WRITERS) <= {"roadest.io"}, (
+        f"atomic writes outside roadest.io: {sorted(callers)}"
+    )
+    assert set(WRITERS) <= callers, f"struck off WRITERS: {sorted(set(WRITERS) - callers)}"

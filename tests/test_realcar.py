@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from roadest import config, estimators, halfcar, reference
-from roadest.study import design, jobs, seeds, settings, simulation
+from roadest.study import chain, design, jobs, references, seeds, settings
 
 TINY = "tests/config/tiny.yaml"
 
@@ -39,7 +39,7 @@ def test_the_half_car_records_a1_as_halfcar_simulate_on_the_stored_road():
     sample's half-car (the preset scaled by the sample's factors) on the stored road."""
     cfg = config.load([TINY])
     cell = design.Cell("C", "mkc", 60.0, 54.0, 9.5, "phone_dashboard")
-    sim = simulation.simulate(cfg, cell, [0, 1])
+    sim = chain.simulate(cfg, cell, [0, 1])
     assert set(sim.responses) == {"a1"} and set(sim.observed) == {"a1"}
     draws = seeds.standard_draws(cfg.seed, [0, 1], "uniform")
     f, _ = seeds.variation_factors(draws, "mkc", 60.0, "uniform")
@@ -58,11 +58,11 @@ def test_the_half_car_records_a1_as_halfcar_simulate_on_the_stored_road():
 def test_calibrated_never_sees_the_scored_road_and_its_reference_differs(monkeypatch):
     cfg = config.load([TINY])
     cell = design.Cell("C", "mkc", 60.0, 54.0, 9.5, "phone_dashboard")
-    sim = simulation.simulate(cfg, cell, [0])
+    sim = chain.simulate(cfg, cell, [0])
     rjob = jobs.ResponsesJob.of(
         settings.responses_settings(cfg, "C", cell.condition, "mkc", 60, 54, 0)
     )
-    ref = simulation.references(rjob, {}, 9.5, np.array([0]))
+    ref = references.references(rjob, {}, 9.5, np.array([0]))
     seen = {}
     real = estimators.get("calibrated").func
 

@@ -85,13 +85,14 @@ def expected_jobs(cfg, cells=None):
         "truth": len({(c[0], cond(c, "truth"), c[3]) for c in cells}) * shards,
         # clean cells with the ideal recorder observe the responses
         "noisy": len([c for c in cells if c[4] != math.inf or recorder(c)]) * shards,
-        # one job per cell and shard runs every estimator (and writes its errors shards)
+        # one job per cell and shard runs every estimator, and one scores them all
         "estimates": len(cells) * shards,
+        "errors": len(cells) * shards,
         "errors_table": 1,
         "tables": 1,
     }
     if extra:  # one more job per cell and shard where a study adds an estimator
-        jobs["estimates_extra"] = len({c for c, _ in extra}) * shards
+        jobs["estimates_extra"] = jobs["errors_extra"] = len({c for c, _ in extra}) * shards
     return jobs
 
 
@@ -321,7 +322,8 @@ def test_editing_one_estimator_recomputes_only_it(tiny_run):
         want = expected_jobs(cfg)
         del want["roads"], want["responses"], want["truth"], want["noisy"]
         if not mine & {e for _, e in extra_cells(cfg, study_cells(cfg))}:
-            want.pop("estimates_extra", None)  # the extra estimators' jobs run only those
+            for rule in ("estimates_extra", "errors_extra"):  # the extra estimators' jobs
+                want.pop(rule, None)
         assert jobs == want
         smk(wd, "--profile", "profiles/default", "--configfile", TINY, "-j2", "tables")
     finally:

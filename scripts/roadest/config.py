@@ -28,7 +28,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from . import vehicle
-from .study import design
+from .study import design, jobs
 from .study.design import to_float
 from .study.seeds import FACTOR_BOUNDS
 from .units import KMH, SENSORS
@@ -300,12 +300,14 @@ def check_estimator(name: str, sensors: Sequence[str], key: str = "estimators") 
     """A registered estimator (built in or from a plug-in) whose sensors are recorded."""
     from . import estimators
 
-    if name not in estimators.NAMES:
+    try:
+        est = estimators.info(name)  # a built-in one is not imported
+    except ValueError:
         raise ConfigError(
             f"{key} = {name!r}: unknown; registered estimators: {', '.join(estimators.NAMES)}"
             + estimators.plugin_failures_note()
-        )
-    need = [s for s in estimators.get(name).sensors if s not in sensors]
+        ) from None
+    need = [s for s in est.sensors if s not in sensors]
     if need:
         raise ConfigError(f"sensors = {list(sensors)}: estimator {name!r} needs {', '.join(need)}")
 
@@ -448,12 +450,13 @@ def check_conditions(raw: Mapping) -> None:
 
 def check_car_condition(car: Mapping, nominal: vehicle.QuarterCar, raw: Mapping, key: str) -> None:
     """A condition's ``car`` part: the quarter-car's departures (:func:`roadest.study.conditions.
-    true_car`), or a half-car (``model: halfcar``): its fields valid (:func:`roadest.
-    conditions.half_car`), no quarter-car field, ``dt`` within a tenth of the fastest mode of
+    true_car`), or a half-car (``model: halfcar``): its fields valid (:func:`roadest.study.
+    halfcars.half_car`), no quarter-car field, ``dt`` within a tenth of the fastest mode of
     its most extreme variation, and, if a study runs it, every estimator able to run on ``a1``
     alone."""
     from . import estimators, halfcar
     from .study import conditions as cond
+    from .study import halfcars
 
     if not cond.is_half_car(car):
         extra = sorted(
@@ -469,7 +472,7 @@ def check_car_condition(car: Mapping, nominal: vehicle.QuarterCar, raw: Mapping,
             raise ConfigError(f"{key}: {exc}") from None
         return
     try:
-        base = cond.half_car(car)
+        base = halfcars.half_car(car)
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"{key}: {exc}") from None
     pmax = max(to_float(v) for sp in raw["studies"].values() for v in sp["variations_pct"])
@@ -488,7 +491,7 @@ def check_car_condition(car: Mapping, nominal: vehicle.QuarterCar, raw: Mapping,
     if not any(condition in sp.get("conditions", ()) for sp in raw["studies"].values()):
         return  # defined but run by no study: its estimators need not run on it
     for name in [*raw["estimators"], *extra_estimators(raw)]:
-        need = [s for s in estimators.get(name).sensors if s not in cond.HALF_CAR_SENSORS]
+        need = [s for s in estimators.info(name).sensors if s not in cond.HALF_CAR_SENSORS]
         if need:
             raise ConfigError(
                 f"{key}: a half-car records a1 only; estimator {name!r} needs {', '.join(need)}"
@@ -534,13 +537,8 @@ def frozen(value):
     return value
 
 
-def thawed(value):
-    """A plain, mutable deep copy of a :func:`frozen` value (dicts and lists)."""
-    if isinstance(value, Mapping):
-        return {k: thawed(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [thawed(v) for v in value]
-    return value
+thawed = jobs.thawed
+"""A plain, mutable deep copy of a :func:`frozen` value (dicts and lists)."""
 
 
 @dataclasses.dataclass(frozen=True)

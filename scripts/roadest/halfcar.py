@@ -63,7 +63,6 @@ import dataclasses
 import math
 
 import numpy as np
-import scipy.signal
 
 from . import _checks
 
@@ -527,6 +526,8 @@ def simulate(
     if car.has_tyre_damping:
         u = np.hstack([u, np.gradient(u, dt, axis=0)])
     ss = state_space(car, road_velocity=car.has_tyre_damping)
+    import scipy.signal  # deferred: checking a half-car needs none of it
+
     Ad, Bd, Cd, Dd, _ = scipy.signal.cont2discrete(ss, dt, method="bilinear")
     u0 = np.where(np.arange(u.shape[1]) < 2, u[0], 0.0)  # rest: the road's heights only
     x0 = np.linalg.solve(np.eye(Ad.shape[0]) - Ad, Bd @ u0)  # static equilibrium on them

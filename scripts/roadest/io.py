@@ -346,6 +346,17 @@ def read_meta(path: str) -> dict:
     return _decode_meta(schema, path)
 
 
+def up_to_date(path: str, digest: str) -> bool:
+    """True if ``path`` is a complete artifact written with the settings digest ``digest``
+    (its ``config_hash``): a job whose outputs are updated in place makes only the others."""
+    if not os.path.exists(path):
+        return False
+    try:
+        return read_meta(path).get("config_hash") == digest
+    except ValueError:  # unreadable or foreign: made again
+        return False
+
+
 def _decode_meta(schema: pa.Schema, path: str) -> dict:
     raw = schema.metadata or {}
     meta = {}

@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import _checks, iso8608
+from .truth import central_window, iso_classes
 from .units import BAND
 
 DEFAULT_BAND = BAND
@@ -43,21 +44,6 @@ def check_pair(true, est) -> tuple[np.ndarray, np.ndarray]:
     if not np.all(np.isfinite(est)):
         raise ValueError("est contains NaN or infinite values")
     return true, est
-
-
-def central_window(n: int, dt: float, speed: float, margin_m: float) -> slice:
-    """The samples of a time-grid run of ``n`` steps left after dropping ``margin_m`` metres
-    at each end (``round(margin_m / (speed dt))`` steps); ``ValueError`` if fewer than 16
-    remain."""
-    if not (np.isfinite(margin_m) and margin_m >= 0):
-        raise ValueError(f"margin_m must be finite and >= 0 m, got {margin_m}")
-    k = int(round(margin_m / (speed * dt)))
-    if n - 2 * k < 16:
-        raise ValueError(
-            f"margin_m = {margin_m} m at each end leaves {n - 2 * k} of {n} samples: a run of"
-            f" {(n - 1) * speed * dt:.1f} m is too short (need >= 16 samples between the margins)"
-        )
-    return slice(k, n - k)
 
 
 def bandpass(
@@ -203,53 +189,6 @@ def all_metrics(
 # ---- scoring a study's estimates: every metric, IRI and ISO class per sample --------------
 
 
-def iso_classes(gd_n0) -> np.ndarray:
-    """ISO 8608 class of each fitted Gd(n0), m^3; ``""`` where it is not finite and positive
-    (e.g. a flagged, all-zero estimate)."""
-    gd = np.asarray(gd_n0, dtype=float)
-    out = np.full(gd.shape, "", dtype=object)
-    ok = np.isfinite(gd) & (gd > 0)
-    if ok.any():
-        out[ok] = iso8608.classify(gd[ok])
-    return out.astype(str)
-
-
-def truth_summary(
-    true: np.ndarray, dt: float, speed: float, band: tuple[float, float], margin_m: float
-) -> dict[str, np.ndarray]:
-    """What the errors of every estimator need from the true road, computed once.
-
-    Parameters
-    ----------
-    true : ndarray
-        True road on the time grid, m, shape ``(samples, n)``.
-    dt, speed : float
-        Time step, s, and speed, m/s (spacing ``dx = speed dt``).
-    band : (float, float)
-        Metric band, cycles/m.
-    margin_m : float
-        Distance dropped at each end, m.
-
-    Returns
-    -------
-    dict
-        ``iri_true`` (m/km, :func:`roadest.iri.iri` on the central window), ``gd_true``
-        (m^3, :func:`roadest.iso8608.fit_gd_n0` over ``band`` on the central window) and
-        ``class_true`` (:func:`iso_classes` of ``gd_true``), one value per sample.
-    """
-    from . import iri  # deferred: scipy.signal and scipy.linalg cost start-up
-
-    true = np.asarray(true, dtype=float)
-    w = central_window(true.shape[-1], float(dt), float(speed), float(margin_m))
-    dx = float(speed) * float(dt)
-    gd = np.asarray(iso8608.fit_gd_n0(true[:, w], dx, tuple(band)), float).reshape(-1)
-    return {
-        "iri_true": np.asarray(iri.iri(true[:, w], dx), float).reshape(-1),
-        "gd_true": gd,
-        "class_true": iso_classes(gd),
-    }
-
-
 def sample_errors(
     true: np.ndarray,
     est: np.ndarray,
@@ -264,7 +203,7 @@ def sample_errors(
 
     The same values as :func:`all_metrics` plus :func:`roadest.iri.iri` and
     :func:`roadest.iso8608.fit_gd_n0` of both roads on the central window, but the true
-    road's fitted Gd(n0), IRI and class come from ``truth`` (:func:`truth_summary`), and the
+    road's fitted Gd(n0), IRI and class come from ``truth`` (:func:`roadest.truth.summary`), and the
     estimate's Gd(n0) is fitted once and shared by ``gd_error`` and ``class_est``.
 
     Parameters
@@ -272,9 +211,9 @@ def sample_errors(
     true, est : ndarray
         True and estimated roads on the time grid, m, shape ``(samples, n)``.
     dt, speed, band, margin_m
-        As in :func:`truth_summary`.
+        As in :func:`roadest.truth.summary`.
     truth : dict
-        :func:`truth_summary` of ``true`` with the same grid, band and margin.
+        :func:`roadest.truth.summary` of ``true`` with the same grid, band and margin.
     band_true : ndarray, optional
         The band-passed true road on the central window (:func:`bandpass` of ``true``,
         then the window), when several estimators are scored against the same roads.

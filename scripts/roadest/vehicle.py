@@ -783,8 +783,3 @@ def road_to_time(
     j = np.minimum(pos.astype(np.int64), profile.shape[-1] - 2)
     w = pos - j
     return profile[..., j] * (1.0 - w) + profile[..., j + 1] * w
-
-
-# The half-car with a phone on a holder (pitch plane, two axles): see roadest.halfcar.
-from .halfcar import SEDAN, HalfCar, HalfResponse  # noqa: E402,F401
-from .halfcar import simulate as simulate_half  # noqa: E402,F401

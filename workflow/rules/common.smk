@@ -11,7 +11,9 @@ from pathlib import Path
 
 import roadest
 
-ROOT = str(Path(workflow.basedir).resolve())  # the checkout: its library files are the sources
+ROOT = str(
+    Path(workflow.basedir).resolve()
+)  # the checkout: its library files are the sources
 _LIBRARY = Path(ROOT, "scripts", "roadest")
 if Path(roadest.__file__).resolve().parent != _LIBRARY:
     sys.exit(
@@ -22,6 +24,7 @@ if Path(roadest.__file__).resolve().parent != _LIBRARY:
 
 import roadest.config  # noqa: E402
 import roadest.estimators  # noqa: E402
+import roadest.study.conditions  # noqa: E402
 import roadest.study.design as design  # noqa: E402
 import roadest.study.settings as settings  # noqa: E402
 import roadest.study.sources as sources  # noqa: E402
@@ -80,9 +83,10 @@ PATHS["errors"] = PATHS["examples"] = PATHS["estimates"]
 JOB_PATHS = {
     **PATHS,
     "estimates": PATHS["estimates"].replace("estimator~{estimator}/", ""),
+    "errors": PATHS["errors"].replace("estimator~{estimator}/", ""),
 }
-"""The path of each stage's jobs (their logs and benchmarks): one estimates job per cell's
-shard runs every estimator."""
+"""The path of each stage's jobs (their logs and benchmarks): one estimates job and one errors
+job per cell's shard run and score every estimator."""
 
 
 def data(stage):
@@ -141,8 +145,13 @@ def all_errors_keys():
 
 
 def estimator_modules(names):
-    """The modules of some estimators (what an estimates job runs beyond its adapter)."""
-    return tuple(sorted({roadest.estimators.get(e).module for e in names}))
+    """The modules of some estimators, and the calibration drives' for those that take them
+    (what an estimates job runs beyond its adapter)."""
+    mods = set()
+    for e in names:
+        est = roadest.estimators.info(e)
+        mods |= {est.module} | ({design.REFERENCES_MODULE} if est.reference else set())
+    return tuple(sorted(mods))
 
 
 def lib_sources(stage):
@@ -151,6 +160,19 @@ def lib_sources(stage):
         names = RUN_ESTIMATORS if stage == "estimates" else EXTRA_ESTIMATORS
         return sources.stage_sources(ROOT, "estimates", estimator_modules(names))
     return sources.stage_sources(ROOT, stage)
+
+
+def responses_sources(w):
+    """The library files a responses job runs: its stage's, and its condition's vehicle
+    model's module (the half-car's) if it names one."""
+    spec = roadest.study.conditions.spec_of(CFG.get("conditions"), w.cond)
+    model = roadest.study.conditions.model_module(spec.get("car"))
+    return sources.stage_sources(ROOT, "responses", (model,) if model else ())
+
+
+SCORING_CODE = sources.stage_code(
+    ROOT, "errors"
+)  # the errors stage's source files' digest
 
 
 def estimator_code(estimator):
@@ -200,7 +222,9 @@ def estimates_settings(w, estimator):
 
 def errors_settings(w, estimator):
     code = estimator_code(estimator)
-    return settings.errors_settings(CFG, *cell_keys(w), estimator, w.shard, code)
+    return settings.errors_settings(
+        CFG, *cell_keys(w), estimator, w.shard, code, SCORING_CODE
+    )
 
 
 def measured_profile(w):

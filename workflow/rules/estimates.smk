@@ -1,18 +1,15 @@
 rule estimates:
-    """Every estimator on one shard of a cell, each scored in the same job: per estimator, the
-    errors shard (every metric, IRI and ISO class per sample), the flags and diagnostics of
-    every sample, and the first sample's estimated road (examples, for the figures). The
-    outputs are updated in place: an estimator whose artifacts already carry its current
-    settings and code digest is not run again (editing one estimator's source recomputes
-    that estimator only)."""
+    """Every estimator on one shard of a cell: per estimator, every sample's estimated road
+    (float32) with its flags and diagnostics, and the first sample's alone (examples, for the
+    figures). The outputs are updated in place: an estimator whose artifacts already carry
+    its current settings and code digest is not run again (editing one estimator's source
+    recomputes that estimator only)."""
     input:
         observed=observed,
-        responses=lambda w: upstream("responses", w),
         truth=lambda w: upstream("truth", w),
         lib=lib_sources("estimates"),
         adapter="scripts/make_estimates.py",
     output:
-        errors=per_estimator("errors"),
         estimates=per_estimator("estimates"),
         examples=per_estimator("examples"),
     log:
@@ -24,8 +21,8 @@ rule estimates:
     params:
         estimators=RUN_ESTIMATORS,
         settings=lambda w: {e: estimates_settings(w, e) for e in RUN_ESTIMATORS},
-        errors=lambda w: {e: errors_settings(w, e) for e in RUN_ESTIMATORS},
         observed=observed_settings,
+        clean=lambda w: settings.observes_responses(CFG, w.cond, w.snr),
         responses=responses_settings,
         truth=truth_settings,
     script:
@@ -34,16 +31,14 @@ rule estimates:
 
 rule estimates_extra:
     """One estimator that a study adds for some of its cells (``extra_estimators``) on one
-    shard of such a cell, scored in the same job, as rule estimates does for the config's
-    estimators (the same adapter, outputs and caching)."""
+    shard of such a cell, as rule estimates does for the config's estimators (the same
+    adapter, outputs and caching)."""
     input:
         observed=observed,
-        responses=lambda w: upstream("responses", w),
         truth=lambda w: upstream("truth", w),
         lib=lib_sources("estimates_extra"),
         adapter="scripts/make_estimates.py",
     output:
-        errors=[update(data("errors"))],
         estimates=[update(data("estimates"))],
         examples=[update(data("examples"))],
     log:
@@ -57,8 +52,8 @@ rule estimates_extra:
     params:
         estimators=lambda w: [w.estimator],
         settings=lambda w: {w.estimator: estimates_settings(w, w.estimator)},
-        errors=lambda w: {w.estimator: errors_settings(w, w.estimator)},
         observed=observed_settings,
+        clean=lambda w: settings.observes_responses(CFG, w.cond, w.snr),
         responses=responses_settings,
         truth=truth_settings,
     script:

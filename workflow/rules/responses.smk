@@ -2,7 +2,7 @@ rule responses:
     """Clean quarter-car responses of one (road, parameter set, variation, speed) shard."""
     input:
         roads=lambda w: upstream("roads", w),
-        lib=lib_sources("responses"),
+        lib=responses_sources,
         adapter="scripts/make_responses.py",
     output:
         data("responses"),

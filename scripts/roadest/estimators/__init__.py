@@ -15,23 +15,28 @@ believes in. ``truth`` (the true road, m) is accepted only by oracles, whose nam
 finite, zeros where nothing better exists) so that tables can count failures, and
 ``"converged"`` (bool; True for non-iterative estimators, which need not return either).
 
-Estimators from other packages: an installed distribution that declares an entry point in
-the group ``roadest.estimators`` (its value a module, e.g. ``my_estimator = my_pkg.road``)
-has that module imported when this package is, and the module registers its estimators with
-the same :func:`register` decorator and contract as the built-in ones
-(docs/adding-an-estimator.md). A plug-in that fails to load does not stop roadest: its error
-is kept in :data:`PLUGIN_ERRORS` and named when an unknown estimator is asked for.
+An estimator's module is imported when the estimator is first asked for (:func:`get`);
+:func:`info` gives a built-in one's declared properties without importing it, and
+:data:`NAMES` imports them all. Estimators from other packages: an installed distribution
+that declares an entry point in the group ``roadest.estimators`` (its value a module, e.g.
+``my_estimator = my_pkg.road``) has that module imported when an estimator roadest does not
+know is asked for, or every name is; it registers its estimators with the same
+:func:`register` decorator and contract as the built-in ones (docs/adding-an-estimator.md).
+A plug-in that fails to load does not stop roadest: its error is kept in
+:data:`PLUGIN_ERRORS` and named when an unknown estimator is asked for.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import importlib
 from collections.abc import Callable
 
 import numpy as np
 
 from .. import _checks
 from ..vehicle import QuarterCar
+from ._modules import declared
 
 SENSORS = ("a1", "a2", "deflection")
 CHUNK = 64
@@ -85,12 +90,30 @@ class Estimator:
 
 
 REGISTRY: dict[str, Estimator] = {}
-NAMES: list[str] = []
+"""The estimators imported so far (their modules register them)."""
+_NAMES: list[str] = []  # registered names, in their order
 ENTRY_POINT_GROUP = "roadest.estimators"
 """Entry-point group through which installed packages add estimators."""
-PLUGIN_ERRORS: dict[str, str] = {}
-"""Entry point name -> why it failed to load (one line), for the plug-ins that did."""
+_PLUGIN_ERRORS: dict[str, str] = {}
 _LOADING: list[str | None] = [None]  # the distribution whose plug-in is being imported
+_PLUGINS_LOADED: list[bool] = [False]
+
+
+def __getattr__(name: str):
+    if name == "NAMES":  # every registered estimator, plug-ins included: all imported
+        load_all()
+        own = [n for n in declared() if n in REGISTRY]
+        return own + [n for n in _NAMES if n not in own and n in REGISTRY]
+    if name == "PLUGIN_ERRORS":  # entry point name -> why it failed to load (one line)
+        return load_plugins()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def load_all() -> None:
+    """Import every built-in estimator module and every plug-in."""
+    for name in declared():
+        get(name)
+    load_plugins()
 
 
 def register(
@@ -139,30 +162,62 @@ def register(
             _LOADING[-1],
             reference,
         )
-        if name not in NAMES:
-            NAMES.append(name)
+        if name not in _NAMES:
+            _NAMES.append(name)
         return func
 
     return wrap
 
 
 def get(name: str) -> Estimator:
-    """The registered estimator ``name``; ``ValueError`` naming the known ones otherwise
-    (and the plug-ins that failed to load, if any)."""
+    """The registered estimator ``name``, its module imported on first use (a built-in one's,
+    or the plug-ins' when roadest does not know it); ``ValueError`` naming the known ones
+    otherwise (and the plug-ins that failed to load, if any)."""
+    if name not in REGISTRY and name in declared():
+        importlib.import_module(declared()[name]["module"])
     if name not in REGISTRY:
+        load_plugins()
+    if name not in REGISTRY:
+        known = __getattr__("NAMES")
         raise ValueError(
-            f"unknown estimator {name!r}; known estimators: {', '.join(NAMES)}"
+            f"unknown estimator {name!r}; known estimators: {', '.join(known)}"
             + plugin_failures_note()
         )
     return REGISTRY[name]
 
 
+@dataclasses.dataclass(frozen=True)
+class Info:
+    """What the workflow needs to know of an estimator to plan its jobs (the fields of
+    :class:`Estimator` but its function)."""
+
+    name: str
+    module: str
+    sensors: tuple[str, ...]
+    oracle: bool
+    fit_from: str | None
+    reference: bool
+    plugin: str | None
+
+
+def info(name: str) -> Info:
+    """An estimator's name, module, sensors, oracle, ``fit_from``, ``reference`` and plug-in: for a
+    built-in one not yet imported, as its ``register`` decorator declares them (its module is
+    not imported); else from :func:`get`."""
+    if name not in REGISTRY and name in declared():
+        d = declared()[name]
+        fields = (tuple(d["sensors"]), bool(d["oracle"]), d["fit_from"], bool(d["reference"]))
+        return Info(name, d["module"], *fields, None)
+    e = get(name)
+    return Info(e.name, e.module, e.sensors, e.oracle, e.fit_from, e.reference, e.plugin)
+
+
 def plugin_failures_note() -> str:
     """``""``, or a sentence naming every estimator plug-in that failed to load and why."""
-    if not PLUGIN_ERRORS:
+    if not _PLUGIN_ERRORS:
         return ""
     return "; plug-ins that failed to load: " + "; ".join(
-        v for _, v in sorted(PLUGIN_ERRORS.items())
+        v for _, v in sorted(_PLUGIN_ERRORS.items())
     )
 
 
@@ -172,7 +227,7 @@ def load_plugins() -> dict[str, str]:
 
     A plug-in that raises on import, or registers no estimator, is recorded in
     :data:`PLUGIN_ERRORS` (the entry point, its distribution and the exception, one line)
-    and skipped. Called once, when this package is imported.
+    and skipped. Scans the entry points once, when first called.
 
     Returns
     -------
@@ -180,6 +235,10 @@ def load_plugins() -> dict[str, str]:
         :data:`PLUGIN_ERRORS`.
     """
     from importlib.metadata import entry_points
+
+    if _PLUGINS_LOADED[0]:
+        return _PLUGIN_ERRORS
+    _PLUGINS_LOADED[0] = True
 
     for ep in entry_points(group=ENTRY_POINT_GROUP):
         dist = f"{ep.dist.name}=={ep.dist.version}" if ep.dist is not None else ep.value
@@ -190,13 +249,13 @@ def load_plugins() -> dict[str, str]:
             ep.load()
         except Exception as exc:  # a broken plug-in must not stop roadest
             first = (str(exc).strip().splitlines() or [""])[0]
-            PLUGIN_ERRORS[ep.name] = f"{where} failed to load: {type(exc).__name__}: {first}"
+            _PLUGIN_ERRORS[ep.name] = f"{where} failed to load: {type(exc).__name__}: {first}"
             continue
         finally:
             _LOADING.pop()
         if len(REGISTRY) == before:
-            PLUGIN_ERRORS[ep.name] = f"{where} registered no estimator"
-    return PLUGIN_ERRORS
+            _PLUGIN_ERRORS[ep.name] = f"{where} registered no estimator"
+    return _PLUGIN_ERRORS
 
 
 def _prepare(est: Estimator, observed: dict, dt: float, speed: float, car: QuarterCar, truth):
@@ -333,10 +392,4 @@ def is_oracle(name: str) -> bool:
 def recording_names() -> list[str]:
     """The estimators a recording can be estimated with: neither an oracle (the true road)
     nor one that needs the study's reference drives (``Estimator.reference``)."""
-    return [n for n in NAMES if not (get(n).oracle or get(n).reference)]
-
-
-# Estimator modules register themselves on import: roadest's own, then the plug-ins.
-from . import _modules  # noqa: E402,F401
-
-load_plugins()
+    return [n for n in __getattr__("NAMES") if not (get(n).oracle or get(n).reference)]

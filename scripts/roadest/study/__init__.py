@@ -1,14 +1,19 @@
-"""The study's pipeline: the simulation chain and the estimation of a shard, on typed,
-read-only job settings.
+"""The robustness study: its layout and bookkeeping, and the chain its workflow runs.
 
-- :mod:`~roadest.study.jobs`: each stage's job settings (:class:`RoadsJob`,
-  :class:`ResponsesJob`, :class:`TruthJob`, :class:`NoisyJob`, :class:`EstimatesJob`);
-- :mod:`~roadest.study.simulation`: roads, true cars and responses, true roads, recorded
-  signals, and :func:`simulate`, a cell's samples as the workflow's artifacts hold them;
-- :mod:`~roadest.study.estimation`: :func:`estimate_shard` and what the estimates job
-  writes of it.
+- :mod:`~roadest.study.design` (cells, shards, blocks), :mod:`~roadest.study.seeds` (the
+  random numbers), :mod:`~roadest.study.conditions` (the realism study's world),
+  :mod:`~roadest.study.settings` (what each stage's artifacts depend on, and their digest),
+  :mod:`~roadest.study.jobs` (each stage's typed, read-only job);
+- :mod:`~roadest.study.simulation` (roads, true cars and responses, true roads, recorded
+  signals), :mod:`~roadest.study.halfcars` (the half-car cells),
+  :mod:`~roadest.study.references` (the calibration drives), :mod:`~roadest.study.chain`
+  (:func:`simulate`: a cell's samples as the workflow's artifacts hold them);
+- :mod:`~roadest.study.estimation` (the estimators on a shard) and
+  :mod:`~roadest.study.scoring` (their errors);
+- :mod:`~roadest.study.sources` (the library files each stage runs) and
+  :mod:`~roadest.study.adapter` (the Snakemake adapters' plumbing).
 
-The names are loaded on first use, so a stage's job imports only the part it runs.
+The names below are loaded on first use, so a stage's job imports only the part it runs.
 """
 
 from __future__ import annotations
@@ -24,9 +29,8 @@ _EXPORTS = {
         "true_roads",
         "recorded",
         "run_steps",
-        "simulate",
-        "Simulation",
     ),
+    "chain": ("simulate", "Simulation"),
     "estimation": (
         "estimate_shard",
         "estimate_block",

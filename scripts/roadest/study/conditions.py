@@ -23,14 +23,14 @@ estimators never see a condition: they believe the nominal car and the paper's m
 
 from __future__ import annotations
 
-import dataclasses
+import importlib
 import math
 from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
-from .. import halfcar, iso8608, vehicle
+from .. import iso8608, vehicle
 from ..units import BAND
 
 PAPER = "paper"
@@ -39,17 +39,11 @@ PARTS = ("road", "car", "recorder")
 """The three parts a condition may change."""
 HALF_CAR = "halfcar"
 """``car: {model: halfcar, ...}``: the true vehicle is a half-car with a phone (roadest.halfcar)."""
-HALF_CAR_PRESETS = {"sedan": halfcar.SEDAN}
-"""Half-cars a condition may start from (``preset``; default ``sedan``)."""
+MODEL_MODULES = {HALF_CAR: "roadest.study.halfcars"}
+"""The module that simulates each vehicle model a condition's ``car`` part may name
+(``model``), imported only for that model's cells (:func:`model`)."""
 HALF_CAR_SENSORS = ("a1",)
 """What a half-car condition records: the phone's vertical acceleration, stored as ``a1``."""
-HALF_CAR_SCALED = {
-    "m1": ("m_body", "i_pitch"),
-    "k1": ("k_front", "k_rear"),
-    "c1": ("c_front", "c_rear"),
-}
-"""The half-car fields each varied quarter-car field's factor scales (the same draws, so the
-same common random numbers as the quarter-car cells)."""
 PROFILE_SCALES = ("class", "none")
 """``class``: a measured profile is scaled so its Gd(n0) (fitted over the metric's band on the
 whole profile) is the cell's road class's geometric mean; ``none``: its own elevations."""
@@ -228,42 +222,16 @@ def is_half_car(spec: Mapping | None) -> bool:
     return bool(spec) and spec.get("model") == HALF_CAR
 
 
-def half_car(spec: Mapping) -> halfcar.HalfCar:
-    """The nominal half-car of a condition's ``car`` part: its ``preset`` (default ``sedan``)
-    with any :class:`roadest.halfcar.HalfCar` field given; ``ValueError`` (one line) for an
-    unknown field or preset, or a bad value."""
-    fields = [f.name for f in dataclasses.fields(halfcar.HalfCar)]
-    unknown = sorted(set(spec) - {"model", "preset", *fields})
-    if unknown:
-        raise ValueError(
-            f"half-car: unknown field(s) {unknown}; allowed: model, preset, {', '.join(fields)}"
-        )
-    preset = spec.get("preset", "sedan")
-    if preset not in HALF_CAR_PRESETS:
-        raise ValueError(
-            f"half-car: preset {preset!r} unknown; allowed: {', '.join(HALF_CAR_PRESETS)}"
-        )
-    changes = {k: v for k, v in spec.items() if k in fields}
-    return HALF_CAR_PRESETS[preset].replace(**changes)
+def model_module(spec: Mapping | None) -> str | None:
+    """The module that simulates a condition's vehicle model (:data:`MODEL_MODULES`), or None
+    for the quarter-car."""
+    return MODEL_MODULES.get(spec.get("model")) if spec else None
 
 
-def true_half_cars(spec: Mapping, factors: Mapping[str, np.ndarray]) -> list[halfcar.HalfCar]:
-    """The true half-cars of some samples: the condition's nominal half-car (:func:`half_car`)
-    with body mass and pitch inertia scaled by the m1 factor, both springs by k1's and both
-    dampers by c1's (:data:`HALF_CAR_SCALED`; ``factors`` from
-    :func:`roadest.study.seeds.variation_factors`)."""
-    nominal = half_car(spec)
-    n = len(next(iter(factors.values())))
-    return [
-        nominal.replace(
-            **{
-                f: getattr(nominal, f) * float(factors[q][i])
-                for q, fs in HALF_CAR_SCALED.items()
-                for f in fs
-            }
-        )
-        for i in range(n)
-    ]
+def model(spec: Mapping | None):
+    """The module of a condition's vehicle model (:func:`model_module`), imported, or None."""
+    name = model_module(spec)
+    return None if name is None else importlib.import_module(name)
 
 
 def sensors_of(spec: Mapping | None, sensors) -> tuple[str, ...]:
@@ -275,10 +243,10 @@ def sensors_of(spec: Mapping | None, sensors) -> tuple[str, ...]:
 def true_car(car: vehicle.QuarterCar, spec: Mapping) -> vehicle.QuarterCar:
     """The study's (varied) car with a condition's ``car`` part: the fields beyond the paper
     (``c2``, ``damper_ratio``, ``k3``, ``bump_stop_m``, ``k_bump``, ``lift_off``). A half-car
-    part leaves the quarter-car as it is (its draws' factors, :func:`true_half_cars`, make the
-    half-car; the quarter-car's fields are what the errors table records)."""
+    part leaves the quarter-car as it is (its draws' factors make the half-car,
+    :func:`roadest.study.halfcars.true_half_cars`; the quarter-car's fields are what the errors
+    table records)."""
     if is_half_car(spec):
-        half_car(spec)
         return car
     unknown = sorted(set(spec) - set(vehicle.OPTIONAL_FIELDS))
     if unknown:

@@ -10,10 +10,18 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ..config import thawed
 from ..units import BAND, KMH
 from ..vehicle import QuarterCar
 from .design import Cell
+
+
+def thawed(value):
+    """A plain, mutable deep copy of nested mappings and sequences (dicts and lists)."""
+    if isinstance(value, Mapping):
+        return {k: thawed(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [thawed(v) for v in value]
+    return value
 
 
 def _part(settings: Mapping, part: str) -> Mapping:
@@ -155,34 +163,61 @@ class NoisyJob:
         )  # fmt: skip
 
 
+def _cell(s: Mapping) -> Cell:
+    """The cell of an estimator's estimates or errors settings."""
+    return Cell(
+        s["road_class"], s["param"], float(s["var_pct"]), float(s["speed_kmh"]),
+        float(s["snr_db"]), s["condition"],
+    )  # fmt: skip
+
+
 @dataclasses.dataclass(frozen=True)
 class EstimatesJob:
-    """Every estimator to run on one cell's shard, and how they are scored."""
+    """Every estimator to run on one cell's shard."""
 
     cell: Cell
     estimators: tuple[str, ...]
     nominal_car: QuarterCar
     sensors: tuple[str, ...]
     dt: float
+    samples: Samples
+
+    @classmethod
+    def of(cls, estimates: Mapping) -> EstimatesJob:
+        """The job of the estimates settings of every estimator (name -> the mapping of
+        :func:`roadest.study.settings.estimates_settings`)."""
+        names = tuple(estimates)
+        s = estimates[names[0]]
+        return cls(
+            _cell(s), names, QuarterCar(**s["nominal_car"]), tuple(s["sensors"]),
+            float(s["dt"]), Samples.of(s),
+        )  # fmt: skip
+
+    @property
+    def speed(self) -> float:
+        """Speed, m/s."""
+        return self.cell.speed_kmh * KMH
+
+
+@dataclasses.dataclass(frozen=True)
+class ErrorsJob:
+    """Every estimator to score on one cell's shard, and how."""
+
+    cell: Cell
+    estimators: tuple[str, ...]
+    dt: float
     band: tuple[float, float]
     margin_m: float
     samples: Samples
 
     @classmethod
-    def of(cls, estimates: Mapping, errors: Mapping) -> EstimatesJob:
-        """The job of the estimates and errors settings of every estimator (name -> the
-        mapping of :func:`roadest.study.settings.estimates_settings`, and of ``errors_settings``)."""
-        names = tuple(estimates)
-        s, e = estimates[names[0]], errors[names[0]]
-        cell = Cell(
-            s["road_class"], s["param"], float(s["var_pct"]), float(s["speed_kmh"]),
-            float(s["snr_db"]), s["condition"],
-        )  # fmt: skip
-        return cls(
-            cell, names, QuarterCar(**s["nominal_car"]), tuple(s["sensors"]), float(e["dt"]),
-            tuple(float(b) for b in e["band_cycles_per_m"]), float(e["margin_m"]),
-            Samples.of(s),
-        )  # fmt: skip
+    def of(cls, errors: Mapping) -> ErrorsJob:
+        """The job of the errors settings of every estimator (name -> the mapping of
+        :func:`roadest.study.settings.errors_settings`)."""
+        names = tuple(errors)
+        s = errors[names[0]]
+        band = tuple(float(b) for b in s["band_cycles_per_m"])
+        return cls(_cell(s), names, float(s["dt"]), band, float(s["margin_m"]), Samples.of(s))
 
     @property
     def speed(self) -> float:

@@ -208,25 +208,28 @@ def estimates_settings(
     cfg: Mapping, road: str, cond: str, param: str, var, speed, snr, estimator: str, shard, code
 ) -> dict:
     """Settings of one estimator's estimates of one cell's shard (an estimator from a
-    plug-in also records its distribution and version, so an upgrade re-runs it); ``code``
-    is the digest of the source files the estimator's stage runs (the workflow computes it
-    from their contents), so editing an estimator re-runs that estimator only."""
+    plug-in also records its distribution and version, so an upgrade re-runs it; an oracle,
+    the digest of the true road it reads); ``code`` is the digest of the source files the
+    estimator's stage runs (the workflow computes it from their contents), so editing an
+    estimator re-runs that estimator only."""
     from .. import estimators
 
     up = noisy_settings(cfg, road, cond, param, var, speed, snr, shard)
     keep = ("road_class", "condition", "param", "var_pct", "speed_kmh", "snr_db", "dt")
-    plugin = estimators.get(estimator).plugin
+    plugin, oracle = estimators.info(estimator).plugin, estimators.info(estimator).oracle
+    truth = truth_settings(cfg, road, cond, speed, shard)["hash"] if oracle else None
     return _with_hash(
         "estimates",
         {
             **{k: up[k] for k in keep},
             "estimator": estimator,
             "code": code,
-            "oracle": estimators.is_oracle(estimator),
+            "oracle": oracle,
             "sensors": sensors(cfg, cond),
             "nominal_car": dict(cfg["nominal_car"]),
             "responses_hash": responses_settings(cfg, road, cond, param, var, speed, shard)["hash"],
             **({"plugin": plugin} if plugin else {}),
+            **({"truth_hash": truth} if oracle else {}),
             **shard_settings(cfg, shard),
         },
         up["hash"],
@@ -235,10 +238,12 @@ def estimates_settings(
 
 @functools.cache
 def errors_settings(
-    cfg: Mapping, road: str, cond: str, param: str, var, speed, snr, estimator: str, shard, code
-) -> dict:
+    cfg: Mapping, road: str, cond: str, param: str, var, speed, snr, estimator: str, shard, code,
+    scoring_code,
+) -> dict:  # fmt: skip
     """Settings of the errors (every metric, IRI and class per sample) of one estimator's
-    estimates of one cell's shard (``code`` as in :func:`estimates_settings`)."""
+    estimates of one cell's shard (``code`` as in :func:`estimates_settings`; ``scoring_code``
+    the digest of the source files the errors stage runs)."""
     up = estimates_settings(cfg, road, cond, param, var, speed, snr, estimator, shard, code)
     keep = ("road_class", "condition", "param", "var_pct", "speed_kmh", "snr_db", "dt")
     keep += ("estimator", "oracle", "responses_hash")
@@ -246,6 +251,7 @@ def errors_settings(
         "errors",
         {
             **{k: up[k] for k in keep},
+            "code": scoring_code,
             "sensors_label": "+".join(cfg["sensors"]),
             "band_cycles_per_m": list(cfg["band_cycles_per_m"]),
             "margin_m": cfg["margin_m"],
@@ -263,6 +269,6 @@ def run_estimators(names) -> list[str]:
 
     out = []
     for name in names:
-        src = estimators.get(name).fit_from
+        src = estimators.info(name).fit_from
         out += [n for n in (src, name) if n is not None and n not in out]
     return out

@@ -10,13 +10,11 @@ scheme (:func:`roadest.study.seeds.sample_rng`).
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
-from .. import halfcar, metrics, noise, vehicle
+from .. import noise, truth, vehicle
 from . import conditions, seeds
-from .design import Cell, block_rows
+from .design import block_rows
 from .jobs import NoisyJob, ResponsesJob, RoadsJob, TruthJob
 
 
@@ -63,32 +61,12 @@ def true_cars(job: ResponsesJob, samples) -> tuple[vehicle.QuarterCar, np.ndarra
     return conditions.true_car(car, job.car), bounded
 
 
-def true_half_cars(job: ResponsesJob, samples) -> list:
-    """The true half-cars of some samples of a half-car condition: its nominal half-car with
-    the cell's variation factors (the quarter-car cells' draws, :func:`roadest.study.conditions.
-    true_half_cars`)."""
-    draws = seeds.standard_draws(job.seed, samples, job.distribution)
-    factors, _ = seeds.variation_factors(draws, job.param, job.var_pct, job.distribution)
-    return conditions.true_half_cars(job.car, factors)
-
-
-def half_car_phone(car, profile: np.ndarray, dx: float, speed: float, dt: float) -> np.ndarray:
-    """The phone's vertical acceleration (m/s^2) of a half-car driven at ``speed`` over a
-    profile (``x = j dx``), on the quarter-car's time grid (:func:`roadest.vehicle.
-    road_to_time`: the front axle at ``speed t``; the rear wheel meets the road's first height
-    until it reaches the profile), :func:`roadest.halfcar.simulate`."""
-    span = (profile.size - 1) * dx
-    steps = int(np.floor(span / speed / dt * (1 + 1e-12))) + 1  # as road_to_time's grid
-    distance = np.minimum(np.arange(steps) * (speed * dt), span)
-    return halfcar.simulate(car, profile, dx, distance, dt).phone
-
-
 def responses(
     job: ResponsesJob, car: vehicle.QuarterCar, profiles, samples=None
 ) -> dict[str, np.ndarray]:
     """The clean responses of the true vehicles ``car`` over the stored ``profiles``; for a
-    half-car condition, the phone's acceleration as ``a1`` of the true half-cars of
-    ``samples`` (:func:`true_half_cars`).
+    condition of another vehicle model, its module's responses of ``samples``
+    (:func:`roadest.study.conditions.model`: the half-car's phone as ``a1``).
 
     Returns
     -------
@@ -96,13 +74,9 @@ def responses(
         Sensor of ``job.sensors`` -> ``(samples, steps)`` float32 (m/s^2, or m).
     """
     n = profiles.shape[0]
-    if conditions.is_half_car(job.car):
-        cars = true_half_cars(job, samples)
-        rows = [
-            half_car_phone(c, np.asarray(p, np.float64), job.dx_m, job.speed, job.dt)
-            for c, p in zip(cars, profiles)
-        ]
-        return {"a1": np.array(rows, np.float32)}
+    model = conditions.model(job.car)
+    if model is not None:
+        return model.responses(job, profiles, samples)
     series = {}
     block = block_rows(run_steps(profiles.shape[-1], job.dx_m, job.speed, job.dt))
     for i in range(0, n, block):
@@ -118,8 +92,8 @@ def responses(
 
 def true_roads(job: TruthJob, profiles) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """The road under the tyre exactly as the responses simulate it, at the instants the
-    condition's logger records, and what scoring needs of it (:func:`roadest.metrics.
-    truth_summary`: IRI, Gd(n0), class, computed before the float32 storage).
+    condition's logger records, and what scoring needs of it (:func:`roadest.truth.summary`:
+    IRI, Gd(n0), class, computed before the float32 storage).
 
     Returns
     -------
@@ -139,7 +113,7 @@ def true_roads(job: TruthJob, profiles) -> tuple[np.ndarray, dict[str, np.ndarra
         if road_t is None:
             road_t = np.empty((n, part.shape[-1]), np.float32)
         road_t[rows] = part
-        parts.append(metrics.truth_summary(part, job.dt, job.speed, job.band, job.margin_m))
+        parts.append(truth.summary(part, job.dt, job.speed, job.band, job.margin_m))
     return road_t, {k: np.concatenate([q[k] for q in parts]) for k in parts[0]}
 
 
@@ -173,118 +147,3 @@ def recorded(job: NoisyJob, clean: dict[str, np.ndarray], samples) -> dict[str, 
                 rng = seeds.sample_rng(job.seed, "noise", key, int(k))
                 out[i + row] = noise.add_noise(x[row], job.cell.snr_db, rng)
     return series
-
-
-def references(job: ResponsesJob, recorder, snr_db: float, samples) -> dict[str, np.ndarray]:
-    """The calibration drives of some samples (:mod:`roadest.reference`): each sample's own
-    true car (as :func:`true_cars`, or :func:`true_half_cars`) over its own reference road at
-    the cell's speed times :data:`roadest.reference.SPEED_FACTORS`, recorded by the
-    condition's logger (``recorder``) with noise at ``snr_db``, as the option ``reference``
-    of an estimator that takes it (:mod:`roadest.estimators.calibrated`: the arrays it reads).
-    The half-car fields handed on (``half_<field>``) are the condition's NOMINAL half-car, the
-    calibration's starting point and what it holds (masses, tyres, wheelbase): never the
-    sample's true car, which only drives the reference road.
-    """
-    from .. import reference
-
-    samples = np.asarray(samples, np.int64)
-    half = conditions.is_half_car(job.car)
-    cars = true_half_cars(job, samples) if half else true_cars(job, samples)[0]
-    nominal = conditions.half_car(job.car) if half else None  # what the surveyor assumes
-    rows = []
-    for j, i in enumerate(samples):
-        car = cars[j] if half else cars.take(slice(j, j + 1))
-        road = reference.road(job.seed, int(i), job.dx_m)
-        got = reference.drives(car, road, job.dx_m, job.speed, job.dt, dict(recorder), snr_db, job.seed, int(i))  # fmt: skip
-        rows.append((road, got, nominal if half else None))
-    out = {"road": np.array([r[0] for r in rows]), "dx": np.full(len(rows), job.dx_m)}
-    for k in range(len(rows[0][1])):
-        width = max(r[1][k][0].size for r in rows)
-        a = np.full((len(rows), width), np.nan)
-        for j, r in enumerate(rows):
-            a[j, : r[1][k][0].size] = r[1][k][0]
-        out |= {f"a1_{k}": a, f"dt_{k}": np.array([r[1][k][1] for r in rows])}
-        out[f"speed_{k}"] = np.array([r[1][k][2] for r in rows])
-    out["half_model"] = np.full(len(rows), float(half))
-    for f in (f.name for f in dataclasses.fields(halfcar.HalfCar)):
-        v = [np.nan if r[2] is None or getattr(r[2], f) is None else getattr(r[2], f) for r in rows]
-        out[f"half_{f}"] = np.array(v, float)
-    return out
-
-
-@dataclasses.dataclass(frozen=True)
-class Simulation:
-    """A cell's samples as the workflow's artifacts hold them.
-
-    Attributes
-    ----------
-    samples : ndarray
-        Sample indices, int64.
-    road : ndarray
-        Spatial road profiles, ``(samples, points)`` at ``dx_m``, m (float32, as stored).
-    car : QuarterCar
-        The true vehicles (per-sample fields), with the condition's car part.
-    bounded : ndarray of bool
-        Samples whose variation draw was clipped.
-    responses : dict
-        Sensor -> clean responses on the simulation grid, float32.
-    observed : dict
-        Sensor -> what the estimators read: the recorded noisy signals (or, for a clean cell
-        with the ideal recorder, the responses), float32.
-    true_road : ndarray
-        The true road on the recorded grid, float32, m.
-    truth : dict
-        ``iri_true`` (m/km), ``gd_true`` (m^3), ``class_true`` per sample.
-    dt : float
-        Time step of ``observed`` and ``true_road``, s.
-    speed : float
-        Speed, m/s.
-    """
-
-    samples: np.ndarray
-    road: np.ndarray
-    car: vehicle.QuarterCar
-    bounded: np.ndarray
-    responses: dict
-    observed: dict
-    true_road: np.ndarray
-    truth: dict
-    dt: float
-    speed: float
-
-
-def simulate(cfg, cell: Cell, samples) -> Simulation:
-    """A cell's samples, for given sample indices, with exactly the numbers the workflow's
-    artifacts hold (every sample is computed on its own, so any indices give the values of
-    the shard that holds them).
-
-    Parameters
-    ----------
-    cfg : roadest.config.Config
-        A checked configuration (:func:`roadest.config.load`).
-    cell : roadest.study.design.Cell
-        A cell of the study (its condition defined in ``cfg``).
-    samples : sequence of int
-        Sample indices, >= 0.
-
-    Returns
-    -------
-    Simulation
-    """
-    from . import settings
-
-    samples = np.asarray(samples, dtype=np.int64).reshape(-1)
-    r, c, p = cell.road_class, cell.condition, cell.param
-    v, s, snr = cell.var_pct, cell.speed_kmh, cell.snr_db
-    road = roads(RoadsJob.of(settings.roads_settings(cfg, r, c, 0)), samples).astype(np.float32)
-    rjob = ResponsesJob.of(settings.responses_settings(cfg, r, c, p, v, s, 0))
-    car, bounded = true_cars(rjob, samples)
-    clean = responses(rjob, car, road, samples)
-    tjob = TruthJob.of(settings.truth_settings(cfg, r, c, s, 0))
-    true_road, truth = true_roads(tjob, road)
-    if settings.observes_responses(cfg, c, snr):
-        observed = clean
-    else:
-        njob = NoisyJob.of(settings.noisy_settings(cfg, r, c, p, v, s, snr, 0))
-        observed = recorded(njob, clean, samples)
-    return Simulation(samples, road, car, bounded, clean, observed, true_road, truth, tjob.dt, tjob.speed)  # fmt: skip

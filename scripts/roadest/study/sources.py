@@ -25,6 +25,7 @@ STAGES = (
     "truth",
     "noisy",
     "estimates",
+    "errors",
     "errors_table",
     "tables",
     "figures",
