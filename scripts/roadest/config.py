@@ -360,13 +360,9 @@ def check_semantics(raw: Mapping) -> None:
 
 def check_conditions(raw: Mapping) -> None:
     """The realism conditions (``conditions:`` and each study's ``conditions`` list): names
-    defined, ``paper`` not redefined, road events inside the run, a measured profile readable
-    and long enough, the car's fields valid, a logger rate of at least twice the band's upper
-    frequency at the top speed of the studies that use it (and at most ``1/dt``), the
-    recorder's other settings valid; :class:`ConfigError` on the first failure."""
-    import numpy as np
-
-    from . import features, recorder
+    defined, ``paper`` not redefined, each condition's road (:func:`check_road_condition`),
+    car (:func:`check_car_condition`) and recorder (:func:`check_recorder_condition`);
+    :class:`ConfigError` on the first failure."""
     from .study import conditions as cond
 
     defined = raw.get("conditions") or {}
@@ -385,67 +381,84 @@ def check_conditions(raw: Mapping) -> None:
                 )
             fastest = max(to_float(v) for v in spec["speeds_kmh"])
             top_kmh[name] = max(top_kmh.get(name, 0.0), fastest)
-    run_m = raw["road_length_m"] + 2 * raw["margin_m"]
-    hi = raw["band_cycles_per_m"][1]
-    dt = raw["dt"]
     nominal = check_car(raw["nominal_car"], "nominal_car")
     for name, spec in defined.items():
         key = f"conditions.{name}"
-        road = spec.get("road", {})
-        if "profile" in road and "waviness" in road:
-            raise ConfigError(
-                f"{key}.road: waviness shapes an ISO 8608 road, and a measured profile has its"
-                " own; give one of them"
-            )
-        if road.get("waviness", 2.0) != 2.0 and raw["road_method"] == "white_noise":
-            raise ConfigError(
-                f"{key}.road.waviness = {road['waviness']}: road_method white_noise models"
-                " w = 2 only; use road_method: spectral"
-            )
-        try:
-            features.check_events(road.get("events", []), length_m=run_m)
-        except ValueError as exc:
-            raise ConfigError(f"{key}.road.events: {exc}") from None
-        for j, rate in enumerate(road.get("event_rates", [])):
-            template = {k: v for k, v in rate.items() if k != "rate_per_km"}
-            try:
-                features.random_events(
-                    run_m, rate["rate_per_km"], template, np.random.default_rng(0)
-                )
-            except ValueError as exc:
-                raise ConfigError(f"{key}.road.event_rates[{j}]: {exc}") from None
-        if "profile" in road:
-            try:
-                measured = cond.measured_profile(road["profile"], raw["dx_m"])
-            except (ValueError, OSError) as exc:
-                raise ConfigError(f"{key}.road.profile: {exc}") from None
-            have = (measured.size - 1) * raw["dx_m"]
-            if have < run_m:
-                raise ConfigError(
-                    f"{key}.road.profile = {road['profile']!r}: holds {have:.1f} m of road, a"
-                    f" run needs {run_m:g} m (road_length_m + 2 margin_m)"
-                )
+        check_road_condition(spec.get("road", {}), raw, f"{key}.road")
         if spec.get("car"):
             check_car_condition(spec["car"], nominal, raw, f"{key}.car")
-        rec = spec.get("recorder", {})
-        rate = rec.get("rate_hz")
-        if rate is not None and name in top_kmh:
-            need = 2 * hi * top_kmh[name] * KMH
-            if rate < need:
-                raise ConfigError(
-                    f"{key}.recorder.rate_hz = {rate} Hz: must be >= {need:.3g} Hz (twice the"
-                    f" band's upper frequency, {hi} cycles/m at {top_kmh[name]:g} km/h)"
-                )
-        if rate is not None and rate > 1 / dt:
+        check_recorder_condition(
+            spec.get("recorder", {}), raw, top_kmh.get(name), f"{key}.recorder"
+        )
+
+
+def check_road_condition(road: Mapping, raw: Mapping, key: str) -> None:
+    """A condition's ``road`` part: a measured profile or a waviness (not both; a waviness
+    other than 2 needs the spectral generator), road events inside the run, events drawn at
+    a rate valid, a measured profile readable and long enough."""
+    import numpy as np
+
+    from . import features
+    from .study import conditions as cond
+
+    run_m = raw["road_length_m"] + 2 * raw["margin_m"]
+    if "profile" in road and "waviness" in road:
+        raise ConfigError(
+            f"{key}: waviness shapes an ISO 8608 road, and a measured profile has its own;"
+            " give one of them"
+        )
+    if road.get("waviness", 2.0) != 2.0 and raw["road_method"] == "white_noise":
+        raise ConfigError(
+            f"{key}.waviness = {road['waviness']}: road_method white_noise models w = 2"
+            " only; use road_method: spectral"
+        )
+    try:
+        features.check_events(road.get("events", []), length_m=run_m)
+    except ValueError as exc:
+        raise ConfigError(f"{key}.events: {exc}") from None
+    for j, rate in enumerate(road.get("event_rates", [])):
+        template = {k: v for k, v in rate.items() if k != "rate_per_km"}
+        try:
+            features.random_events(run_m, rate["rate_per_km"], template, np.random.default_rng(0))
+        except ValueError as exc:
+            raise ConfigError(f"{key}.event_rates[{j}]: {exc}") from None
+    if "profile" in road:
+        try:
+            measured = cond.measured_profile(road["profile"], raw["dx_m"])
+        except (ValueError, OSError) as exc:
+            raise ConfigError(f"{key}.profile: {exc}") from None
+        have = (measured.size - 1) * raw["dx_m"]
+        if have < run_m:
             raise ConfigError(
-                f"{key}.recorder.rate_hz = {rate} Hz: must be <= 1/dt = {1 / dt:g} Hz (the"
-                " logger samples the simulation)"
+                f"{key}.profile = {road['profile']!r}: holds {have:.1f} m of road, a run needs"
+                f" {run_m:g} m (road_length_m + 2 margin_m)"
             )
-        if rec:
-            try:
-                recorder.check_settings(dt, raw["sensors"], **rec)
-            except ValueError as exc:
-                raise ConfigError(f"{key}.recorder: {exc}") from None
+
+
+def check_recorder_condition(rec: Mapping, raw: Mapping, top_kmh: float | None, key: str) -> None:
+    """A condition's ``recorder`` part: a logger rate of at least twice the band's upper
+    frequency at ``top_kmh`` (the top speed of the studies that use the condition; None if
+    none does) and at most ``1/dt``, the recorder's other settings valid."""
+    from . import recorder
+
+    rate, hi, dt = rec.get("rate_hz"), raw["band_cycles_per_m"][1], raw["dt"]
+    if rate is not None and top_kmh is not None:
+        need = 2 * hi * top_kmh * KMH
+        if rate < need:
+            raise ConfigError(
+                f"{key}.rate_hz = {rate} Hz: must be >= {need:.3g} Hz (twice the band's upper"
+                f" frequency, {hi} cycles/m at {top_kmh:g} km/h)"
+            )
+    if rate is not None and rate > 1 / dt:
+        raise ConfigError(
+            f"{key}.rate_hz = {rate} Hz: must be <= 1/dt = {1 / dt:g} Hz (the logger samples"
+            " the simulation)"
+        )
+    if rec:
+        try:
+            recorder.check_settings(dt, raw["sensors"], **rec)
+        except ValueError as exc:
+            raise ConfigError(f"{key}: {exc}") from None
 
 
 def check_car_condition(car: Mapping, nominal: vehicle.QuarterCar, raw: Mapping, key: str) -> None:

@@ -44,13 +44,24 @@ def module_path(root: str, mod: str) -> Path | None:
     return None
 
 
+def _statements(body):
+    """Every statement of a body, nested ones included (imports are statements: the
+    expressions, most of a tree's nodes, need no visit)."""
+    for node in body:
+        yield node
+        for field in ("body", "orelse", "finalbody", "handlers", "cases"):
+            inner = getattr(node, field, None)
+            if isinstance(inner, list):
+                yield from _statements(inner)
+
+
 @functools.cache
 def imports_of(root: str, mod: str, path: Path) -> frozenset[str]:
     """roadest modules imported by module ``mod`` (its file ``path``), from its syntax tree,
     deferred imports included."""
     package = mod if path.name == "__init__.py" else mod.rpartition(".")[0]
     found = set()
-    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+    for node in _statements(ast.parse(path.read_text(), str(path)).body):
         if isinstance(node, ast.Import):
             found |= {a.name for a in node.names if a.name.split(".")[0] == "roadest"}
         elif isinstance(node, ast.ImportFrom):
