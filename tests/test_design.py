@@ -286,7 +286,7 @@ def test_stage_settings_chain_their_digests():
     moved = _tiny(band_cycles_per_m=[0.05, 0.8])  # enters at truth (and errors)
     heavier = _tiny(nominal_car={"m1": 400, "m2": 59, "k1": 36540, "k2": 242000, "c1": 3300})
 
-    def digests(cfg):
+    def digests(cfg, scoring="scoring-digest"):
         return {
             "roads": settings.roads_settings(cfg, "C", "paper", 0)["hash"],
             "responses": settings.responses_settings(cfg, "C", "paper", *keys[1:4], 0)["hash"],
@@ -295,14 +295,16 @@ def test_stage_settings_chain_their_digests():
             "estimates": settings.estimates_settings(
                 cfg, "C", "paper", *keys[1:], "wiener", 0, CODE
             )["hash"],
-            "errors": settings.errors_settings(cfg, "C", "paper", *keys[1:], "wiener", 0, CODE)[
-                "hash"
-            ],
+            "errors": settings.errors_settings(
+                cfg, "C", "paper", *keys[1:], "wiener", 0, CODE, scoring
+            )["hash"],
         }
 
     a, b, c = digests(base), digests(moved), digests(heavier)
     assert {k for k in a if a[k] != b[k]} == {"truth", "errors"}
     assert {k for k in a if a[k] != c[k]} == {"responses", "noisy", "estimates", "errors"}
+    rescored = digests(base, scoring="another-scoring-digest")  # the metrics' code edited
+    assert {k for k in a if a[k] != rescored[k]} == {"errors"}
     noisy = settings.noisy_settings(base, "C", "paper", *keys[1:], 0)
     up = settings.responses_settings(base, "C", "paper", *keys[1:4], 0)
     assert noisy["upstream_hash"] == up["hash"]
@@ -331,7 +333,19 @@ def test_stage_sources_follow_the_imports():
     est = estimates("wiener")
     assert "scripts/roadest/estimators/wiener.py" in est
     assert "scripts/roadest/estimators/kalman.py" not in est
-    assert "scripts/roadest/metrics.py" in est and "scripts/roadest/study/adapter.py" in est
+    assert "scripts/roadest/study/adapter.py" in est
+    root = str(ROOT)
+    scoring = {
+        s for s in sources.STAGES if "scripts/roadest/metrics.py" in sources.stage_sources(root, s)
+    }
+    assert scoring == {"errors", "tables", "figures"}  # the estimators never score
+    config = {
+        s for s in sources.STAGES if "scripts/roadest/config.py" in sources.stage_sources(root, s)
+    }
+    assert not config  # the settings passed as params carry its values
+    half = sources.stage_sources(root, "responses", ("roadest.study.halfcars",))
+    assert "scripts/roadest/halfcar.py" in half
+    assert not any("halfcar" in f for f in sources.stage_sources(root, "responses"))
     ica = estimates("ica")
     assert "scripts/roadest/estimators/wiener.py" in ica  # ica's blind reference
     assert "scripts/roadest/report/figures.py" not in est
