@@ -86,7 +86,7 @@ import warnings
 import numpy as np
 import scipy.fft
 
-from ..metrics import DEFAULT_BAND
+from ..units import BAND as DEFAULT_BAND
 from ..vehicle import QuarterCar
 from . import _spectral, register
 
