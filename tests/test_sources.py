@@ -27,7 +27,7 @@ REPORT = {"tables", "figures", "all"}
 def dry_run(wd: Path) -> list[tuple[str, dict]]:
     """The jobs a dry-run of target ``all`` plans: (rule, wildcards) each."""
     proc = subprocess.run(
-        [SNAKEMAKE, "-n", "--configfile", TINY, "all"],
+        [SNAKEMAKE, "all", "-n", "--configfile", TINY],
         cwd=wd, capture_output=True, text=True, timeout=600, env=project_env(wd),
     )  # fmt: skip
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
@@ -124,7 +124,7 @@ def test_an_edit_of_the_recording_reruns_only_what_calibrates_from_it(run):
     """The calibration runs the recording's band functions: its estimator's jobs re-run, no
     simulation and no other estimator."""
     jobs = after_edit(run, f"{LIB}/recording.py")
-    assert {w["estimator"] for r, w in jobs if r.startswith(("estimates", "errors_"))} <= {
+    assert rules(jobs) == {"estimates_extra", "errors_extra"} | AFTER
+    assert {w["estimator"] for r, w in jobs if r in {"estimates_extra", "errors_extra"}} == {
         "calibrated"
     }
-    assert not rules(jobs) & {"roads", "responses", "truth", "noisy", "estimates", "errors"}
