@@ -1,6 +1,6 @@
 """Snakemake adapter of the noisy stage: what the cell's logger records of the clean
 responses (the condition's recorder; none for the paper's ideal recorder), with white
-sensor noise at the cell's SNR (:func:`roadest.pipeline.simulation.recorded`)."""
+sensor noise at the cell's SNR (:func:`roadest.study.simulation.recorded`)."""
 
 import numpy as np
 

@@ -1,6 +1,6 @@
 """Snakemake adapter of the responses stage: clean quarter-car responses on the time grid
 (the true vehicles and the configured sensors; the road itself is in the truth stage, one
-copy per class and speed), :func:`roadest.pipeline.simulation.responses`."""
+copy per class and speed), :func:`roadest.study.simulation.responses`."""
 
 import numpy as np
 

@@ -1,5 +1,5 @@
 """Snakemake adapter of the roads stage: the road profiles of one shard of one class and
-condition (:func:`roadest.pipeline.simulation.roads`)."""
+condition (:func:`roadest.study.simulation.roads`)."""
 
 import numpy as np
 

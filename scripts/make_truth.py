@@ -1,6 +1,6 @@
 """Snakemake adapter of the truth stage: the true road of one (class, speed) shard on the
 recorded time grid, with what every estimator's errors need of it (IRI, fitted Gd(n0), ISO
-class), computed once (:func:`roadest.pipeline.simulation.true_roads`)."""
+class), computed once (:func:`roadest.study.simulation.true_roads`)."""
 
 import numpy as np
 
