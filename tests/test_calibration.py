@@ -13,9 +13,9 @@ import pytest
 import scipy.fft
 import scipy.signal
 
-from roadest import calibration as cal
 from roadest import estimators, halfcar, iso8608, recorder, vehicle
-from roadest.estimators import _spectral
+from roadest import spectral as _spectral
+from roadest.calibration import fit as cal
 
 DX = 0.05
 DT_SIM = 2e-3

@@ -11,7 +11,7 @@ import scipy.linalg
 import scipy.signal
 
 from roadest import estimators, iso8608, metrics, noise, vehicle
-from roadest.estimators import _spectral
+from roadest import spectral as _spectral
 from roadest.estimators import ica as ica_mod
 from roadest.estimators import kalman as kalman_mod
 

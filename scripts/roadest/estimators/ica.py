@@ -86,9 +86,10 @@ import warnings
 import numpy as np
 import scipy.fft
 
+from .. import spectral as _spectral
 from ..metrics import DEFAULT_BAND
 from ..vehicle import QuarterCar
-from . import _spectral, register
+from . import register
 
 DOMAINS = ("time", "frequency")
 REFERENCES = ("wiener", "kalman")

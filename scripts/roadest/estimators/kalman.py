@@ -19,7 +19,7 @@ Discretisation: exact for the continuous model at step ``dt`` (``Phi = expm(A dt
 noise covariance by Van Loan's method, ``scipy.linalg.expm``).
 
 Parameters from the data, never from the truth (shared with ``wiener``,
-:mod:`roadest.estimators._spectral`): ``sigma^2 = N / (2 dt)`` from the noise floor ``N`` of
+:mod:`roadest.spectral`): ``sigma^2 = N / (2 dt)`` from the noise floor ``N`` of
 the ``a1`` periodogram between 50 % and 95 % of the Nyquist frequency, and ``Gd(n0)`` fitted
 by the method of moments in the band ``fit_band`` (default 0.05 to 1 cycles/m). For
 numerical conditioning the noise variance is floored at ``10^(-max_snr_db / 10)`` times the
@@ -43,8 +43,9 @@ import numpy as np
 import scipy.linalg
 
 from .. import iso8608
+from .. import spectral as _spectral
 from ..vehicle import QuarterCar, state_space
-from . import _spectral, register
+from . import register
 
 
 def road_model(
@@ -213,7 +214,7 @@ def kalman_road(
         The estimated noise variance is floored at this SNR below the a1 power, dB.
     noise_band_hz : (float, float) or "none", optional
         Band of the noise-floor estimate, Hz (default 50 % to 95 % of Nyquist); ``"none"``
-        for a recording confined to the road's band (:func:`roadest.estimators._spectral.noise_floor`).
+        for a recording confined to the road's band (:func:`roadest.spectral.noise_floor`).
     fit_band : (float, float)
         Spatial band of the road-level fit, cycles/m.
     chunk : int

@@ -41,8 +41,9 @@ import numpy as np
 import scipy.fft
 
 from .. import iso8608, vehicle
+from .. import spectral as _spectral
 from ..vehicle import QuarterCar
-from . import _spectral, register
+from . import register
 
 
 def wiener_road(
@@ -74,7 +75,7 @@ def wiener_road(
         Use the bilinear-warped (Newmark-exact) transfer function.
     noise_band_hz : (float, float) or "none", optional
         Band of the noise-floor estimate, Hz (default 50 % to 95 % of Nyquist); ``"none"``
-        for a recording confined to the road's band (:func:`roadest.estimators._spectral.noise_floor`).
+        for a recording confined to the road's band (:func:`roadest.spectral.noise_floor`).
     fit_band : (float, float)
         Spatial band of the road-level fit, cycles/m.
 

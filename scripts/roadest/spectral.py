@@ -20,8 +20,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.fft
 
-from .. import iso8608
-from ..vehicle import QuarterCar, frequency_response
+from . import iso8608
+from .vehicle import QuarterCar, frequency_response
 
 NOISE_BAND_NYQUIST = (0.5, 0.95)
 """Default band of the noise-floor estimate, as fractions of the Nyquist frequency."""

@@ -49,7 +49,7 @@ at each sample (or a constant speed).
 Inverse (:func:`estimate_profile`)
 ----------------------------------
 A Wiener inversion of the fitted model, as :mod:`roadest.estimators.wiener` does for the
-quarter-car, with the same conventions (:mod:`roadest.estimators._spectral`): the mirror
+quarter-car, with the same conventions (:mod:`roadest.spectral`): the mirror
 extension and the road prior ``Gd(n0) n0^2 v / f^2``. The model is ``gain (H_f + H_r
 exp(-2 pi i f L / v))``: at its notches ``|H|^2 S`` falls below the noise and the Wiener
 gain goes to zero there instead of amplifying noise.
@@ -112,9 +112,9 @@ import scipy.fft
 import scipy.optimize
 import scipy.signal
 
-from . import _checks, halfcar, iri, iso8608, recording
-from .estimators import _spectral
-from .halfcar import HalfCar
+from .. import _checks, halfcar, iri, iso8608, recording
+from .. import spectral as _spectral
+from ..halfcar import HalfCar
 
 FIT_FIELDS = (
     "k_front",
