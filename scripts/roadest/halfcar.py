@@ -105,6 +105,7 @@ UNITS = {
     "holder_zeta": "1",
 }
 """Unit of each :class:`HalfCar` field."""
+_FIELDS = tuple(UNITS)
 HOLDER_HZ_RANGE = (0.5, 200.0)
 """Accepted holder natural frequencies, Hz (None: a rigid mount)."""
 HOLDER_ZETA_RANGE = (0.0, 2.0)
@@ -374,6 +375,80 @@ def axle_responses(car: HalfCar, f) -> dict[str, np.ndarray]:
     }
 
 
+def phone_axle_responses(car: HalfCar, f) -> np.ndarray:
+    """The phone's acceleration response to each axle's road, in closed form.
+
+    ``axle_responses(car, f)["phone"]`` without the batched linear solve
+    (:func:`phone_axle_responses_many`).
+
+    Parameters
+    ----------
+    car : HalfCar
+        Vehicle.
+    f : array_like
+        Frequencies, Hz.
+
+    Returns
+    -------
+    ndarray
+        Complex, shape ``(2,) + f.shape``: the response to the front road (index 0) and to
+        the rear road (index 1), (m/s^2)/m.
+    """
+    f = np.asarray(f, dtype=float)
+    fields = {name: getattr(car, name) for name in _FIELDS}
+    return phone_axle_responses_many(fields, f.ravel())[0].reshape((2,) + f.shape)
+
+
+def phone_axle_responses_many(fields, f) -> np.ndarray:
+    """:func:`phone_axle_responses` of many cars at once.
+
+    Each wheel's equation gives its corner force on the body as ``E r - G y`` (``y`` the
+    body point over the axle, ``r`` the road), which leaves a 2 x 2 system in heave and
+    pitch, solved by Cramer's rule; the holder (one-way coupled) multiplies the body point's
+    acceleration.
+
+    Parameters
+    ----------
+    fields : mapping
+        Every :class:`HalfCar` field (SI units) -> a number or an array of shape ``(k,)``, one
+        value per car; ``holder_hz`` None for rigid mounts (all of them). Not checked.
+    f : array_like
+        Frequencies, Hz, shape ``(nf,)``.
+
+    Returns
+    -------
+    ndarray
+        Complex, shape ``(k, 2, nf)`` (``k`` 1 when every field is a number).
+    """
+    p = {
+        k: v if v is None else np.asarray(v, dtype=float).reshape(-1, 1) for k, v in fields.items()
+    }
+    s = 2j * np.pi * np.asarray(f, dtype=float)[None, :]
+    s2 = s * s
+
+    def corner(k, c, kt, ct, mw):
+        kc, t = k + c * s, kt + ct * s
+        dw = mw * s2 + kc + t
+        return kc * t / dw, kc * (mw * s2 + t) / dw  # E, G
+
+    ef, gf = corner(p["k_front"], p["c_front"], p["k_tyre_front"], p["c_tyre_front"], p["m_wheel_front"])  # fmt: skip
+    er, gr = corner(p["k_rear"], p["c_rear"], p["k_tyre_rear"], p["c_tyre_rear"], p["m_wheel_rear"])  # fmt: skip
+    a, b, xp = p["a"], p["b"], p["x_phone"]
+    a11 = p["m_body"] * s2 + gf + gr
+    a12 = a * gf - b * gr
+    a22 = p["i_pitch"] * s2 + a * a * gf + b * b * gr
+    det = a11 * a22 - a12 * a12
+    # heave and pitch per unit front road (right-hand side E_f [1, a]) and rear road (E_r [1, -b])
+    z_f, th_f = ef * (a22 - a * a12) / det, ef * (a * a11 - a12) / det
+    z_r, th_r = er * (a22 + b * a12) / det, -er * (b * a11 + a12) / det
+    out = np.stack([s2 * (z_f + xp * th_f), s2 * (z_r + xp * th_r)], axis=-2)
+    if p["holder_hz"] is not None:
+        w = 2 * np.pi * p["holder_hz"]
+        cw = 2 * p["holder_zeta"] * w * s
+        out = out * ((w * w + cw) / (s2 + cw + w * w))[:, None, :]
+    return out
+
+
 def frequency_response(car: HalfCar, f, speed: float) -> dict[str, np.ndarray]:
     """Transfer functions from the road met by the front wheel, wheelbase delay included.
 
@@ -487,6 +562,40 @@ def wheel_roads(
     return np.interp(s, x, road), np.interp(s - wheelbase, x, road)
 
 
+def _bilinear(A, B, C, D, dt: float):
+    """``scipy.signal.cont2discrete(..., method="bilinear")``'s formulas, with numpy's solver
+    (scipy's spends milliseconds of CPU on threads for these 10 x 10 systems)."""
+    ima = np.eye(A.shape[0]) - 0.5 * dt * A
+    Ad = np.linalg.solve(ima, np.eye(A.shape[0]) + 0.5 * dt * A)
+    Bd = np.linalg.solve(ima, dt * B)
+    Cd = np.linalg.solve(ima.T, C.T).T
+    return Ad, Bd, Cd, D + 0.5 * (C @ Bd)
+
+
+MODAL_COND_MAX = 1e6
+"""Largest condition number of the discrete system's eigenvectors for which
+:func:`_run_discrete` runs it mode by mode (else step by step, ``scipy.signal.dlsim``)."""
+
+
+def _run_discrete(Ad, Bd, Cd, Dd, u: np.ndarray, x0: np.ndarray) -> np.ndarray:
+    """Outputs ``y_k = Cd x_k + Dd u_k`` of ``x_{k+1} = Ad x_k + Bd u_k`` from ``x_0 = x0``,
+    shape ``(n, outputs)``: what ``scipy.signal.dlsim`` returns, computed in modal
+    coordinates (``Ad = V diag(lam) V^-1``, each mode a first-order recursion run by
+    ``scipy.signal.lfilter``) when the eigenvectors are well conditioned, else by ``dlsim``."""
+    lam, V = np.linalg.eig(Ad)
+    if np.linalg.cond(V) > MODAL_COND_MAX:
+        return scipy.signal.dlsim((Ad, Bd, Cd, Dd, 1.0), u, x0=x0)[1]
+    Vinv = np.linalg.inv(V)
+    drive = np.empty((u.shape[0], lam.size), complex)  # z_k = lam z_{k-1} + drive_k
+    drive[0] = Vinv @ x0
+    # einsum, not matmul: a threaded BLAS spends more CPU than it saves on these thin products
+    drive[1:] = np.einsum("ni,ki->nk", u[:-1], Vinv @ Bd)
+    z = np.empty_like(drive)
+    for j, lj in enumerate(lam):
+        z[:, j] = scipy.signal.lfilter([1.0], [1.0, -lj], drive[:, j])
+    return np.einsum("nk,ok->no", z, Cd @ V).real + np.einsum("ni,oi->no", u, Dd)
+
+
 def simulate(
     car: HalfCar, road: np.ndarray, dx: float, distance_at_t: np.ndarray, dt: float
 ) -> HalfResponse:
@@ -494,8 +603,9 @@ def simulate(
 
     The state-space model (:func:`state_space`) is discretised with the bilinear (Tustin)
     transform (``scipy.signal.cont2discrete``; for a linear system this is Newmark's average
-    acceleration scheme, as :func:`roadest.vehicle.simulate` uses) and run with
-    ``scipy.signal.dlsim``, from rest in static equilibrium on the first road heights.
+    acceleration scheme, as :func:`roadest.vehicle.simulate` uses) and run as
+    ``scipy.signal.dlsim`` does (mode by mode, :func:`_run_discrete`), from rest in static
+    equilibrium on the first road heights.
 
     Parameters
     ----------
@@ -527,10 +637,10 @@ def simulate(
     if car.has_tyre_damping:
         u = np.hstack([u, np.gradient(u, dt, axis=0)])
     ss = state_space(car, road_velocity=car.has_tyre_damping)
-    Ad, Bd, Cd, Dd, _ = scipy.signal.cont2discrete(ss, dt, method="bilinear")
+    Ad, Bd, Cd, Dd = _bilinear(*ss, dt)
     u0 = np.where(np.arange(u.shape[1]) < 2, u[0], 0.0)  # rest: the road's heights only
     x0 = np.linalg.solve(np.eye(Ad.shape[0]) - Ad, Bd @ u0)  # static equilibrium on them
-    _, y, _ = scipy.signal.dlsim((Ad, Bd, Cd, Dd, dt), u, x0=x0)
+    y = _run_discrete(Ad, Bd, Cd, Dd, u, x0)
     out = {name: np.ascontiguousarray(y[:, i]) for i, name in enumerate(OUTPUTS)}
     return HalfResponse(
         **out, road_front=rf, road_rear=rr, distance=np.asarray(distance_at_t, float), dt=dt

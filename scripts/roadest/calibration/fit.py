@@ -267,7 +267,7 @@ class _Predictor:
     def predict(self, car: HalfCar, gain: float, shift_m: float) -> np.ndarray:
         """Predicted phone acceleration at the recording's samples, m/s^2."""
         f, k = self.f[self.keep], self.keep
-        h = halfcar.axle_responses(car, f)["phone"]
+        h = halfcar.phone_axle_responses(car, f)
         phase = np.exp(2j * np.pi * f * shift_m / self.speed)
         spec = np.zeros(self.f.size, complex)
         spec[k] = gain * phase * (h[0] * self.RF[k] + h[1] * self.RR[k])
@@ -278,6 +278,19 @@ class _Predictor:
     def residual(self, car: HalfCar, gain: float, shift_m: float) -> np.ndarray:
         r = scipy.fft.rfft(self.window * self.predict(car, gain, shift_m))[self.sel] - self.rec
         return self.scale * np.concatenate([r.real, r.imag])
+
+    def residuals(self, h: np.ndarray, gain: np.ndarray, shift_m: np.ndarray) -> np.ndarray:
+        """:meth:`residual` of ``k`` cars at once: ``h`` their phone responses on
+        ``f[keep]`` (:func:`roadest.halfcar.phone_axle_responses_many`, ``(k, 2, nf)``),
+        ``gain`` and ``shift_m`` of shape ``(k,)``; returns ``(k, 2 * bins)``."""
+        f, k = self.f[self.keep], self.keep
+        phase = np.exp(2j * np.pi * f[None, :] * (shift_m[:, None] / self.speed))
+        spec = np.zeros((h.shape[0], self.f.size), complex)
+        spec[:, k] = gain[:, None] * phase * (h[:, 0] * self.RF[k] + h[:, 1] * self.RR[k])
+        y = scipy.fft.irfft(spec, self.nfft, axis=-1)[:, self.n_pre : self.n_pre + self.n]
+        y = y - y.mean(axis=-1, keepdims=True)
+        r = scipy.fft.rfft(self.window * y, axis=-1)[:, self.sel] - self.rec
+        return self.scale * np.concatenate([r.real, r.imag], axis=-1)
 
 
 def _nominal_prediction(nominal: HalfCar, profile, dx: float, speed: float, dt: float):
@@ -466,6 +479,37 @@ def _unpack(p, names, scales, nominal: HalfCar):
     return nominal.replace(**vals), gain, p[len(names) :] * scales[len(names) :]
 
 
+def _unpack_many(ps, names, scales, nominal: HalfCar):
+    """:func:`_unpack` of the rows of ``ps``: the cars' fields (arrays, for
+    :func:`roadest.halfcar.phone_axle_responses_many`), their gains and offset shifts."""
+    m = len(names)
+    vals = dict(zip(names, (ps[:, :m] * scales[:m]).T))
+    gain = vals.pop("gain")
+    vals["b"] = nominal.wheelbase - vals["a"]
+    vals["x_phone"] = vals.pop("phone_ahead_of_mid") + 0.5 * (vals["a"] - vals["b"])
+    fields = {f: getattr(nominal, f) for f in halfcar.UNITS} | vals
+    return fields, gain, ps[:, m:] * scales[m:]
+
+
+def _forward_steps(p, lo, hi) -> tuple[np.ndarray, np.ndarray]:
+    """``p`` and ``p`` stepped along each coordinate in turn (rows), and the steps: the
+    forward differences ``scipy.optimize.least_squares`` takes by default (``"2-point"``,
+    relative step ``sqrt(eps)``, reversed or shortened to stay within the bounds)."""
+    h = np.sqrt(np.finfo(float).eps) * np.where(p >= 0, 1.0, -1.0) * np.maximum(1.0, np.abs(p))
+    h = (p + h) - p
+    below, above = p - lo, hi - p
+    x = p + h
+    violated = (x < lo) | (x > hi)
+    fitting = np.abs(h) <= np.maximum(below, above)
+    h = np.where(violated & fitting, -h, h)
+    h = np.where(~fitting & (above >= below), above, h)
+    h = np.where(~fitting & (above < below), -below, h)
+    ps = np.tile(p, (p.size + 1, 1))
+    ps[1:] += np.diag(h)
+    h = ps[1:].diagonal() - p
+    return ps, h
+
+
 def _trusted_band(pred, rec, dt, band) -> tuple[float, float]:
     """Contiguous band around the coherence's peak within ``band`` where it is >= the
     threshold, Hz (Welch segments of ~10 s)."""
@@ -558,9 +602,22 @@ def _fit(drives, profile, dx: float, nominal: HalfCar, offs, aligned, band) -> C
             car, gain, shifts = _unpack(p, names, scales, nominal)
             return np.concatenate([q.residual(car, gain, s) for q, s in zip(preds, shifts)])
 
+        def jac(p):
+            ps, h = _forward_steps(p, lo, hi)
+            fields, gain, shifts = _unpack_many(ps, names, scales, nominal)
+            r = np.concatenate(
+                [
+                    q.residuals(halfcar.phone_axle_responses_many(fields, q.f[q.keep]), gain, s)
+                    for q, s in zip(preds, shifts.T)
+                ],
+                axis=-1,
+            )
+            return ((r[1:] - r[0]) / h[:, None]).T
+
         return scipy.optimize.least_squares(
-            residual, start, bounds=(lo, hi), x_scale="jac", method="trf", max_nfev=max_nfev
-        )
+            residual, start, jac=jac, bounds=(lo, hi), x_scale="jac", method="trf",
+            max_nfev=max_nfev,
+        )  # fmt: skip
 
     # The aligned offsets one wheelbase either way too: where the phone's response is mostly
     # the rear axle's (a phone behind the centre of gravity), the recording matches the road
@@ -710,7 +767,9 @@ def _invert_block(calibration, a, dt, v, band_hz, noise_band_hz) -> np.ndarray:
     xe, nfft = _spectral.extend(a[None, :], "reflect")
     f = _spectral.frequencies(nfft, dt)
     X, P = _spectral.periodogram(xe, dt, nfft)
-    H = calibration.gain * halfcar.frequency_response(calibration.car, f, v)["phone"]
+    car = calibration.car
+    h = halfcar.phone_axle_responses(car, f)
+    H = calibration.gain * (h[0] + h[1] * np.exp(-2j * np.pi * f * car.wheelbase / v))
     gain2 = np.abs(H) ** 2
     nyq = 0.5 / dt
     nb = noise_band_hz or (
