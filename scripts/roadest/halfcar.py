@@ -586,6 +586,10 @@ def _run_discrete(Ad, Bd, Cd, Dd, u: np.ndarray, x0: np.ndarray) -> np.ndarray:
     if np.linalg.cond(V) > MODAL_COND_MAX:
         return scipy.signal.dlsim((Ad, Bd, Cd, Dd, 1.0), u, x0=x0)[1]
     Vinv = np.linalg.inv(V)
+    # a real system's complex modes come in conjugate pairs (exact ones from LAPACK): one of
+    # each pair is run and counted twice
+    keep = lam.imag >= 0
+    lam, Vinv, W = lam[keep], Vinv[keep], (Cd @ V)[:, keep] * np.where(lam[keep].imag > 0, 2, 1)
     drive = np.empty((u.shape[0], lam.size), complex)  # z_k = lam z_{k-1} + drive_k
     drive[0] = Vinv @ x0
     # einsum, not matmul: a threaded BLAS spends more CPU than it saves on these thin products
@@ -593,7 +597,7 @@ def _run_discrete(Ad, Bd, Cd, Dd, u: np.ndarray, x0: np.ndarray) -> np.ndarray:
     z = np.empty_like(drive)
     for j, lj in enumerate(lam):
         z[:, j] = scipy.signal.lfilter([1.0], [1.0, -lj], drive[:, j])
-    return np.einsum("nk,ok->no", z, Cd @ V).real + np.einsum("ni,oi->no", u, Dd)
+    return np.einsum("nk,ok->no", z, W).real + np.einsum("ni,oi->no", u, Dd)
 
 
 def simulate(
