@@ -11,11 +11,13 @@ import time
 import numpy as np
 import pytest
 import scipy.fft
+import scipy.optimize
 import scipy.signal
 
+from roadest import calibration as cal
 from roadest import estimators, halfcar, iso8608, recorder, vehicle
 from roadest import spectral as _spectral
-from roadest.calibration import fit as cal
+from roadest.calibration import fit as cal_fit
 
 DX = 0.05
 DT_SIM = 2e-3
@@ -363,7 +365,7 @@ def test_blocks_beat_one_speed_on_a_varying_speed(sedan_calibration, swing_drive
         return np.array(out)
 
     blocks = rms_error()
-    monkeypatch.setattr(cal, "BLOCK_SPREAD", np.inf)
+    monkeypatch.setattr(cal_fit, "BLOCK_SPREAD", np.inf)
     one = rms_error()
     print(f"\nprofile error 0.1-1 cycles/m: blocks {np.round(100 * blocks, 1)} %, one speed "
           f"{np.round(100 * one, 1)} %")  # fmt: skip
@@ -405,7 +407,7 @@ def test_constant_speed_is_the_one_speed_inverse(sedan_calibration):
     rng, v = np.random.default_rng(41), 15.0
     prof = iso8608.taper(iso8608.profile("C", 500.0, DX, rng), DX, 5.0)
     acc, dt = _record(SEDAN_TRUE, prof, 20.0, v, 460.0, rng)
-    assert cal._knots(np.full(acc.size, v), dt, cal.BLOCK_SPREAD, cal.BLOCK_MIN_S) == [
+    assert cal_fit._knots(np.full(acc.size, v), dt, cal_fit.BLOCK_SPREAD, cal_fit.BLOCK_MIN_S) == [
         0, acc.size - 1
     ]  # one interval: both blocks are the whole run  # fmt: skip
     x, est = cal.estimate_profile(c, acc, dt, speed=v)
@@ -433,3 +435,71 @@ def test_estimate_on_a_2_km_varying_drive_is_fast(sedan_calibration):
     )
     assert np.all(np.isfinite(est)) and x[-1] > 1999.0
     assert elapsed < 5.0  # target a few seconds; measured 0.95 s (13130 samples)
+
+
+@pytest.mark.parametrize("car", [SEDAN_TRUE, SUV_TRUE, ESTATE_TRUE.replace(holder_hz=None)])
+def test_phone_response_in_closed_form_is_the_linear_solve(car):
+    # halfcar.phone_axle_responses (Cramer's rule on heave and pitch, the holder on top)
+    # against axle_responses' solve of the whole mass-spring-damper system, tyre damping and
+    # a rigid mount included, one car and several at once.
+    f = np.linspace(0.0, 60.0, 1201)
+    ref = halfcar.axle_responses(car, f)["phone"]
+    one = halfcar.phone_axle_responses(car, f)
+    assert np.max(np.abs(one - ref)) < 1e-12 * np.max(np.abs(ref))  # measured 8e-16
+    other = car.replace(k_front=1.3 * car.k_front, a=0.9 * car.a, b=car.b + 0.1 * car.a)
+    fields = {k: np.array([getattr(car, k), getattr(other, k)]) for k in halfcar.UNITS}
+    if car.holder_hz is None:
+        fields["holder_hz"] = None
+    many = halfcar.phone_axle_responses_many(fields, f)
+    ref2 = halfcar.axle_responses(other, f)["phone"]
+    assert np.max(np.abs(many[0] - ref)) < 1e-12 * np.max(np.abs(ref))
+    assert np.max(np.abs(many[1] - ref2)) < 1e-12 * np.max(np.abs(ref2))
+
+
+@pytest.mark.parametrize("zeta", [0.15, 1.0, 1.5])
+def test_simulate_matches_dlsim(zeta):
+    # halfcar.simulate runs the discrete system mode by mode: against scipy's own bilinear
+    # transform and dlsim, for an underdamped holder, a critically damped one (a defective
+    # mode: simulate falls back to dlsim) and an overdamped one (real modes), tyre damping
+    # included (the road's velocity an input).
+    car = SUV_TRUE.replace(holder_zeta=zeta)
+    prof = _reference_road()[:2400]
+    d = 3.0 + 15.0 * DT_SIM * np.arange(3000)
+    res = halfcar.simulate(car, prof, DX, d, DT_SIM)
+    u = np.stack([res.road_front, res.road_rear], axis=-1)
+    u = np.hstack([u, np.gradient(u, DT_SIM, axis=0)])
+    Ad, Bd, Cd, Dd, _ = scipy.signal.cont2discrete(
+        halfcar.state_space(car, road_velocity=True), DT_SIM, method="bilinear"
+    )
+    x0 = np.linalg.solve(np.eye(Ad.shape[0]) - Ad, Bd @ np.r_[u[0, :2], 0.0, 0.0])
+    _, y, _ = scipy.signal.dlsim((Ad, Bd, Cd, Dd, DT_SIM), u, x0=x0)
+    for i, name in enumerate(halfcar.OUTPUTS):
+        ref = y[:, i]
+        assert np.max(np.abs(getattr(res, name) - ref)) < 1e-9 * np.max(np.abs(ref)), name
+
+
+def test_fit_jacobian_is_scipys_forward_difference():
+    # The fit's batched Jacobian against scipy's own 2-point finite differences of the same
+    # residual, at the nominal start and next to a bound (where the step turns back).
+    prof, drives = _calibration_drives(SEDAN_TRUE, 7)
+    nominal = _nominal_for(SEDAN_TRUE)
+    names = cal_fit._fit_names(nominal)
+    lims = cal_fit.bounds(nominal)
+    preds = [
+        cal_fit._Predictor(d, prof, DX, OFFSET, nominal.wheelbase, cal.BAND_HZ) for d in drives
+    ]
+    x0 = np.array(cal_fit._start(nominal, names) + [0.0, 0.0])
+    scales = np.r_[np.maximum(np.abs(x0[: len(names) - 1]), 0.1), 1.0, 0.1, 0.1]
+    lo = np.array([lims[n][0] for n in names] + [-0.5, -0.5]) / scales
+    hi = np.array([lims[n][1] for n in names] + [0.5, 0.5]) / scales
+
+    def residual(p):
+        car, gain, shifts = cal_fit._unpack(p, names, scales, nominal)
+        return np.concatenate([q.residual(car, gain, s) for q, s in zip(preds, shifts)])
+
+    for p in (x0 / scales, np.where(np.arange(x0.size) == 0, hi[0] - 1e-12, x0 / scales)):
+        ref = scipy.optimize._numdiff.approx_derivative(
+            residual, p, method="2-point", bounds=(lo, hi)
+        )
+        jac = cal_fit._jacobian(preds, p, (lo, hi), names, scales, nominal)
+        assert np.max(np.abs(jac - ref)) < 1e-6 * np.max(np.abs(ref))

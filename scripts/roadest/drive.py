@@ -21,6 +21,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from . import calibration as calib
 from . import estimators, profiles, recording
 from . import sections as sections_mod
 from .recording import DX_M, SEGMENT_M, Piece, Recording, Stretch, StretchEstimate
@@ -505,10 +506,10 @@ def drive_report(
     sections : list of roadest.sections.Section, optional
         A road network (:func:`roadest.sections.read_sections`): the drive is matched to it
         by its positions and reported per section driven (:func:`drive_sections`).
-    calibration : roadest.calibration.Calibration or IriGain, optional
+    calibration : roadest.calibration.Calibration or roadest.calibration.IriGain, optional
         A calibrated half-car (the road is then its inversion,
         :func:`calibrated_drive`, and ``estimator`` and ``car`` are not used), or a gain on
-        the IRI of the uncalibrated estimate (:class:`IriGain`: the estimated profile is
+        the IRI of the uncalibrated estimate (:class:`roadest.calibration.IriGain`: the estimated profile is
         scaled by it).
     calibration_file : str, optional
         Where the calibration came from (kept in the report).
@@ -527,7 +528,7 @@ def drive_report(
         could be estimated.
     """
     segment_m = recording.segment_length(segment, segment_unit)
-    if calibration is not None and not isinstance(calibration, IriGain):
+    if calibration is not None and not isinstance(calibration, calib.IriGain):
         name = CALIBRATED
         done, skipped, stops = calibrated_drive(rec, calibration)
     else:
@@ -585,64 +586,13 @@ CALIBRATED = "calibrated half-car"
 """The report's ``estimator`` when the road is a calibrated half-car's inversion."""
 
 
-@dataclasses.dataclass(frozen=True)
-class IriGain:
-    """A gain on the IRI of the uncalibrated estimate, fitted on a reference IRI per section
-    (:func:`roadest.calibration.calibrate_iri_gain`).
-
-    Attributes
-    ----------
-    gain : float
-        Multiplies the estimated profile (so the IRI; Gd(n0) by its square).
-    speeds_m_s : tuple of float
-        Lowest and highest mean speed of the stretches it was fitted on, m/s.
-    estimator : str
-        The estimator whose IRI it corrects.
-    car : str
-        The car file it was fitted with ("" for the paper's car).
-    sections : int
-        Reference sections it was fitted on.
-    """
-
-    gain: float
-    speeds_m_s: tuple
-    estimator: str
-    car: str = ""
-    sections: int = 0
-
-    def to_dict(self) -> dict:
-        """YAML-ready; ``kind: iri_gain`` tells it from a half-car calibration."""
-        return {
-            "kind": "iri_gain",
-            "iri_gain": float(self.gain),
-            "speed_range_m_s": [float(v) for v in self.speeds_m_s],
-            "estimator": self.estimator,
-            "car": self.car,
-            "sections": int(self.sections),
-            "note": IRI_GAIN_NOTE,
-        }
-
-    @classmethod
-    def from_dict(cls, data: dict) -> IriGain:
-        """Inverse of :meth:`to_dict` (``ValueError`` naming a missing key)."""
-        missing = [k for k in ("iri_gain", "speed_range_m_s", "estimator") if k not in data]
-        if missing:
-            raise ValueError(f"an IRI gain file needs the keys {', '.join(missing)}")
-        g = data["iri_gain"]
-        if isinstance(g, bool) or not isinstance(g, (int, float)) or not 0 < g < math.inf:
-            raise ValueError(f"iri_gain must be a number > 0, got {g!r}")
-        lo, hi = (float(v) for v in data["speed_range_m_s"])
-        return cls(float(g), (lo, hi), str(data["estimator"]), str(data.get("car") or ""),
-                   int(data.get("sections", 0)))  # fmt: skip
-
-
 def calibration_record(calibration, path: str | None = None) -> dict:
     """What a report says of the calibration it used: ``file``, ``kind`` (``"half-car"`` or
     ``"iri_gain"``) and, for a half-car, its fitted ``parameters`` (SI units), ``gain``,
     ``r2`` per drive, ``speeds_m_s``, ``trusted_hz`` and ``trusted_cycles_m`` per drive and
     ``on_bound``; for a gain, ``iri_gain`` and ``speed_range_m_s``."""
-    if isinstance(calibration, IriGain):
-        return {"file": path, **calibration.to_dict(), "kind": "iri_gain"}
+    if isinstance(calibration, calib.IriGain):
+        return {"file": path, **calibration.to_dict(), "note": IRI_GAIN_NOTE}
     return {
         "file": path,
         "kind": "half-car",
@@ -668,7 +618,6 @@ def calibrated_drive(
     """As :func:`roadest.recording.estimate_drive`, with a calibrated half-car's inversion
     (:func:`roadest.calibration.estimate_profile` on ``a1`` and the distance travelled) over
     every stretch between stops; a stretch it refuses is left out with its reason."""
-    from . import calibration as calib
 
     if "a1" not in rec.sensors:
         raise ValueError(f"a calibrated car needs a1; the recording has {', '.join(rec.sensors)}")
@@ -943,7 +892,6 @@ __all__ = [
     "UNCALIBRATED_NOTE",
     "A1_CAR_NOTE",
     "car_notes",
-    "IriGain",
     "calibrated_drive",
     "calibration_record",
     "DriveReport",

@@ -1,8 +1,10 @@
 """Calibrate a car with its phone on a road of known profile or IRI, and survey with it.
 
 :mod:`roadest.calibration.fit` fits a half-car to drives over a reference profile
-(:func:`calibrate`), inverts the fitted model (:func:`estimate_profile`) and fits a gain on
-the IRI to a reference IRI per section (:func:`calibrate_iri_gain`).
+(:func:`calibrate`) and inverts the fitted model (:func:`estimate_profile`);
+:mod:`roadest.calibration.quarter` fits a quarter-car to drives over a known road
+(:func:`fit_quarter`); :mod:`roadest.calibration.iri_gain` fits a gain on the IRI to a
+reference IRI per section (:func:`calibrate_iri_gain`, :class:`IriGain`).
 """
 
 from .fit import (
@@ -15,12 +17,12 @@ from .fit import (
     align,
     bounds,
     calibrate,
-    calibrate_iri_gain,
     drive,
     estimate_profile,
     output_band,
-    section_iri,
 )
+from .iri_gain import IriGain, calibrate_iri_gain, section_iri
+from .quarter import fit_quarter
 
 __all__ = [
     "BAND_HZ",
@@ -29,12 +31,14 @@ __all__ = [
     "MIN_SPEED",
     "Calibration",
     "Drive",
+    "IriGain",
     "align",
     "bounds",
     "calibrate",
     "calibrate_iri_gain",
     "drive",
     "estimate_profile",
+    "fit_quarter",
     "output_band",
     "section_iri",
 ]

@@ -89,15 +89,6 @@ vibration above the road band (engine, holder) nor motion below it (braking pitc
 amplified. The band costs IRI: for the default
 calibration (0.5 to 20 Hz at 12 and 18 m/s) the IRI per 100 m comes out 0.6 % to 1.5 % low
 on average at 10 to 20 m/s.
-
-Calibration on a reference IRI (:func:`calibrate_iri_gain`)
------------------------------------------------------------
-A reference IRI per section (start, end, m/km) is one number per section: it cannot
-identify a car's ten parameters, only one scalar that the data tell apart from the road,
-i.e. a gain on the IRI an uncalibrated estimate gives (IRI is proportional to the profile's
-amplitude). That gain, fitted through the origin by least squares, is what is implemented;
-how much it buys, and that it does not carry across speeds as a physical model does, is
-measured in tests/test_calibration.py.
 """
 
 from __future__ import annotations
@@ -112,7 +103,7 @@ import scipy.fft
 import scipy.optimize
 import scipy.signal
 
-from .. import _checks, halfcar, iri, iso8608, recording
+from .. import _checks, halfcar, iso8608, recording
 from .. import spectral as _spectral
 from ..halfcar import HalfCar
 
@@ -510,6 +501,21 @@ def _forward_steps(p, lo, hi) -> tuple[np.ndarray, np.ndarray]:
     return ps, h
 
 
+def _jacobian(preds, p, bounds_, names, scales, nominal: HalfCar) -> np.ndarray:
+    """Jacobian of the fit's residual at ``p`` (scaled parameters) by forward differences,
+    every step's residual computed in one batch (:func:`_forward_steps`)."""
+    ps, h = _forward_steps(p, *bounds_)
+    fields, gain, shifts = _unpack_many(ps, names, scales, nominal)
+    r = np.concatenate(
+        [
+            q.residuals(halfcar.phone_axle_responses_many(fields, q.f[q.keep]), gain, s)
+            for q, s in zip(preds, shifts.T)
+        ],
+        axis=-1,
+    )
+    return ((r[1:] - r[0]) / h[:, None]).T
+
+
 def _trusted_band(pred, rec, dt, band) -> tuple[float, float]:
     """Contiguous band around the coherence's peak within ``band`` where it is >= the
     threshold, Hz (Welch segments of ~10 s)."""
@@ -603,16 +609,7 @@ def _fit(drives, profile, dx: float, nominal: HalfCar, offs, aligned, band) -> C
             return np.concatenate([q.residual(car, gain, s) for q, s in zip(preds, shifts)])
 
         def jac(p):
-            ps, h = _forward_steps(p, lo, hi)
-            fields, gain, shifts = _unpack_many(ps, names, scales, nominal)
-            r = np.concatenate(
-                [
-                    q.residuals(halfcar.phone_axle_responses_many(fields, q.f[q.keep]), gain, s)
-                    for q, s in zip(preds, shifts.T)
-                ],
-                axis=-1,
-            )
-            return ((r[1:] - r[0]) / h[:, None]).T
+            return _jacobian(preds, p, (lo, hi), names, scales, nominal)
 
         return scipy.optimize.least_squares(
             residual, start, jac=jac, bounds=(lo, hi), x_scale="jac", method="trf",
@@ -874,49 +871,3 @@ def estimate_profile(
                 recording.confine({"road": vals}, dx, nb)["road"] * calibration.iri_gain
             )
     return x, out
-
-
-def calibrate_iri_gain(estimated, reference) -> float:
-    """Gain on the IRI of uncalibrated estimates from a reference IRI per section.
-
-    ``g = sum(ref est) / sum(est^2)``: least squares through the origin (IRI scales with the
-    profile's amplitude, so a gain is the one parameter a list of section IRIs identifies;
-    see the module docstring).
-
-    Parameters
-    ----------
-    estimated, reference : array_like
-        IRI of the same sections (m/km), the estimate's and the reference's, shape ``(k,)``.
-
-    Returns
-    -------
-    float
-        The gain (multiply estimated IRIs, or the estimated profile, by it).
-    """
-    est = _checks.finite_signal("estimated", estimated, ndim=(1,), min_length=1)
-    ref = _checks.finite_signal("reference", reference, ndim=(1,), min_length=1)
-    if est.shape != ref.shape:
-        raise ValueError(
-            f"estimated and reference must have one IRI per section, got {est.shape} and {ref.shape}"
-        )
-    if np.any(est < 0) or np.any(ref < 0) or not np.any(est > 0):
-        raise ValueError("IRI values must be >= 0 m/km, and some estimated IRI > 0")
-    return float(np.dot(ref, est) / np.dot(est, est))
-
-
-def section_iri(x: np.ndarray, road: np.ndarray, sections) -> np.ndarray:
-    """IRI (m/km) of a profile on ``x = j dx`` over sections ``(start_m, end_m)``: the golden
-    car run over the whole profile once (:func:`roadest.iri.rectified_slope`), its rectified
-    slope averaged within each section."""
-    dx = float(x[1] - x[0])
-    rs = iri.rectified_slope(road, dx)
-    xs = x[: rs.size]
-    out = []
-    for start, end in sections:
-        sel = (xs >= start) & (xs < end)
-        if not np.any(sel):
-            raise ValueError(
-                f"section [{start}, {end}) m lies outside the profile [0, {xs[-1]:.1f}] m"
-            )
-        out.append(1000.0 * rs[sel].mean())
-    return np.array(out)

@@ -270,7 +270,7 @@ def _gain_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
         g = calibration.calibrate_iri_gain(est, ref)
     except ValueError as exc:
         raise CLIError(str(exc)) from None
-    gain = drive.IriGain(g, (min(speeds), max(speeds)), name, args.car or "", len(est))
+    gain = calibration.IriGain(g, (min(speeds), max(speeds)), name, args.car or "", len(est))
     err = 100 * np.abs(g * np.array(est) / np.maximum(np.array(ref), 1e-12) - 1)
     record = drive.calibration_record(gain, args.out)
     record.update(sections_left_out=left_out, residual_mean_pct=float(np.mean(err)))
@@ -300,10 +300,11 @@ def run(args) -> int:
     if write:
         cal = result["calibration"]
         with c.writing(args.out) as tmp:
-            if isinstance(cal, drive.IriGain):
+            if isinstance(cal, calibration.IriGain):
                 import yaml
 
-                Path(tmp).write_text(yaml.safe_dump(cal.to_dict(), sort_keys=False))
+                record_ = {**cal.to_dict(), "note": drive.IRI_GAIN_NOTE}
+                Path(tmp).write_text(yaml.safe_dump(record_, sort_keys=False))
             else:
                 cal.to_yaml(tmp)
     record["written"] = write

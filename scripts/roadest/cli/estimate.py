@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import drive, estimators, recording
+from .. import calibration, drive, estimators, recording
 from ..units import SENSOR_UNITS
 from . import _common as c
 from ._common import CLIError
@@ -209,17 +209,15 @@ def _say_recording(quiet: bool, rec: recording.Recording) -> None:
 def read_calibration(path: str | None):
     """The calibration of ``roadest calibrate``'s file: a
     :class:`roadest.calibration.Calibration` (a fitted half-car) or a
-    :class:`roadest.drive.IriGain`; None without a file."""
+    :class:`roadest.calibration.IriGain`; None without a file."""
     if path is None:
         return None
-    from .. import calibration
-
     data = c.read_yaml(path, "calibration file")
     if not isinstance(data, dict):
         raise CLIError(f"calibration file {path} must be a mapping written by roadest calibrate")
     try:
         if data.get("kind") == "iri_gain":
-            return drive.IriGain.from_dict(data)
+            return calibration.IriGain.from_dict(data)
         return calibration.Calibration.from_dict(data)
     except (ValueError, TypeError) as exc:
         first = str(exc).strip().splitlines()[0]
@@ -354,7 +352,7 @@ def run(args) -> int:
             f"{est.name!r} takes the car as given",
         )
     try:
-        if calib is None or isinstance(calib, drive.IriGain):
+        if calib is None or isinstance(calib, calibration.IriGain):
             drive.check_sensors(est, rec, args.recording)
     except ValueError as exc:
         raise CLIError(str(exc)) from None
@@ -369,7 +367,7 @@ def run(args) -> int:
             "(write --report segments.csv instead)"
         )
     _say_recording(quiet, rec)
-    if calib is not None and not isinstance(calib, drive.IriGain):
+    if calib is not None and not isinstance(calib, calibration.IriGain):
         c.say(
             quiet,
             f"estimating the road with the calibrated half-car of {args.calibration}, stretch by stretch ...",

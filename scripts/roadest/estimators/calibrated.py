@@ -14,11 +14,8 @@ half-car sample, 0 for a quarter-car).
 - Half-car (a phone in a car): :func:`roadest.calibration.calibrate` fits the half-car from
   the nominal one given, at the known offset 0; :func:`roadest.calibration.estimate_profile`
   inverts the scored recording (the road under the front wheel), mapped back to its time grid.
-- Quarter-car: m1, k1 and c1 are fitted (m2, k2 and c2 are the nominal car's, as ``adaptive``
-  takes the tyre as given) by least squares on the known-road frequency response: ``H(f) =
-  S_ra(f) / S_rr(f)`` (Welch, 4 s segments) of each drive, the road under the tyre ``r`` and
-  the recorded ``a1``, against :func:`roadest.vehicle.frequency_response`'s ``a1``, relative
-  error weighted by the square root of the coherence, 0.5 to 20 Hz; then the Wiener inversion
+- Quarter-car: :func:`roadest.calibration.fit_quarter` fits m1, k1 and c1 (m2, k2 and c2
+  are the nominal car's, as ``adaptive`` takes the tyre as given); then the Wiener inversion
   (:func:`roadest.estimators.wiener.wiener_road`) with the calibrated car.
 """
 
@@ -28,17 +25,11 @@ import dataclasses
 import math
 
 import numpy as np
-import scipy.optimize
-import scipy.signal
 
-from .. import calibration, halfcar, vehicle
+from .. import calibration, halfcar
 from . import register
 from .wiener import wiener_road
 
-BAND_HZ = (0.5, 20.0)
-"""Band of the quarter-car's frequency-response fit, Hz (kept below 0.4 x each drive's rate)."""
-SEGMENT_S = 4.0
-"""Welch segment of the quarter-car's frequency response, s."""
 HALF_FIELDS = tuple(f.name for f in dataclasses.fields(halfcar.HalfCar))
 
 
@@ -59,35 +50,6 @@ def _half_nominal(ref: dict, i: int) -> halfcar.HalfCar:
     return halfcar.HalfCar(**vals)
 
 
-def fit_quarter(drives, profile: np.ndarray, dx: float, nominal: vehicle.QuarterCar):
-    """m1 (kg), k1 (N/m), c1 (N s/m) of a quarter-car from drives over a known road (module
-    docstring); returns ``(car, r2)`` with ``r2`` the weighted fit's ``1 - cost / cost0``."""
-    f_all, h_all, w_all = [], [], []
-    for a, dt, v in drives:
-        r = vehicle.road_to_time(profile, dx, v, dt, duration=(a.size - 1) * dt)
-        nper = min(a.size, int(round(SEGMENT_S / dt)))
-        f, pxy = scipy.signal.csd(r, a, fs=1 / dt, nperseg=nper)
-        _, pxx = scipy.signal.welch(r, fs=1 / dt, nperseg=nper)
-        _, coh = scipy.signal.coherence(r, a, fs=1 / dt, nperseg=nper)
-        sel = (f >= BAND_HZ[0]) & (f <= min(BAND_HZ[1], 0.4 / dt))
-        f_all.append(f[sel])
-        h_all.append(pxy[sel] / pxx[sel])
-        w_all.append(np.sqrt(np.clip(coh[sel], 0, 1)))
-    f, h, w = (np.concatenate(x) for x in (f_all, h_all, w_all))
-    x0 = np.log([nominal.m1, nominal.k1, nominal.c1])
-
-    def residual(p):
-        m1, k1, c1 = np.exp(p)
-        hm = vehicle.frequency_response(nominal.replace(m1=m1, k1=k1, c1=c1), f)["a1"]
-        e = w * (hm - h) / np.abs(h)
-        return np.concatenate([e.real, e.imag])
-
-    sol = scipy.optimize.least_squares(residual, x0, bounds=(x0 - 2.5, x0 + 2.5), method="trf")
-    cost0 = 0.5 * np.sum(residual(x0) ** 2)
-    m1, k1, c1 = np.exp(sol.x)
-    return nominal.replace(m1=m1, k1=k1, c1=c1), float(1 - sol.cost / max(cost0, 1e-300))
-
-
 def _half_sample(a1, dt, speed, ref, i):
     nominal = _half_nominal(ref, i)
     profile, dx = np.asarray(ref["road"][i], float), float(ref["dx"][i])
@@ -102,7 +64,7 @@ def _half_sample(a1, dt, speed, ref, i):
 
 def _quarter_sample(a1, dt, speed, car, ref, i):
     profile, dx = np.asarray(ref["road"][i], float), float(ref["dx"][i])
-    fitted, r2 = fit_quarter(_drives(ref, i), profile, dx, car.linearised())
+    fitted, r2 = calibration.fit_quarter(_drives(ref, i), profile, dx, car.linearised())
     road, _ = wiener_road(a1[None, :], dt, speed, fitted)
     return road[0], {"k": fitted.k1, "c": fitted.c1, "m": fitted.m1, "gain": 1.0}, r2, False
 
