@@ -506,9 +506,13 @@ def _jacobian(preds, p, bounds_, names, scales, nominal: HalfCar) -> np.ndarray:
     every step's residual computed in one batch (:func:`_forward_steps`)."""
     ps, h = _forward_steps(p, *bounds_)
     fields, gain, shifts = _unpack_many(ps, names, scales, nominal)
+    # the steps in the gain and the offsets leave the car as it is: its response once
+    car_rows = len(names) - 1  # the car's parameters come first, the gain last
+    _, first, row = np.unique(ps[:, :car_rows], axis=0, return_index=True, return_inverse=True)
+    cars = {k: v if np.ndim(v) == 0 or v is None else v[first] for k, v in fields.items()}
     r = np.concatenate(
         [
-            q.residuals(halfcar.phone_axle_responses_many(fields, q.f[q.keep]), gain, s)
+            q.residuals(halfcar.phone_axle_responses_many(cars, q.f[q.keep])[row], gain, s)
             for q, s in zip(preds, shifts.T)
         ],
         axis=-1,
