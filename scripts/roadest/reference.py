@@ -9,7 +9,7 @@ drives a reference road that is not the scored one (its own seed stream, stage
 speed times each of :data:`SPEED_FACTORS`; the condition's logger records it and white noise at
 the cell's SNR is added (its own seed stream too). The calibration knows where its drive
 starts (offset 0) and works at :data:`RATE_HZ` (the recording decimated, zero-phase FIR), which
-keeps a half-car's fit near 1 s of CPU per sample (measured: 1.2 s at 160 m, 100 Hz).
+keeps a half-car's fit cheap (its CPU per sample: benchmarks/calibrated.py).
 
 Every function is pure; the estimates job calls :func:`drives` with the sample's true car and
 hands the result, not the scored road, to the estimator.

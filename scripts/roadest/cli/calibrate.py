@@ -146,17 +146,29 @@ def _profile_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
         cal = calibration.calibrate(drives, gy, dx, nominal)  # aligns again, as above
     except ValueError as exc:
         raise CLIError(str(exc)) from None
+    record = _profile_record(args, cal, gx[0], corrs)
+    lines = _profile_lines(args, cal, nominal, record)
+    return {"calibration": cal, "record": record}, lines, _bound_failures(cal, nominal)
+
+
+def _bound_failures(cal, nominal) -> list[str]:
+    """One line per fitted parameter that ended on its bound (with the bound)."""
     lims = calibration.bounds(nominal)
-    failures = [
+    return [
         f"{n} ended on its bound"
         + (f" ({lims[n][0]:.4g} to {lims[n][1]:.4g} {_unit(n)})" if n in lims else "")
         for n in cal.on_bound
     ]
+
+
+def _profile_record(args, cal, x0: float, corrs) -> dict:
+    """The JSON record of a profile calibration, with one entry per drive (``x0``: the
+    reference's first distance, m)."""
     record = drive.calibration_record(cal, args.out)
     record["drives"] = [
         {
             "recording": p,
-            "offset_m": float(gx[0] + o),
+            "offset_m": float(x0 + o),
             "correlation": k,
             "mean_speed_m_s": v,
             "r2": r2,
@@ -173,7 +185,12 @@ def _profile_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
             cal.trusted_cycles_m,
         )
     ]
-    lines = [f"Half-car calibrated on {len(drives)} drive(s) over {args.reference}:"]
+    return record
+
+
+def _profile_lines(args, cal, nominal, record) -> list[str]:
+    """What ``roadest calibrate --reference`` prints."""
+    lines = [f"Half-car calibrated on {len(record['drives'])} drive(s) over {args.reference}:"]
     for dct in record["drives"]:
         lines.append(
             f"  {dct['recording']}: at {dct['offset_m']:.2f} m on the reference, mean {dct['mean_speed_m_s']:.3g} m/s, "
@@ -200,7 +217,7 @@ def _profile_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
             for n in ("m_body", "b", "k_tyre_front", "k_tyre_rear", "m_wheel_front", "m_wheel_rear")
         )
     )
-    return {"calibration": cal, "record": record}, lines, failures
+    return lines
 
 
 def _unit(name: str) -> str:
