@@ -82,10 +82,10 @@ def _nominal_for(car):
 @pytest.fixture(scope="module")
 def sedan_calibration():
     prof, drives = _calibration_drives(SEDAN_TRUE, seed=1)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     c = cal.calibrate(drives, prof, DX, _nominal_for(SEDAN_TRUE))
-    elapsed = time.perf_counter() - t0
-    print(f"\ncalibration on two 700 m drives: {elapsed:.1f} s (target < 10 s)")
+    elapsed = time.process_time() - t0
+    print(f"\ncalibration on two 700 m drives: {elapsed:.1f} CPU s (target < 10 s)")
     return c, elapsed, prof, drives
 
 
@@ -157,7 +157,7 @@ def test_alignment_finds_a_known_offset(sedan_calibration):
 def test_iri_target_other_roads_and_speeds(sedan_calibration, sedan_survey):
     c, elapsed, _, _ = sedan_calibration
     assert c.on_bound == () and min(c.r2) > 0.99  # measured 0.9999
-    assert elapsed < 20.0  # target 10 s; measured ~6-8 s on a shared 2-core machine
+    assert elapsed < 10.0  # CPU s, the target; measured 2.8 s (26 s wall at a load of 20)
     for v, (e, u) in sedan_survey.items():
         print(f"sedan {v:4.0f} m/s: calibrated mean {100 * e.mean():.1f} % max "
               f"{100 * e.max():.1f} % | uncalibrated wiener(PAPER_CAR) mean "
