@@ -6,7 +6,12 @@ that differ from the nominal car the calibration starts from (masses, tyres and 
 too, which the calibration keeps nominal), so the fit never sees its own model's data. The
 truth the surveys are scored against is roadest.iri on the true profile."""
 
+import ast
+import json
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -503,3 +508,29 @@ def test_fit_jacobian_is_scipys_forward_difference():
         )
         jac = cal_fit._jacobian(preds, p, (lo, hi), names, scales, nominal)
         assert np.max(np.abs(jac - ref)) < 1e-6 * np.max(np.abs(ref))
+
+
+def test_calibration_imports_no_estimator():
+    # The calibration package sits below the estimators (estimators/calibrated.py imports it):
+    # none of its files imports roadest.estimators, roadest.pipeline, roadest.cli or
+    # roadest.drive (read from their syntax trees), and importing it loads none of them.
+    higher = ("roadest.estimators", "roadest.pipeline", "roadest.cli", "roadest.drive")
+    for path in sorted(Path(cal.__file__).parent.glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                parts = ["roadest", "calibration"][: 3 - node.level] if node.level else []
+                mod = ".".join(parts + ([node.module] if node.module else []))
+                names = [mod] + [f"{mod}.{a.name}" for a in node.names]
+            else:
+                continue
+            assert not [n for n in names if n.startswith(higher)], (path.name, names)
+    code = (
+        "import json, sys, roadest.calibration; "
+        "print(json.dumps([m for m in sys.modules if m.startswith('roadest')]))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    loaded = json.loads(out.stdout)
+    assert "roadest.calibration.fit" in loaded and "roadest.spectral" in loaded
+    assert not [m for m in loaded if m.startswith(higher)], loaded
