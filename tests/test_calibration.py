@@ -534,3 +534,28 @@ def test_calibration_imports_no_estimator():
     loaded = json.loads(out.stdout)
     assert "roadest.calibration.fit" in loaded and "roadest.spectral" in loaded
     assert not [m for m in loaded if m.startswith(higher)], loaded
+
+
+@pytest.mark.parametrize("cond", ["paper", "phone_floor"])
+def test_reference_drives_together_are_the_drives_one_by_one(cond):
+    # reference.drives_many (the quarter-cars simulated in one call) gives each sample the
+    # numbers reference.drives gives it alone, bit for bit.
+    from roadest import conditions, config, reference, settings
+    from roadest.pipeline import jobs, simulation
+
+    cfg = config.load([])
+    rjob = jobs.ResponsesJob.of(settings.responses_settings(cfg, "C", cond, "mkc", 60, 54, 0))
+    rec = dict(jobs.NoisyJob.of(settings.noisy_settings(cfg, "C", cond, "mkc", 60, 54, 9.5, 0)).recorder)  # fmt: skip
+    samples = np.arange(5)
+    half = conditions.is_half_car(rjob.car)
+    cars = (simulation.true_half_cars(rjob, samples) if half
+            else simulation.true_cars(rjob, samples)[0])  # fmt: skip
+    profs = [reference.road(rjob.seed, int(i), rjob.dx_m) for i in samples]
+    args = (rjob.dx_m, rjob.speed, rjob.dt, rec, 9.5, rjob.seed)
+    many = reference.drives_many(cars, profs, *args, samples)
+    for j, i in enumerate(samples):
+        car = cars[j] if half else cars.take(slice(j, j + 1))
+        one = reference.drives(car, profs[j], *args, int(i))
+        assert len(one) == len(many[j]) == len(reference.SPEED_FACTORS)
+        for (a, dt, v), (b, dt2, v2) in zip(one, many[j]):
+            assert np.array_equal(a, b) and dt == dt2 and v == v2

@@ -56,6 +56,30 @@ def _clean(car, profile: np.ndarray, dx: float, speed: float, dt: float) -> np.n
     return vehicle.simulate(car, road_t[None, :], dt).sensors()["a1"][0]
 
 
+def _clean_quarter_many(cars, profiles, dx: float, speed: float, dt: float) -> np.ndarray:
+    """:func:`_clean` of several quarter-cars (per-sample fields) over their own reference
+    roads (rows of ``profiles``) in one call, ``(samples, n)`` (samples are independent in
+    :func:`roadest.vehicle.simulate`: the same numbers as one by one)."""
+    n = int(np.floor((LENGTH_M - 3.0) / speed / dt)) + 1
+    road_t = np.stack(
+        [vehicle.road_to_time(p, dx, speed, dt, duration=(n - 1) * dt) for p in profiles]
+    )
+    return vehicle.simulate(cars, road_t, dt).sensors()["a1"]
+
+
+def _recorded(a1: np.ndarray, dt: float, recorder: dict, snr_db: float, seed, sample, k: int):
+    """One clean reference drive (m/s^2, step ``dt``) as the calibration reads it: recorded
+    by the condition's logger, noise of its own stream added, decimated to :data:`RATE_HZ`;
+    ``(a1, its time step)``."""
+    got, dt_rec = conditions.record({"a1": a1}, dt, recorder)
+    rng = seeds.sample_rng(seed, "reference", (99, k), int(sample))
+    a1 = noise.add_noise(got["a1"], snr_db, rng)
+    q = max(1, int(round(1.0 / (RATE_HZ * dt_rec))))
+    if q > 1:
+        a1 = scipy.signal.decimate(a1, q, ftype="fir", zero_phase=True)
+    return np.asarray(a1, float), dt_rec * q
+
+
 def drives(
     car, profile: np.ndarray, dx: float, speed: float, dt: float, recorder: dict,
     snr_db: float, seed: int, sample: int,
@@ -87,11 +111,44 @@ def drives(
     out = []
     for k, factor in enumerate(SPEED_FACTORS):
         v = speed * factor
-        a1, dt_rec = conditions.record({"a1": _clean(car, profile, dx, v, dt)}, dt, recorder)
-        rng = seeds.sample_rng(seed, "reference", (99, k), int(sample))
-        a1 = noise.add_noise(a1["a1"], snr_db, rng)
-        q = max(1, int(round(1.0 / (RATE_HZ * dt_rec))))
-        if q > 1:
-            a1 = scipy.signal.decimate(a1, q, ftype="fir", zero_phase=True)
-        out.append((np.asarray(a1, float), dt_rec * q, v))
+        a1 = _clean(car, profile, dx, v, dt)
+        out.append((*_recorded(a1, dt, recorder, snr_db, seed, sample, k), v))
     return out
+
+
+def drives_many(
+    cars, profiles, dx: float, speed: float, dt: float, recorder: dict, snr_db: float,
+    seed: int, samples,
+) -> list[list[tuple[np.ndarray, float, float]]]:  # fmt: skip
+    """:func:`drives` of several samples, the quarter-cars simulated together.
+
+    Parameters
+    ----------
+    cars : QuarterCar or sequence of HalfCar
+        The samples' true vehicles: a quarter-car with per-sample fields (one row per
+        sample), or one half-car per sample.
+    profiles : sequence of ndarray
+        Their reference roads (:func:`road`), m.
+    dx, dt, speed, recorder, snr_db, seed
+        As :func:`drives`.
+    samples : sequence of int
+        The samples.
+
+    Returns
+    -------
+    list
+        Per sample, what :func:`drives` returns for it (the same numbers).
+    """
+    samples = [int(i) for i in samples]
+    if isinstance(cars, vehicle.QuarterCar):
+        out = [[] for _ in samples]
+        for k, factor in enumerate(SPEED_FACTORS):
+            v = speed * factor
+            clean = _clean_quarter_many(cars, profiles, dx, v, dt)
+            for j, i in enumerate(samples):
+                out[j].append((*_recorded(clean[j], dt, recorder, snr_db, seed, i, k), v))
+        return out
+    return [
+        drives(car, prof, dx, speed, dt, recorder, snr_db, seed, i)
+        for car, prof, i in zip(cars, profiles, samples)
+    ]
