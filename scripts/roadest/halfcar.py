@@ -105,7 +105,6 @@ UNITS = {
     "holder_zeta": "1",
 }
 """Unit of each :class:`HalfCar` field."""
-_FIELDS = tuple(UNITS)
 HOLDER_HZ_RANGE = (0.5, 200.0)
 """Accepted holder natural frequencies, Hz (None: a rigid mount)."""
 HOLDER_ZETA_RANGE = (0.0, 2.0)
@@ -220,6 +219,9 @@ class HalfCar:
     def replace(self, **changes) -> HalfCar:
         """A copy with some fields changed."""
         return dataclasses.replace(self, **changes)
+
+
+_FIELDS = tuple(f.name for f in dataclasses.fields(HalfCar))
 
 
 SEDAN = HalfCar(
