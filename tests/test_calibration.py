@@ -6,16 +6,23 @@ that differ from the nominal car the calibration starts from (masses, tyres and 
 too, which the calibration keeps nominal), so the fit never sees its own model's data. The
 truth the surveys are scored against is roadest.iri on the true profile."""
 
+import ast
+import json
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 import scipy.fft
+import scipy.optimize
 import scipy.signal
 
 from roadest import calibration as cal
 from roadest import estimators, halfcar, iso8608, recorder, vehicle
-from roadest.estimators import _spectral
+from roadest import spectral as _spectral
+from roadest.calibration import fit as cal_fit
 
 DX = 0.05
 DT_SIM = 2e-3
@@ -80,10 +87,10 @@ def _nominal_for(car):
 @pytest.fixture(scope="module")
 def sedan_calibration():
     prof, drives = _calibration_drives(SEDAN_TRUE, seed=1)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     c = cal.calibrate(drives, prof, DX, _nominal_for(SEDAN_TRUE))
-    elapsed = time.perf_counter() - t0
-    print(f"\ncalibration on two 700 m drives: {elapsed:.1f} s (target < 10 s)")
+    elapsed = time.process_time() - t0
+    print(f"\ncalibration on two 700 m drives: {elapsed:.1f} CPU s (target < 10 s)")
     return c, elapsed, prof, drives
 
 
@@ -155,7 +162,7 @@ def test_alignment_finds_a_known_offset(sedan_calibration):
 def test_iri_target_other_roads_and_speeds(sedan_calibration, sedan_survey):
     c, elapsed, _, _ = sedan_calibration
     assert c.on_bound == () and min(c.r2) > 0.99  # measured 0.9999
-    assert elapsed < 20.0  # target 10 s; measured ~6-8 s on a shared 2-core machine
+    assert elapsed < 10.0  # CPU s, the target; measured 2.8 s (26 s wall at a load of 20)
     for v, (e, u) in sedan_survey.items():
         print(f"sedan {v:4.0f} m/s: calibrated mean {100 * e.mean():.1f} % max "
               f"{100 * e.max():.1f} % | uncalibrated wiener(PAPER_CAR) mean "
@@ -363,7 +370,7 @@ def test_blocks_beat_one_speed_on_a_varying_speed(sedan_calibration, swing_drive
         return np.array(out)
 
     blocks = rms_error()
-    monkeypatch.setattr(cal, "BLOCK_SPREAD", np.inf)
+    monkeypatch.setattr(cal_fit, "BLOCK_SPREAD", np.inf)
     one = rms_error()
     print(f"\nprofile error 0.1-1 cycles/m: blocks {np.round(100 * blocks, 1)} %, one speed "
           f"{np.round(100 * one, 1)} %")  # fmt: skip
@@ -405,7 +412,7 @@ def test_constant_speed_is_the_one_speed_inverse(sedan_calibration):
     rng, v = np.random.default_rng(41), 15.0
     prof = iso8608.taper(iso8608.profile("C", 500.0, DX, rng), DX, 5.0)
     acc, dt = _record(SEDAN_TRUE, prof, 20.0, v, 460.0, rng)
-    assert cal._knots(np.full(acc.size, v), dt, cal.BLOCK_SPREAD, cal.BLOCK_MIN_S) == [
+    assert cal_fit._knots(np.full(acc.size, v), dt, cal_fit.BLOCK_SPREAD, cal_fit.BLOCK_MIN_S) == [
         0, acc.size - 1
     ]  # one interval: both blocks are the whole run  # fmt: skip
     x, est = cal.estimate_profile(c, acc, dt, speed=v)
@@ -433,3 +440,122 @@ def test_estimate_on_a_2_km_varying_drive_is_fast(sedan_calibration):
     )
     assert np.all(np.isfinite(est)) and x[-1] > 1999.0
     assert elapsed < 5.0  # target a few seconds; measured 0.95 s (13130 samples)
+
+
+@pytest.mark.parametrize("car", [SEDAN_TRUE, SUV_TRUE, ESTATE_TRUE.replace(holder_hz=None)])
+def test_phone_response_in_closed_form_is_the_linear_solve(car):
+    # halfcar.phone_axle_responses (Cramer's rule on heave and pitch, the holder on top)
+    # against axle_responses' solve of the whole mass-spring-damper system, tyre damping and
+    # a rigid mount included, one car and several at once.
+    f = np.linspace(0.0, 60.0, 1201)
+    ref = halfcar.axle_responses(car, f)["phone"]
+    one = halfcar.phone_axle_responses(car, f)
+    assert np.max(np.abs(one - ref)) < 1e-12 * np.max(np.abs(ref))  # measured 8e-16
+    other = car.replace(k_front=1.3 * car.k_front, a=0.9 * car.a, b=car.b + 0.1 * car.a)
+    fields = {k: np.array([getattr(car, k), getattr(other, k)]) for k in halfcar.UNITS}
+    if car.holder_hz is None:
+        fields["holder_hz"] = None
+    many = halfcar.phone_axle_responses_many(fields, f)
+    ref2 = halfcar.axle_responses(other, f)["phone"]
+    assert np.max(np.abs(many[0] - ref)) < 1e-12 * np.max(np.abs(ref))
+    assert np.max(np.abs(many[1] - ref2)) < 1e-12 * np.max(np.abs(ref2))
+
+
+@pytest.mark.parametrize("zeta", [0.15, 1.0, 1.5])
+def test_simulate_matches_dlsim(zeta):
+    # halfcar.simulate runs the discrete system mode by mode: against scipy's own bilinear
+    # transform and dlsim, for an underdamped holder, a critically damped one (a defective
+    # mode: simulate falls back to dlsim) and an overdamped one (real modes), tyre damping
+    # included (the road's velocity an input).
+    car = SUV_TRUE.replace(holder_zeta=zeta)
+    prof = _reference_road()[:2400]
+    d = 3.0 + 15.0 * DT_SIM * np.arange(3000)
+    res = halfcar.simulate(car, prof, DX, d, DT_SIM)
+    u = np.stack([res.road_front, res.road_rear], axis=-1)
+    u = np.hstack([u, np.gradient(u, DT_SIM, axis=0)])
+    Ad, Bd, Cd, Dd, _ = scipy.signal.cont2discrete(
+        halfcar.state_space(car, road_velocity=True), DT_SIM, method="bilinear"
+    )
+    x0 = np.linalg.solve(np.eye(Ad.shape[0]) - Ad, Bd @ np.r_[u[0, :2], 0.0, 0.0])
+    _, y, _ = scipy.signal.dlsim((Ad, Bd, Cd, Dd, DT_SIM), u, x0=x0)
+    for i, name in enumerate(halfcar.OUTPUTS):
+        ref = y[:, i]
+        assert np.max(np.abs(getattr(res, name) - ref)) < 1e-9 * np.max(np.abs(ref)), name
+
+
+def test_fit_jacobian_is_scipys_forward_difference():
+    # The fit's batched Jacobian against scipy's own 2-point finite differences of the same
+    # residual, at the nominal start and next to a bound (where the step turns back).
+    prof, drives = _calibration_drives(SEDAN_TRUE, 7)
+    nominal = _nominal_for(SEDAN_TRUE)
+    names = cal_fit._fit_names(nominal)
+    lims = cal_fit.bounds(nominal)
+    preds = [
+        cal_fit._Predictor(d, prof, DX, OFFSET, nominal.wheelbase, cal.BAND_HZ) for d in drives
+    ]
+    x0 = np.array(cal_fit._start(nominal, names) + [0.0, 0.0])
+    scales = np.r_[np.maximum(np.abs(x0[: len(names) - 1]), 0.1), 1.0, 0.1, 0.1]
+    lo = np.array([lims[n][0] for n in names] + [-0.5, -0.5]) / scales
+    hi = np.array([lims[n][1] for n in names] + [0.5, 0.5]) / scales
+
+    def residual(p):
+        car, gain, shifts = cal_fit._unpack(p, names, scales, nominal)
+        return np.concatenate([q.residual(car, gain, s) for q, s in zip(preds, shifts)])
+
+    for p in (x0 / scales, np.where(np.arange(x0.size) == 0, hi[0] - 1e-12, x0 / scales)):
+        ref = scipy.optimize._numdiff.approx_derivative(
+            residual, p, method="2-point", bounds=(lo, hi)
+        )
+        jac = cal_fit._jacobian(preds, p, (lo, hi), names, scales, nominal)
+        assert np.max(np.abs(jac - ref)) < 1e-6 * np.max(np.abs(ref))
+
+
+def test_calibration_imports_no_estimator():
+    # The calibration package sits below the estimators (estimators/calibrated.py imports it):
+    # none of its files imports roadest.estimators, roadest.pipeline, roadest.cli or
+    # roadest.drive (read from their syntax trees), and importing it loads none of them.
+    higher = ("roadest.estimators", "roadest.pipeline", "roadest.cli", "roadest.drive")
+    for path in sorted(Path(cal.__file__).parent.glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                parts = ["roadest", "calibration"][: 3 - node.level] if node.level else []
+                mod = ".".join(parts + ([node.module] if node.module else []))
+                names = [mod] + [f"{mod}.{a.name}" for a in node.names]
+            else:
+                continue
+            assert not [n for n in names if n.startswith(higher)], (path.name, names)
+    code = (
+        "import json, sys, roadest.calibration; "
+        "print(json.dumps([m for m in sys.modules if m.startswith('roadest')]))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    loaded = json.loads(out.stdout)
+    assert "roadest.calibration.fit" in loaded and "roadest.spectral" in loaded
+    assert not [m for m in loaded if m.startswith(higher)], loaded
+
+
+@pytest.mark.parametrize("cond", ["paper", "phone_floor"])
+def test_reference_drives_together_are_the_drives_one_by_one(cond):
+    # reference.drives_many (the quarter-cars simulated in one call) gives each sample the
+    # numbers reference.drives gives it alone, bit for bit.
+    from roadest import conditions, config, reference, settings
+    from roadest.pipeline import jobs, simulation
+
+    cfg = config.load([])
+    rjob = jobs.ResponsesJob.of(settings.responses_settings(cfg, "C", cond, "mkc", 60, 54, 0))
+    rec = dict(jobs.NoisyJob.of(settings.noisy_settings(cfg, "C", cond, "mkc", 60, 54, 9.5, 0)).recorder)  # fmt: skip
+    samples = np.arange(5)
+    half = conditions.is_half_car(rjob.car)
+    cars = (simulation.true_half_cars(rjob, samples) if half
+            else simulation.true_cars(rjob, samples)[0])  # fmt: skip
+    profs = [reference.road(rjob.seed, int(i), rjob.dx_m) for i in samples]
+    args = (rjob.dx_m, rjob.speed, rjob.dt, rec, 9.5, rjob.seed)
+    many = reference.drives_many(cars, profs, *args, samples)
+    for j, i in enumerate(samples):
+        car = cars[j] if half else cars.take(slice(j, j + 1))
+        one = reference.drives(car, profs[j], *args, int(i))
+        assert len(one) == len(many[j]) == len(reference.SPEED_FACTORS)
+        for (a, dt, v), (b, dt2, v2) in zip(one, many[j]):
+            assert np.array_equal(a, b) and dt == dt2 and v == v2

@@ -49,7 +49,7 @@ at each sample (or a constant speed).
 Inverse (:func:`estimate_profile`)
 ----------------------------------
 A Wiener inversion of the fitted model, as :mod:`roadest.estimators.wiener` does for the
-quarter-car, with the same conventions (:mod:`roadest.estimators._spectral`): the mirror
+quarter-car, with the same conventions (:mod:`roadest.spectral`): the mirror
 extension and the road prior ``Gd(n0) n0^2 v / f^2``. The model is ``gain (H_f + H_r
 exp(-2 pi i f L / v))``: at its notches ``|H|^2 S`` falls below the noise and the Wiener
 gain goes to zero there instead of amplifying noise.
@@ -89,15 +89,6 @@ vibration above the road band (engine, holder) nor motion below it (braking pitc
 amplified. The band costs IRI: for the default
 calibration (0.5 to 20 Hz at 12 and 18 m/s) the IRI per 100 m comes out 0.6 % to 1.5 % low
 on average at 10 to 20 m/s.
-
-Calibration on a reference IRI (:func:`calibrate_iri_gain`)
------------------------------------------------------------
-A reference IRI per section (start, end, m/km) is one number per section: it cannot
-identify a car's ten parameters, only one scalar that the data tell apart from the road,
-i.e. a gain on the IRI an uncalibrated estimate gives (IRI is proportional to the profile's
-amplitude). That gain, fitted through the origin by least squares, is what is implemented;
-how much it buys, and that it does not carry across speeds as a physical model does, is
-measured in tests/test_calibration.py.
 """
 
 from __future__ import annotations
@@ -112,9 +103,9 @@ import scipy.fft
 import scipy.optimize
 import scipy.signal
 
-from . import _checks, halfcar, iri, iso8608, recording
-from .estimators import _spectral
-from .halfcar import HalfCar
+from .. import _checks, halfcar, iso8608, recording
+from .. import spectral as _spectral
+from ..halfcar import HalfCar
 
 FIT_FIELDS = (
     "k_front",
@@ -267,7 +258,7 @@ class _Predictor:
     def predict(self, car: HalfCar, gain: float, shift_m: float) -> np.ndarray:
         """Predicted phone acceleration at the recording's samples, m/s^2."""
         f, k = self.f[self.keep], self.keep
-        h = halfcar.axle_responses(car, f)["phone"]
+        h = halfcar.phone_axle_responses(car, f)
         phase = np.exp(2j * np.pi * f * shift_m / self.speed)
         spec = np.zeros(self.f.size, complex)
         spec[k] = gain * phase * (h[0] * self.RF[k] + h[1] * self.RR[k])
@@ -278,6 +269,19 @@ class _Predictor:
     def residual(self, car: HalfCar, gain: float, shift_m: float) -> np.ndarray:
         r = scipy.fft.rfft(self.window * self.predict(car, gain, shift_m))[self.sel] - self.rec
         return self.scale * np.concatenate([r.real, r.imag])
+
+    def residuals(self, h: np.ndarray, gain: np.ndarray, shift_m: np.ndarray) -> np.ndarray:
+        """:meth:`residual` of ``k`` cars at once: ``h`` their phone responses on
+        ``f[keep]`` (:func:`roadest.halfcar.phone_axle_responses_many`, ``(k, 2, nf)``),
+        ``gain`` and ``shift_m`` of shape ``(k,)``; returns ``(k, 2 * bins)``."""
+        f, k = self.f[self.keep], self.keep
+        phase = np.exp(2j * np.pi * f[None, :] * (shift_m[:, None] / self.speed))
+        spec = np.zeros((h.shape[0], self.f.size), complex)
+        spec[:, k] = gain[:, None] * phase * (h[:, 0] * self.RF[k] + h[:, 1] * self.RR[k])
+        y = scipy.fft.irfft(spec, self.nfft, axis=-1)[:, self.n_pre : self.n_pre + self.n]
+        y = y - y.mean(axis=-1, keepdims=True)
+        r = scipy.fft.rfft(self.window * y, axis=-1)[:, self.sel] - self.rec
+        return self.scale * np.concatenate([r.real, r.imag], axis=-1)
 
 
 def _nominal_prediction(nominal: HalfCar, profile, dx: float, speed: float, dt: float):
@@ -466,6 +470,56 @@ def _unpack(p, names, scales, nominal: HalfCar):
     return nominal.replace(**vals), gain, p[len(names) :] * scales[len(names) :]
 
 
+def _unpack_many(ps, names, scales, nominal: HalfCar):
+    """:func:`_unpack` of the rows of ``ps``: the cars' fields (arrays, for
+    :func:`roadest.halfcar.phone_axle_responses_many`), their gains and offset shifts."""
+    m = len(names)
+    vals = dict(zip(names, (ps[:, :m] * scales[:m]).T))
+    gain = vals.pop("gain")
+    vals["b"] = nominal.wheelbase - vals["a"]
+    vals["x_phone"] = vals.pop("phone_ahead_of_mid") + 0.5 * (vals["a"] - vals["b"])
+    fields = {f: getattr(nominal, f) for f in halfcar.UNITS} | vals
+    return fields, gain, ps[:, m:] * scales[m:]
+
+
+def _forward_steps(p, lo, hi) -> tuple[np.ndarray, np.ndarray]:
+    """``p`` and ``p`` stepped along each coordinate in turn (rows), and the steps: the
+    forward differences ``scipy.optimize.least_squares`` takes by default (``"2-point"``,
+    relative step ``sqrt(eps)``, reversed or shortened to stay within the bounds)."""
+    h = np.sqrt(np.finfo(float).eps) * np.where(p >= 0, 1.0, -1.0) * np.maximum(1.0, np.abs(p))
+    h = (p + h) - p
+    below, above = p - lo, hi - p
+    x = p + h
+    violated = (x < lo) | (x > hi)
+    fitting = np.abs(h) <= np.maximum(below, above)
+    h = np.where(violated & fitting, -h, h)
+    h = np.where(~fitting & (above >= below), above, h)
+    h = np.where(~fitting & (above < below), -below, h)
+    ps = np.tile(p, (p.size + 1, 1))
+    ps[1:] += np.diag(h)
+    h = ps[1:].diagonal() - p
+    return ps, h
+
+
+def _jacobian(preds, p, bounds_, names, scales, nominal: HalfCar) -> np.ndarray:
+    """Jacobian of the fit's residual at ``p`` (scaled parameters) by forward differences,
+    every step's residual computed in one batch (:func:`_forward_steps`)."""
+    ps, h = _forward_steps(p, *bounds_)
+    fields, gain, shifts = _unpack_many(ps, names, scales, nominal)
+    # the steps in the gain and the offsets leave the car as it is: its response once
+    car_rows = len(names) - 1  # the car's parameters come first, the gain last
+    _, first, row = np.unique(ps[:, :car_rows], axis=0, return_index=True, return_inverse=True)
+    cars = {k: v if np.ndim(v) == 0 or v is None else v[first] for k, v in fields.items()}
+    r = np.concatenate(
+        [
+            q.residuals(halfcar.phone_axle_responses_many(cars, q.f[q.keep])[row], gain, s)
+            for q, s in zip(preds, shifts.T)
+        ],
+        axis=-1,
+    )
+    return ((r[1:] - r[0]) / h[:, None]).T
+
+
 def _trusted_band(pred, rec, dt, band) -> tuple[float, float]:
     """Contiguous band around the coherence's peak within ``band`` where it is >= the
     threshold, Hz (Welch segments of ~10 s)."""
@@ -558,9 +612,13 @@ def _fit(drives, profile, dx: float, nominal: HalfCar, offs, aligned, band) -> C
             car, gain, shifts = _unpack(p, names, scales, nominal)
             return np.concatenate([q.residual(car, gain, s) for q, s in zip(preds, shifts)])
 
+        def jac(p):
+            return _jacobian(preds, p, (lo, hi), names, scales, nominal)
+
         return scipy.optimize.least_squares(
-            residual, start, bounds=(lo, hi), x_scale="jac", method="trf", max_nfev=max_nfev
-        )
+            residual, start, jac=jac, bounds=(lo, hi), x_scale="jac", method="trf",
+            max_nfev=max_nfev,
+        )  # fmt: skip
 
     # The aligned offsets one wheelbase either way too: where the phone's response is mostly
     # the rear axle's (a phone behind the centre of gravity), the recording matches the road
@@ -710,7 +768,9 @@ def _invert_block(calibration, a, dt, v, band_hz, noise_band_hz) -> np.ndarray:
     xe, nfft = _spectral.extend(a[None, :], "reflect")
     f = _spectral.frequencies(nfft, dt)
     X, P = _spectral.periodogram(xe, dt, nfft)
-    H = calibration.gain * halfcar.frequency_response(calibration.car, f, v)["phone"]
+    car = calibration.car
+    h = halfcar.phone_axle_responses(car, f)
+    H = calibration.gain * (h[0] + h[1] * np.exp(-2j * np.pi * f * car.wheelbase / v))
     gain2 = np.abs(H) ** 2
     nyq = 0.5 / dt
     nb = noise_band_hz or (
@@ -815,49 +875,3 @@ def estimate_profile(
                 recording.confine({"road": vals}, dx, nb)["road"] * calibration.iri_gain
             )
     return x, out
-
-
-def calibrate_iri_gain(estimated, reference) -> float:
-    """Gain on the IRI of uncalibrated estimates from a reference IRI per section.
-
-    ``g = sum(ref est) / sum(est^2)``: least squares through the origin (IRI scales with the
-    profile's amplitude, so a gain is the one parameter a list of section IRIs identifies;
-    see the module docstring).
-
-    Parameters
-    ----------
-    estimated, reference : array_like
-        IRI of the same sections (m/km), the estimate's and the reference's, shape ``(k,)``.
-
-    Returns
-    -------
-    float
-        The gain (multiply estimated IRIs, or the estimated profile, by it).
-    """
-    est = _checks.finite_signal("estimated", estimated, ndim=(1,), min_length=1)
-    ref = _checks.finite_signal("reference", reference, ndim=(1,), min_length=1)
-    if est.shape != ref.shape:
-        raise ValueError(
-            f"estimated and reference must have one IRI per section, got {est.shape} and {ref.shape}"
-        )
-    if np.any(est < 0) or np.any(ref < 0) or not np.any(est > 0):
-        raise ValueError("IRI values must be >= 0 m/km, and some estimated IRI > 0")
-    return float(np.dot(ref, est) / np.dot(est, est))
-
-
-def section_iri(x: np.ndarray, road: np.ndarray, sections) -> np.ndarray:
-    """IRI (m/km) of a profile on ``x = j dx`` over sections ``(start_m, end_m)``: the golden
-    car run over the whole profile once (:func:`roadest.iri.rectified_slope`), its rectified
-    slope averaged within each section."""
-    dx = float(x[1] - x[0])
-    rs = iri.rectified_slope(road, dx)
-    xs = x[: rs.size]
-    out = []
-    for start, end in sections:
-        sel = (xs >= start) & (xs < end)
-        if not np.any(sel):
-            raise ValueError(
-                f"section [{start}, {end}) m lies outside the profile [0, {xs[-1]:.1f}] m"
-            )
-        out.append(1000.0 * rs[sel].mean())
-    return np.array(out)
