@@ -3,8 +3,8 @@
 ``python benchmarks/calibrated.py [--samples N] [--conditions a,b] [--json out.json]``: for each
 condition (default the study's cells of ``calibrated``: class C, m1, k1 and c1
 +-60 %, 54 km/h, 9.5 dB), the samples as the workflow's artifacts hold them
-(:func:`roadest.pipeline.simulate`), their reference drives
-(:func:`roadest.pipeline.simulation.references`, counted in the estimator's CPU by the
+(:func:`roadest.study.chain.simulate`), their reference drives
+(:func:`roadest.study.references.references`, counted in the estimator's CPU by the
 estimates job) and the estimator, each timed by ``time.process_time``; then the band error
 and the IRI error per sample (:func:`roadest.metrics.sample_errors`), so two versions of the
 code can be compared sample by sample.
@@ -18,8 +18,8 @@ import time
 
 import numpy as np
 
-from roadest import config, design, estimators, metrics, pipeline, settings
-from roadest.pipeline import jobs, simulation
+from roadest import config, estimators, metrics
+from roadest.study import chain, design, jobs, references, settings
 
 CELL = {"road_class": "C", "param": "mkc", "var_pct": 60.0, "speed_kmh": 54.0, "snr_db": 9.5}
 """The realism study's cell (config/config.yaml, ``studies: realism``)."""
@@ -30,13 +30,13 @@ def run(cfg, cond: str, n: int) -> dict:
     c = CELL
     samples = np.arange(n)
     cell = design.Cell(c["road_class"], c["param"], c["var_pct"], c["speed_kmh"], c["snr_db"], cond)
-    sim = pipeline.simulate(cfg, cell, samples)
+    sim = chain.simulate(cfg, cell, samples)
     key = (c["road_class"], cond, c["param"], c["var_pct"], c["speed_kmh"])
     rjob = jobs.ResponsesJob.of(settings.responses_settings(cfg, *key, 0))
     noisy = settings.noisy_settings(cfg, *key, c["snr_db"], 0)
     recorder = dict(jobs.NoisyJob.of(noisy).recorder)
     c0 = time.process_time()
-    ref = simulation.references(rjob, recorder, c["snr_db"], samples)
+    ref = references.references(rjob, recorder, c["snr_db"], samples)
     c1 = time.process_time()
     obs = {"a1": sim.observed["a1"].astype(float)}
     road, _ = estimators.estimate_with_info(

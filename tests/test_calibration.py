@@ -512,9 +512,9 @@ def test_fit_jacobian_is_scipys_forward_difference():
 
 def test_calibration_imports_no_estimator():
     # The calibration package sits below the estimators (estimators/calibrated.py imports it):
-    # none of its files imports roadest.estimators, roadest.pipeline, roadest.cli or
+    # none of its files imports roadest.estimators, roadest.study, roadest.cli or
     # roadest.drive (read from their syntax trees), and importing it loads none of them.
-    higher = ("roadest.estimators", "roadest.pipeline", "roadest.cli", "roadest.drive")
+    higher = ("roadest.estimators", "roadest.study", "roadest.cli", "roadest.drive")
     for path in sorted(Path(cal.__file__).parent.glob("*.py")):
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.Import):
@@ -540,15 +540,15 @@ def test_calibration_imports_no_estimator():
 def test_reference_drives_together_are_the_drives_one_by_one(cond):
     # reference.drives_many (the quarter-cars simulated in one call) gives each sample the
     # numbers reference.drives gives it alone, bit for bit.
-    from roadest import conditions, config, reference, settings
-    from roadest.pipeline import jobs, simulation
+    from roadest import config, reference
+    from roadest.study import conditions, halfcars, jobs, settings, simulation
 
     cfg = config.load([])
     rjob = jobs.ResponsesJob.of(settings.responses_settings(cfg, "C", cond, "mkc", 60, 54, 0))
     rec = dict(jobs.NoisyJob.of(settings.noisy_settings(cfg, "C", cond, "mkc", 60, 54, 9.5, 0)).recorder)  # fmt: skip
     samples = np.arange(5)
     half = conditions.is_half_car(rjob.car)
-    cars = (simulation.true_half_cars(rjob, samples) if half
+    cars = (halfcars.sample_half_cars(rjob, samples) if half
             else simulation.true_cars(rjob, samples)[0])  # fmt: skip
     profs = [reference.road(rjob.seed, int(i), rjob.dx_m) for i in samples]
     args = (rjob.dx_m, rjob.speed, rjob.dt, rec, 9.5, rjob.seed)

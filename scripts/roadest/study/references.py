@@ -27,12 +27,9 @@ def references(job: ResponsesJob, recorder, snr_db: float, samples) -> dict[str,
     half = conditions.is_half_car(job.car)
     cars = halfcars.sample_half_cars(job, samples) if half else true_cars(job, samples)[0]
     nominal = halfcars.half_car(job.car) if half else None  # what the surveyor assumes
-    rows = []
-    for j, i in enumerate(samples):
-        car = cars[j] if half else cars.take(slice(j, j + 1))
-        road = reference.road(job.seed, int(i), job.dx_m)
-        got = reference.drives(car, road, job.dx_m, job.speed, job.dt, dict(recorder), snr_db, job.seed, int(i))  # fmt: skip
-        rows.append((road, got, nominal if half else None))
+    roads = [reference.road(job.seed, int(i), job.dx_m) for i in samples]
+    got = reference.drives_many(cars, roads, job.dx_m, job.speed, job.dt, dict(recorder), snr_db, job.seed, samples)  # fmt: skip
+    rows = [(road, g, nominal) for road, g in zip(roads, got)]
     out = {"road": np.array([r[0] for r in rows]), "dx": np.full(len(rows), job.dx_m)}
     for k in range(len(rows[0][1])):
         width = max(r[1][k][0].size for r in rows)
