@@ -147,33 +147,61 @@ def test_compare_reports_closed_form():
     out = sections.compare_reports(reports)
     # |a - 1.1 a| / (1.05 a) = 0.1 / 1.05 for every section
     assert out["mad_pct"] == pytest.approx(100 * 0.1 / 1.05)
-    assert out["sections"]["s2"]["mean"] == pytest.approx(3.15)
+    assert out["sections"][("s2", None)]["mean"] == pytest.approx(3.15)
     assert out["correlation"][(0, 1)] == pytest.approx(1.0)
+    assert out["opposite"] == {} and out["opposite_mad_pct"] is None
     with pytest.raises(ValueError, match="at least two"):
         sections.compare_reports(reports[:1])
+
+
+def test_compare_reports_keeps_directions_apart():
+    """Drive 0 passes s0 both ways (2 and 4 m/km), drive 1 once each way (2.2 and 3.6)."""
+    reports = [
+        [
+            {"id": "s0", "direction": 1, "iri_m_per_km": 2.0},
+            {"id": "s0", "direction": -1, "iri_m_per_km": 4.0},
+        ],
+        [
+            {"id": "s0", "direction": 1, "iri_m_per_km": 2.2},
+            {"id": "s0", "direction": -1, "iri_m_per_km": 3.6},
+        ],
+    ]
+    out = sections.compare_reports(reports)
+    # same direction: |2 - 2.2| / 2.1 and |4 - 3.6| / 3.8
+    assert out["sections"][("s0", 1)]["mad_pct"] == pytest.approx(100 * 0.2 / 2.1)
+    assert out["sections"][("s0", -1)]["mad_pct"] == pytest.approx(100 * 0.4 / 3.8)
+    # opposite: the four pairs (2, 4), (2, 3.6), (2.2, 4), (2.2, 3.6) over the mean 2.95
+    opp = out["opposite"]["s0"]
+    assert opp["n"] == 4
+    assert opp["mad_pct"] == pytest.approx(100 * (2.0 + 1.6 + 1.8 + 1.4) / 4 / 2.95)
 
 
 @pytest.mark.parametrize(
     "doc,words",
     [
-        ({"type": "Feature"}, "FeatureCollection"),
+        ({"type": "Feature", "properties": {}, "geometry": None}, "need an 'id'"),
         (
             {
                 "type": "FeatureCollection",
                 "features": [
                     {
+                        "type": "Feature",
                         "properties": {},
                         "geometry": {"type": "LineString", "coordinates": [[0, 0], [1, 1]]},
                     }
                 ],
             },
-            "no 'id'",
+            "need an 'id'",
         ),
         (
             {
                 "type": "FeatureCollection",
                 "features": [
-                    {"properties": {"id": 1}, "geometry": {"type": "Point", "coordinates": [0, 0]}}
+                    {
+                        "type": "Feature",
+                        "properties": {"id": 1},
+                        "geometry": {"type": "Point", "coordinates": [0, 0]},
+                    }
                 ],
             },
             "not a LineString",
@@ -183,12 +211,13 @@ def test_compare_reports_closed_form():
                 "type": "FeatureCollection",
                 "features": [
                     {
+                        "type": "Feature",
                         "properties": {"id": 1},
-                        "geometry": {"type": "LineString", "coordinates": [[0, 0]]},
+                        "geometry": {"type": "LineString", "coordinates": [[0, 0], [0, 0]]},
                     }
                 ],
             },
-            "at least two",
+            "two distinct positions",
         ),
         ({"type": "FeatureCollection", "features": []}, "no features"),
     ],
@@ -198,3 +227,32 @@ def test_read_sections_errors(tmp_path, doc, words):
     p.write_text(json.dumps(doc))
     with pytest.raises(sections.SectionError, match=words):
         sections.read_sections(p)
+
+
+def test_network_as_geopackage_and_bad_ids(tmp_path):
+    """GeoPackage in, the same sections out; a missing id among others and a repeated id named."""
+    import geopandas as gpd
+    import shapely
+
+    from roadest import geo
+
+    net = write_network(tmp_path / "net.geojson")
+    frame = gpd.GeoDataFrame(
+        {"id": [s.id for s in net]},
+        geometry=[shapely.LineString(np.c_[s.lon, s.lat]) for s in net],
+        crs=geo.WGS84,
+    )
+    geo.write_network(frame, tmp_path / "net.gpkg")
+    back = sections.read_sections(tmp_path / "net.gpkg")
+    assert [s.id for s in back] == [s.id for s in net]
+    assert sections.section_length(back[1]) == pytest.approx(500.0, rel=1e-5)
+    frame.loc[2, "id"] = None
+    geo.write_network(frame, tmp_path / "gap.gpkg")
+    with pytest.raises(sections.SectionError, match="feature 2 has no 'id'"):
+        sections.read_sections(tmp_path / "gap.gpkg")
+    frame.loc[2, "id"] = "A"
+    geo.write_network(frame, tmp_path / "dup.gpkg")
+    with pytest.raises(sections.SectionError, match="'A' is used twice"):
+        sections.read_sections(tmp_path / "dup.gpkg")
+    with pytest.raises(sections.SectionError, match="does not exist"):
+        sections.read_sections(tmp_path / "none.gpkg")

@@ -1,43 +1,28 @@
-"""Road network sections: a drive matched to the network, IRI per section, repeatability.
+"""Road network sections: a drive matched to the network per direction of travel, IRI per
+section and direction, repeatability.
 
-A road agency keeps its network as sections (a GeoJSON FeatureCollection of LineStrings,
-each with an ``id``) and wants the IRI of each section, from whichever drives crossed it.
-
-Matching (:func:`match_drive`): positions go to local planar coordinates (equirectangular
-around the network's centroid, with the WGS84 meridional and prime-vertical radii there:
-well under 0.1 % of distance error over the tens of kilometres of a network); each drive
-point goes to the nearest section segment within ``tolerance_m`` whose direction is within
-``max_angle_deg`` of the drive's direction of travel or of its reverse (so a parallel road or
-a crossing street is not taken); the drive's direction is taken from the track itself over
-+-``heading_base_m`` of drive distance when no heading is given. Unmatched stretches of up to
-``max_gap_m`` (20 m of drive: wild fixes) inside a run are bridged; runs shorter than
-``min_run_m`` (20 m) are dropped (a jump that lands near another section). Each run gives a drive distance
-interval and the chainage (m along the section from its first vertex) at its ends.
-
-Per section (:func:`section_records`) the estimated profile on the drive's distance grid is
-cut to the matched intervals, the IRI (ASTM E1926, :func:`roadest.iri.rectified_slope` run
-over each piece) averaged over them, the ISO 8608 Gd(n0) and class fitted as in the segment
-report, and a flag raised when the drive covered less than ``min_coverage`` of the section.
-:func:`compare_reports` then gives, section by section, what profiler certification reports
-for repeated runs: the mean, the mean absolute difference between runs in % of the mean, and
-the correlation across sections between runs.
+Sections are LineStrings with an ``id`` (GeoJSON or GeoPackage, :func:`roadest.geo.read_network`).
+Matching (:func:`match_drive`) works in a local azimuthal equidistant projection
+(:func:`roadest.geo.local_crs`) with shapely's linear referencing (:func:`roadest.geo.locate`):
+each drive point goes to the nearest section within ``tolerance_m`` whose direction is within
+``max_angle_deg`` of the travel or of its reverse, and the sign says the direction of travel
+(+1 along the section's digitised direction, -1 against). Runs of one section and direction
+become intervals; records and comparisons are per section and direction (docs/survey.md).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import itertools
-import json
 import math
-from pathlib import Path
 
 import numpy as np
 
-from . import iri, iso8608, recording
+from . import geo, iri, iso8608
+from .segments import weighted_gd
 
-
-class SectionError(ValueError):
-    """A sections file that cannot be used: one line saying what is wrong."""
+SectionError = geo.NetworkError
+"""A sections file that cannot be used (:class:`roadest.geo.NetworkError`)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -51,56 +36,30 @@ class Section:
 
 
 def read_sections(path) -> list[Section]:
-    """Read a GeoJSON FeatureCollection of LineString sections, each with an ``id`` property.
+    """Read LineString sections with an ``id`` from a GeoJSON or GeoPackage file.
 
     Raises
     ------
     SectionError
-        Not JSON, not a FeatureCollection, a feature that is not a LineString of at least two
-        positions, a missing or repeated ``id``.
+        As :func:`roadest.geo.read_network`: unreadable, empty, not LineStrings, missing or
+        repeated ids.
     """
-    p = Path(path)
-    try:
-        doc = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise SectionError(f"cannot read sections {path}: {exc}") from None
-    if not isinstance(doc, dict) or doc.get("type") != "FeatureCollection":
-        raise SectionError(f"sections {path} must be a GeoJSON FeatureCollection")
-    out, seen = [], set()
-    for i, f in enumerate(doc.get("features") or []):
-        geom = (f or {}).get("geometry") or {}
-        props = (f or {}).get("properties") or {}
-        sid = props.get("id", (f or {}).get("id"))
-        if sid is None:
-            raise SectionError(f"sections {path}: feature {i} has no 'id' property")
-        sid = str(sid)
-        if sid in seen:
-            raise SectionError(f"sections {path}: id {sid!r} is used twice")
-        if geom.get("type") != "LineString":
-            raise SectionError(
-                f"sections {path}: feature {sid!r} is a {geom.get('type')}, not a LineString"
-            )
-        xy = np.asarray(geom.get("coordinates") or [], dtype=float)
-        if xy.ndim != 2 or xy.shape[0] < 2 or xy.shape[1] < 2 or not np.all(np.isfinite(xy)):
-            raise SectionError(
-                f"sections {path}: feature {sid!r} needs at least two finite [lon, lat] positions"
-            )
-        seen.add(sid)
-        out.append(Section(sid, xy[:, 0].copy(), xy[:, 1].copy(), dict(props)))
-    if not out:
-        raise SectionError(f"sections {path} holds no features")
+    return sections_of(geo.read_network(path))
+
+
+def sections_of(frame) -> list[Section]:
+    """The :class:`Section` of each row of a network GeoDataFrame (``id``, LineString, WGS84)."""
+    out = []
+    for row, g in zip(frame.drop(columns="geometry").to_dict("records"), frame.geometry):
+        xy = np.asarray(g.coords, dtype=float)
+        out.append(Section(str(row["id"]), xy[:, 0].copy(), xy[:, 1].copy(), dict(row)))
     return out
 
 
 def local_xy(lat, lon, lat0: float, lon0: float) -> tuple[np.ndarray, np.ndarray]:
-    """East and north of (``lat0``, ``lon0``), m: equirectangular with WGS84's radii there."""
-    e2 = recording.WGS84_F * (2.0 - recording.WGS84_F)
-    w = math.sqrt(1.0 - e2 * math.sin(math.radians(lat0)) ** 2)
-    m = recording.WGS84_A * (1.0 - e2) / w**3
-    n = recording.WGS84_A / w
-    lat, lon = np.asarray(lat, dtype=float), np.asarray(lon, dtype=float)
-    dl = (lon - lon0 + 180.0) % 360.0 - 180.0
-    return np.radians(dl) * n * math.cos(math.radians(lat0)), np.radians(lat - lat0) * m
+    """East and north of (``lat0``, ``lon0``), m: the azimuthal equidistant projection there."""
+    crs = geo.local_crs([lat0], [lon0])
+    return geo.to_local(lat, lon, crs)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -113,25 +72,6 @@ class Interval:
     chainage_start_m: float
     chainage_end_m: float
     direction: int
-
-
-def _nearest(px, py, sx, sy):
-    """Distance, chainage and unit direction of the nearest point of polyline (sx, sy); the
-    distance is infinite for a point beyond the polyline's ends."""
-    ax, ay, bx, by = sx[:-1], sy[:-1], sx[1:], sy[1:]
-    dx, dy = bx - ax, by - ay
-    seg = np.hypot(dx, dy)
-    L2 = np.maximum(seg**2, 1e-12)
-    raw = ((px[:, None] - ax) * dx + (py[:, None] - ay) * dy) / L2
-    t = np.clip(raw, 0.0, 1.0)
-    d = np.hypot(ax + t * dx - px[:, None], ay + t * dy - py[:, None])
-    k = np.argmin(d, axis=1)
-    i = np.arange(px.size)
-    chain = np.concatenate([[0.0], np.cumsum(seg)])[k] + t[i, k] * seg[k]
-    # beyond the section's first or last vertex: not on the section
-    beyond = ((k == 0) & (raw[i, k] < 0)) | ((k == seg.size - 1) & (raw[i, k] > 1))
-    u = np.stack([dx[k], dy[k]], axis=1) / np.maximum(seg[k], 1e-12)[:, None]
-    return np.where(beyond, np.inf, d[i, k]), chain, u
 
 
 def _track_direction(x, y, distance, base_m):
@@ -204,11 +144,13 @@ def match_drive(
     -------
     DriveMatch
     """
+    import shapely
+
     lat, lon, dist = (np.asarray(v, dtype=float) for v in (lat, lon, distance_m))
-    all_lat = np.concatenate([s.lat for s in sections])
-    all_lon = np.concatenate([s.lon for s in sections])
-    lat0, lon0 = float(np.mean(all_lat)), float(np.mean(all_lon))
-    px, py = local_xy(lat, lon, lat0, lon0)
+    crs = geo.local_crs(
+        np.concatenate([s.lat for s in sections]), np.concatenate([s.lon for s in sections])
+    )
+    px, py = geo.to_local(lat, lon, crs)
     if heading_or_none is None:
         travel = _track_direction(px, py, dist, heading_base_m)
     else:
@@ -219,8 +161,8 @@ def match_drive(
     chains = np.zeros((len(sections), px.size))
     cos_max = math.cos(math.radians(max_angle_deg))
     for j, s in enumerate(sections):
-        sx, sy = local_xy(s.lat, s.lon, lat0, lon0)
-        d, chain, u = _nearest(px, py, sx, sy)
+        line = shapely.LineString(np.column_stack(geo.to_local(s.lat, s.lon, crs)))
+        d, chain, u = geo.locate(line, px, py)
         c = np.sum(u * travel, axis=1)
         ok = (d <= tolerance_m) & (np.abs(c) >= cos_max) & (d < best)
         best[ok] = d[ok]
@@ -241,12 +183,10 @@ def match_drive(
 
 
 def section_length(section: Section) -> float:
-    """Length of a section along its vertices on WGS84, m (:func:`recording.wgs84_distance`)."""
+    """Length of a section along its vertices on WGS84 (geodesics), m."""
     return float(
         np.sum(
-            recording.wgs84_distance(
-                section.lat[:-1], section.lon[:-1], section.lat[1:], section.lon[1:]
-            )
+            geo.wgs84_distance(section.lat[:-1], section.lon[:-1], section.lat[1:], section.lon[1:])
         )
     )
 
@@ -268,6 +208,62 @@ def _covered(intervals: list[Interval]) -> float:
     return total + (cur[1] - cur[0] if cur else 0.0)
 
 
+DIRECTIONS = (1, -1)
+"""Directions of travel: +1 along a section's digitised direction (first vertex to last), -1
+against it."""
+MIN_IRI_M = iri.INIT_M + iri.BASE_M
+"""Shortest matched piece that gives an IRI, m (the golden car's start-up and one base)."""
+
+
+def _piece(x, y, r: Interval, dx: float):
+    sel = (x >= r.start_m - 1e-9) & (x <= r.end_m + 1e-9)
+    return y[sel] if (np.count_nonzero(sel) - 1) * dx >= MIN_IRI_M else None
+
+
+def pass_records(distance_m, elevation_m, match: DriveMatch, sections: list[Section]) -> list[dict]:
+    """One record per pass: a matched run of the drive over one section in one direction.
+
+    Parameters
+    ----------
+    distance_m, elevation_m : array_like
+        The estimated profile on the drive's uniform distance grid, m.
+    match : DriveMatch
+        From :func:`match_drive` with the same distance.
+    sections : list of Section
+
+    Returns
+    -------
+    list of dict
+        In drive order: ``id``, ``direction`` (+1 / -1), ``start_m``, ``end_m`` (drive
+        distance, m), ``chainage_from_m``, ``chainage_to_m`` (m along the section, in the
+        order driven), ``coverage`` (chainage covered over the section's length),
+        ``iri_m_per_km`` (None for a piece under :data:`MIN_IRI_M`).
+    """
+    x = np.asarray(distance_m, dtype=float)
+    y = np.asarray(elevation_m, dtype=float)
+    dx = float(np.median(np.diff(x)))
+    out = []
+    for s in sections:
+        length = section_length(s)
+        for r in match.intervals.get(s.id, []):
+            part = _piece(x, y, r, dx)
+            out.append(
+                {
+                    "id": s.id,
+                    "direction": int(r.direction),
+                    "start_m": r.start_m,
+                    "end_m": r.end_m,
+                    "chainage_from_m": r.chainage_start_m,
+                    "chainage_to_m": r.chainage_end_m,
+                    "coverage": min(1.0, abs(r.chainage_end_m - r.chainage_start_m) / length),
+                    "iri_m_per_km": None
+                    if part is None
+                    else 1000.0 * float(np.mean(iri.rectified_slope(part, dx))),
+                }
+            )
+    return sorted(out, key=lambda r: r["start_m"])
+
+
 def section_records(
     distance_m,
     elevation_m,
@@ -277,7 +273,7 @@ def section_records(
     min_coverage: float = 0.9,
     confined: tuple[float, float] | None = None,
 ) -> list[dict]:
-    """IRI, Gd(n0) and ISO class per section from a profile on the drive's distance grid.
+    """IRI, Gd(n0) and ISO class per section and direction of travel from one drive.
 
     Parameters
     ----------
@@ -289,100 +285,137 @@ def section_records(
         From :func:`match_drive` with the same distance.
     sections : list of Section
     min_coverage : float
-        Coverage below which a section is flagged, a fraction of its length.
+        Coverage below which a record is flagged, a fraction of the section's length.
     confined : (float, float), optional
-        The band (cycles/m) the profile was confined to (:func:`roadest.recording.weighted_gd`
+        The band (cycles/m) the profile was confined to (:func:`roadest.segments.weighted_gd`
         undoes its gain in Gd(n0)).
 
     Returns
     -------
     list of dict
-        Per section (in file order): ``id``, ``length_m``, ``covered_m`` (chainage covered),
-        ``runs``, ``iri_m_per_km`` (the length-weighted IRI of the matched pieces of at least
-        11.25 m; None without one), ``gd_n0``, ``iso_class``, ``flag``, ``flag_reason``.
+        In file order, one record per direction driven (+1 first), or one with ``direction``
+        None for a section not driven: ``id``, ``direction``, ``length_m``, ``covered_m``
+        (chainage covered in that direction), ``runs``, ``iri_m_per_km`` (over the matched
+        pieces of at least :data:`MIN_IRI_M`; None without one), ``gd_n0``, ``iso_class``,
+        ``flag``, ``flag_reason``.
     """
     x = np.asarray(distance_m, dtype=float)
     y = np.asarray(elevation_m, dtype=float)
     dx = float(np.median(np.diff(x)))
     records = []
     for s in sections:
-        runs = match.intervals.get(s.id, [])
-        rs, parts = [], []
-        for r in runs:
-            sel = (x >= r.start_m - 1e-9) & (x <= r.end_m + 1e-9)
-            if (np.count_nonzero(sel) - 1) * dx >= iri.INIT_M + iri.BASE_M:
-                rs.append(iri.rectified_slope(y[sel], dx))
-                parts.append(y[sel])
         length = section_length(s)
-        covered = min(_covered(runs), length)
-        value = 1000.0 * float(np.mean(np.concatenate(rs))) if rs else None
-        gd = recording.weighted_gd(parts, dx, [confined] * len(parts))
-        reasons = []
-        if not runs:
-            reasons.append("not driven")
-        elif covered < min_coverage * length:
-            reasons.append(f"covered {100 * covered / length:.0f} % of the section")
-        if runs and value is None:
-            reasons.append(f"no matched piece of {iri.INIT_M + iri.BASE_M:g} m for the IRI")
-        records.append(
-            {
-                "id": s.id,
-                "length_m": round(length, 3),
-                "covered_m": round(covered, 3),
-                "runs": len(runs),
-                "iri_m_per_km": value,
-                "gd_n0": gd,
-                "iso_class": None if gd is None else iso8608.classify(gd),
-                "flag": bool(reasons),
-                "flag_reason": "; ".join(reasons) if reasons else None,
-            }
-        )
+        all_runs = match.intervals.get(s.id, [])
+        groups = [(d, [r for r in all_runs if r.direction == d]) for d in DIRECTIONS]
+        groups = [(d, g) for d, g in groups if g] or [(None, [])]
+        for direction, runs in groups:
+            parts = [p for r in runs if (p := _piece(x, y, r, dx)) is not None]
+            rs = [iri.rectified_slope(p, dx) for p in parts]
+            covered = min(_covered(runs), length)
+            value = 1000.0 * float(np.mean(np.concatenate(rs))) if rs else None
+            gd = weighted_gd(parts, dx, [confined] * len(parts))
+            reasons = []
+            if not runs:
+                reasons.append("not driven")
+            elif covered < min_coverage * length:
+                reasons.append(f"covered {100 * covered / length:.0f} % of the section")
+            if runs and value is None:
+                reasons.append(f"no matched piece of {MIN_IRI_M:g} m for the IRI")
+            records.append(
+                {
+                    "id": s.id,
+                    "direction": direction,
+                    "length_m": round(length, 3),
+                    "covered_m": round(covered, 3),
+                    "runs": len(runs),
+                    "iri_m_per_km": value,
+                    "gd_n0": gd,
+                    "iso_class": None if gd is None else iso8608.classify(gd),
+                    "flag": bool(reasons),
+                    "flag_reason": "; ".join(reasons) if reasons else None,
+                }
+            )
     return records
 
 
+def _mad_pct(values: np.ndarray, pairs) -> float:
+    return 100.0 * float(np.mean([abs(a - b) for a, b in pairs])) / float(np.mean(values))
+
+
 def compare_reports(reports: list[list[dict]]) -> dict:
-    """Section-by-section repeatability of several drives' section records.
+    """Section-by-section repeatability of several drives, per direction of travel.
+
+    Passes are compared with passes in the same direction; the differences between passes in
+    opposite directions (another wheel path, another approach) are reported apart.
 
     Parameters
     ----------
     reports : list of list of dict
-        :func:`section_records` of each drive (at least two).
+        :func:`section_records` of each drive (at least two). A record without
+        ``direction`` counts as its own direction (None).
 
     Returns
     -------
     dict
-        ``sections``: per section id driven with an IRI in at least two drives, ``mean``
+        ``sections``: per ``(id, direction)`` with an IRI in at least two drives, ``mean``
         (m/km), ``n`` (drives), ``mad_pct`` (the mean absolute difference between every pair
-        of drives, in % of the mean); ``mad_pct`` over all those sections (their mean);
-        ``correlation``: per pair of drives ``(i, j)``, the Pearson correlation of their IRIs
-        across the sections both drove (None with fewer than three).
+        of drives, in % of the mean); ``mad_pct``: their mean; ``correlation``: per pair of
+        drives ``(i, j)``, the Pearson correlation of their IRIs across the (section,
+        direction) both drove (None with fewer than three); ``opposite``: per section id
+        with an IRI in both directions, ``n`` (pairs of one record in each direction, any
+        drives), ``mean`` and ``mad_pct`` over those pairs; ``opposite_mad_pct``: their mean.
     """
     if len(reports) < 2:
         raise ValueError(f"compare_reports needs at least two drives' records, got {len(reports)}")
     values = [
-        {r["id"]: r["iri_m_per_km"] for r in rep if r.get("iri_m_per_km") is not None}
+        {
+            (r["id"], r.get("direction")): r["iri_m_per_km"]
+            for r in rep
+            if r.get("iri_m_per_km") is not None
+        }
         for rep in reports
     ]
-    ids = sorted(set().union(*values), key=str)
+    keys = sorted(set().union(*values), key=lambda k: (str(k[0]), str(k[1])))
     per = {}
-    for sid in ids:
-        v = np.array([d[sid] for d in values if sid in d])
+    for key in keys:
+        v = np.array([d[key] for d in values if key in d])
         if v.size < 2:
             continue
-        pairs = [abs(a - b) for a, b in itertools.combinations(v, 2)]
-        mean = float(np.mean(v))
-        per[sid] = {"mean": mean, "n": int(v.size), "mad_pct": 100.0 * float(np.mean(pairs)) / mean}
+        per[key] = {
+            "mean": float(np.mean(v)),
+            "n": int(v.size),
+            "mad_pct": _mad_pct(v, itertools.combinations(v, 2)),
+        }
     corr = {}
     for i, j in itertools.combinations(range(len(values)), 2):
-        common = [s for s in ids if s in values[i] and s in values[j]]
+        common = [k for k in keys if k in values[i] and k in values[j]]
         if len(common) < 3:
             corr[(i, j)] = None
             continue
-        a = np.array([values[i][s] for s in common])
-        b = np.array([values[j][s] for s in common])
+        a = np.array([values[i][k] for k in common])
+        b = np.array([values[j][k] for k in common])
         corr[(i, j)] = float(np.corrcoef(a, b)[0, 1])
+    opposite = {}
+    for sid in sorted({k[0] for k in keys}, key=str):
+        fwd = [d[(sid, 1)] for d in values if (sid, 1) in d]
+        bwd = [d[(sid, -1)] for d in values if (sid, -1) in d]
+        if fwd and bwd:
+            v = np.array(fwd + bwd)
+            pairs = list(itertools.product(fwd, bwd))
+            opposite[sid] = {
+                "mean": float(np.mean(v)),
+                "n": len(pairs),
+                "mad_pct": _mad_pct(v, pairs),
+            }
     mad = float(np.mean([p["mad_pct"] for p in per.values()])) if per else None
-    return {"sections": per, "mad_pct": mad, "correlation": corr}
+    opp = float(np.mean([p["mad_pct"] for p in opposite.values()])) if opposite else None
+    return {
+        "sections": per,
+        "mad_pct": mad,
+        "correlation": corr,
+        "opposite": opposite,
+        "opposite_mad_pct": opp,
+    }
 
 
 __all__ = [
@@ -390,10 +423,14 @@ __all__ = [
     "Interval",
     "Section",
     "SectionError",
+    "DIRECTIONS",
+    "MIN_IRI_M",
     "compare_reports",
     "local_xy",
     "match_drive",
+    "pass_records",
     "read_sections",
     "section_length",
     "section_records",
+    "sections_of",
 ]

@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 
-from ..recording import wgs84_distance
+from ..geo import wgs84_distance
 from ._table import merge_repeated
 
 MAX_ACCURACY_M = 20.0

@@ -13,7 +13,7 @@ import re
 
 import numpy as np
 
-from ..recording import RATE_RANGE_HZ  # the time unit is the one that puts the median step here
+from ..conditioning import RATE_RANGE_HZ  # the time unit is the one that puts the median step here
 
 DELIMITERS = {",": "comma", ";": "semicolon", "\t": "tab"}
 """Field delimiters recognised, with their names."""
