@@ -8,6 +8,7 @@ centred on the data (:func:`local_crs`); networks are read and written with geop
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import numpy as np
@@ -78,20 +79,23 @@ def local_crs(lat, lon):
     )
 
 
-def to_local(lat, lon, crs) -> tuple[np.ndarray, np.ndarray]:
-    """East and north in ``crs`` (m) of points given in degrees on WGS84."""
+@functools.lru_cache(maxsize=64)
+def _transformer(source: str, target: str):
     from pyproj import Transformer
 
-    t = Transformer.from_crs(WGS84, crs, always_xy=True)
+    return Transformer.from_crs(source, target, always_xy=True)
+
+
+def to_local(lat, lon, crs) -> tuple[np.ndarray, np.ndarray]:
+    """East and north in ``crs`` (m) of points given in degrees on WGS84."""
+    t = _transformer(WGS84, crs.to_wkt())
     x, y = t.transform(np.asarray(lon, dtype=float), np.asarray(lat, dtype=float))
     return np.asarray(x, dtype=float), np.asarray(y, dtype=float)
 
 
 def to_wgs84(x, y, crs) -> tuple[np.ndarray, np.ndarray]:
     """Latitude and longitude (degrees, WGS84) of points east ``x``, north ``y`` in ``crs``."""
-    from pyproj import Transformer
-
-    t = Transformer.from_crs(crs, WGS84, always_xy=True)
+    t = _transformer(crs.to_wkt(), WGS84)
     lon, lat = t.transform(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
     return np.asarray(lat, dtype=float), np.asarray(lon, dtype=float)
 

@@ -160,14 +160,19 @@ def match_drive(
     labels = np.full(px.size, -1)
     chains = np.zeros((len(sections), px.size))
     cos_max = math.cos(math.radians(max_angle_deg))
-    for j, s in enumerate(sections):
-        line = shapely.LineString(np.column_stack(geo.to_local(s.lat, s.lon, crs)))
-        d, chain, u = geo.locate(line, px, py)
-        c = np.sum(u * travel, axis=1)
-        ok = (d <= tolerance_m) & (np.abs(c) >= cos_max) & (d < best)
-        best[ok] = d[ok]
-        labels[ok] = 2 * j + (c[ok] < 0)
-        chains[j] = chain
+    lines = [shapely.LineString(np.column_stack(geo.to_local(s.lat, s.lon, crs))) for s in sections]
+    # candidate (point, section) pairs within the tolerance, from an R-tree of the sections
+    pt, sec = shapely.STRtree(lines).query(
+        shapely.points(px, py), predicate="dwithin", distance=tolerance_m
+    )
+    for j in np.unique(sec):
+        i = pt[sec == j]
+        d, chain, u = geo.locate(lines[j], px[i], py[i])
+        c = np.sum(u * travel[i], axis=1)
+        ok = (d <= tolerance_m) & (np.abs(c) >= cos_max) & (d < best[i])
+        best[i[ok]] = d[ok]
+        labels[i[ok]] = 2 * j + (c[ok] < 0)
+        chains[j, i] = chain
     intervals: dict = {s.id: [] for s in sections}
     section = [None] * px.size
     for key, a, b in _runs(labels, dist, max_gap_m, min_run_m):

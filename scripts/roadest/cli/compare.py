@@ -1,9 +1,9 @@
-"""``roadest compare``: the section-by-section repeatability of several drives.
+"""``roadest compare``: the section-by-section repeatability of several drives, per direction.
 
 Each report is the JSON that ``roadest estimate --sections network.geojson --json`` prints
-(saved to a file); :func:`roadest.sections.compare_reports` gives, per section driven with an
-IRI in at least two of them, the mean IRI and the mean absolute difference between drives in
-% of the mean, and per pair of drives the correlation of their IRIs across the sections.
+(saved to a file); :func:`roadest.sections.compare_reports` compares passes in the same
+direction of travel (mean IRI, mean absolute difference in % of the mean, correlation per pair
+of drives) and reports the differences between opposite directions apart.
 """
 
 from __future__ import annotations
@@ -20,11 +20,13 @@ def add_parser(sub) -> argparse.ArgumentParser:
     """Add the ``compare`` command to the subparsers ``sub``."""
     r = sub.add_parser(
         "compare",
-        help="section-by-section repeatability of several drives",
+        help="section-by-section repeatability of several drives, per direction of travel",
         description="Compare the IRI per section of several drives of a network: the JSON reports of "
-        "'roadest estimate --sections network.geojson --json > drive.json'. Per section: the mean IRI, "
-        "the mean absolute difference between drives in %% of the mean; per pair of drives: the "
-        "correlation of their IRIs across the sections both drove.",
+        "'roadest estimate --sections network.geojson --json > drive.json'. Passes are compared "
+        "with passes in the same direction of travel (per section and direction: the mean IRI, the "
+        "mean absolute difference between drives in %% of the mean; per pair of drives: the "
+        "correlation of their IRIs across the sections and directions both drove); the "
+        "differences between opposite directions (another wheel path) are reported apart.",
     )
     r.add_argument("reports", metavar="REPORT.json", nargs="+", help="reports of estimate --json")
     r.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
@@ -64,8 +66,12 @@ def comparison(paths: list[str]) -> dict:
     return drive.json_ready(
         {
             "reports": list(paths),
-            "sections": [{"id": k, **v} for k, v in result["sections"].items()],
+            "sections": [
+                {"id": sid, "direction": d, **v} for (sid, d), v in result["sections"].items()
+            ],
             "mad_pct": result["mad_pct"],
+            "opposite": [{"id": sid, **v} for sid, v in result["opposite"].items()],
+            "opposite_mad_pct": result["opposite_mad_pct"],
             "correlation": [
                 {"drives": [i, j], "reports": [paths[i], paths[j]], "correlation": r}
                 for (i, j), r in result["correlation"].items()
@@ -80,20 +86,33 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(out))
         return 0
-    print(f"Repeatability of {len(args.reports)} drives, section by section:")
+    print(f"Repeatability of {len(args.reports)} drives, section by section, same direction:")
     if not out["sections"]:
-        print("  no section has an IRI in two drives or more")
-        return 0
-    width = max(8, *(len(str(s["id"])) for s in out["sections"]))
-    print(f"  {'id':<{width}}  drives  mean IRI m/km  mean abs. difference % of mean")
-    for s in out["sections"]:
-        print(f"  {str(s['id']):<{width}}  {s['n']:6d}  {s['mean']:13.2f}  {s['mad_pct']:8.1f}")
-    print(f"  mean over {len(out['sections'])} section(s): {out['mad_pct']:.1f} %")
-    for pair in out["correlation"]:
-        r = pair["correlation"]
-        a, b = pair["reports"]
+        print("  no section has an IRI in two drives or more in the same direction")
+    else:
+        width = max(8, *(len(str(s["id"])) for s in out["sections"]))
+        print(f"  {'id':<{width}}  dir  drives  mean IRI m/km  mean abs. difference % of mean")
+        for s in out["sections"]:
+            d = "-" if s["direction"] is None else f"{s['direction']:+d}"
+            print(
+                f"  {str(s['id']):<{width}}  {d:>3}  {s['n']:6d}  {s['mean']:13.2f}  "
+                f"{s['mad_pct']:8.1f}"
+            )
         print(
-            f"  correlation across sections, {a} and {b}: "
-            + ("- (fewer than three sections in common)" if r is None else f"{r:.3f}")
+            f"  mean over {len(out['sections'])} section(s) and direction(s): {out['mad_pct']:.1f} %"
         )
+        for pair in out["correlation"]:
+            r = pair["correlation"]
+            a, b = pair["reports"]
+            print(
+                f"  correlation across sections, {a} and {b}: "
+                + ("- (fewer than three sections in common)" if r is None else f"{r:.3f}")
+            )
+    if out["opposite"]:
+        print("Opposite directions (+1 against -1, any drives), reported apart:")
+        width = max(8, *(len(str(s["id"])) for s in out["opposite"]))
+        print(f"  {'id':<{width}}  pairs  mean IRI m/km  mean abs. difference % of mean")
+        for s in out["opposite"]:
+            print(f"  {str(s['id']):<{width}}  {s['n']:5d}  {s['mean']:13.2f}  {s['mad_pct']:8.1f}")
+        print(f"  mean over {len(out['opposite'])} section(s): {out['opposite_mad_pct']:.1f} %")
     return 0
