@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 JOBS ?= 2
 SNAKEMAKE := $(BIN)/snakemake --profile profiles/default
 
-.PHONY: tables figures report test bench lint unlock clean
+.PHONY: tables figures report test bench lint unlock clean survey
 
 # Run Snakemake targets under a flock held for the run: a lock Snakemake left behind after a
 # killed run (SIGKILL) is cleared first, which is safe because no other `make` run holds the
@@ -40,7 +40,7 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check scripts tests benchmarks docs experiments
 	$(BIN)/ruff format --check scripts tests benchmarks docs experiments
-	$(BIN)/snakefmt --check Snakefile workflow/rules
+	$(BIN)/snakefmt --check Snakefile workflow/rules workflow/survey
 	$(BIN)/snakemake --lint --configfile config/config.yaml
 
 bench: $(STAMP)
@@ -48,3 +48,8 @@ bench: $(STAMP)
 
 clean:
 	rm -rf results/tables results/figures results/data results/logs results/benchmarks results/report.html
+
+# The survey workflow (workflow/survey/) on SURVEY (default: the phyphox drives in tests/data).
+SURVEY ?= config/survey.yaml
+survey: $(STAMP)
+	$(BIN)/roadest survey $(SURVEY) -j$(JOBS)

@@ -11,6 +11,7 @@ dependencies:
       - argparse-dataclass==2.0.0
       - attrs==26.1.0
       - black==26.12.0
+      - branca==0.8.2
       - certifi==2026.10.19.post1
       - charset-normalizer==3.5.3
       - click==8.5.1
@@ -23,11 +24,14 @@ dependencies:
       - docutils==0.22.4
       - dpath==2.2.0
       - fastjsonschema==2.22.3
+      - folium==1.0.0
       - fonttools==4.69.1
+      - geopandas==1.2.1
       - gitdb==4.0.12
       - GitPython==3.2.1
       - greenlet==3.5.6
       - humanfriendly==10.1
+      - hypothesis==6.173.2
       - idna==3.22
       - immutables==0.21
       - iniconfig==2.3.1
@@ -55,7 +59,9 @@ dependencies:
       - pydantic==2.14.4
       - pydantic_core==2.50.5
       - Pygments==2.21.0
+      - pyogrio==0.13.0
       - pyparsing==3.3.3
+      - pyproj==3.7.2
       - pytest==9.2.0
       - python-dateutil==4.0.0
       - pytokens==0.4.1
@@ -63,8 +69,10 @@ dependencies:
       - referencing==0.37.0
       - requests==2.34.2
       - rpds-py==2026.9.1
+      - ruff==0.17.5
       - scikit-learn==1.9.1
       - scipy==1.17.1
+      - shapely==2.2.0
       - shfmt-py==4.2.0
       - smart_open==7.7.1
       - smmap==5.0.3
@@ -78,6 +86,7 @@ dependencies:
       - snakemake-interface-report-plugins==1.3.0
       - snakemake-interface-scheduler-plugins==2.0.2
       - snakemake-interface-storage-plugins==4.4.1
+      - sortedcontainers==2.4.0
       - SQLAlchemy==2.0.59
       - sqlmodel==0.0.37
       - tabulate==0.10.0
@@ -90,4 +99,5 @@ dependencies:
       - tzdata==2026.6
       - urllib3==2.8.0
       - wrapt==2.5.2
+      - xyzservices==2026.9.1
       - yte==1.9.4

@@ -52,7 +52,7 @@ from __future__ import annotations
 import sys
 
 from .. import recording, units
-from . import calibrate, compare, estimate, iri, simulate
+from . import calibrate, compare, estimate, iri, simulate, survey
 from ._common import CLIError, Parser, load_car
 from .estimate import DEFAULT_ESTIMATOR, read_recording
 
@@ -64,7 +64,7 @@ SEGMENT_M = recording.SEGMENT_M
 """Default IRI reporting segment, m."""
 MIN_STRETCH_M = recording.MIN_CENTRAL_M
 """Shortest reported part of a stretch, m (a stretch needs 2 MARGIN_M + MIN_STRETCH_M)."""
-COMMANDS = (estimate, iri, simulate, compare, calibrate)
+COMMANDS = (estimate, iri, simulate, compare, calibrate, survey)
 """The command modules, each with ``add_parser(subparsers)`` and ``run(args)``."""
 
 

@@ -170,9 +170,9 @@ def load(config: dict, base: str | Path = ".", *, check_files: bool = True) -> S
                 continue
             seen[did] = str(p)
             drives.append(Drive(did, str(p), car, None if calib_path is None else str(calib_path)))
-    network = None if cfg["network"] is None else str(_resolve(base, cfg["network"]))
+    network = None if cfg["network"] is None else str(_resolve(base, cfg["network"]).resolve())
     survey = Survey(
-        tuple(drives), network, str(_resolve(base, cfg["output"])),
+        tuple(drives), network, str(_resolve(base, cfg["output"]).resolve()),
         float(cfg["section_m"]), float(cfg["tolerance_m"]), float(cfg["segment_m"]),
         float(cfg["min_coverage"]),
     )  # fmt: skip

@@ -76,7 +76,9 @@ def build_roads(lines: list, tolerance_m: float) -> list:
             chunk = substring(line, a, b)
             upto = own_ends[k - 2] if k >= 2 else first_own
             near = added[:upto]
-            new = chunk if not near else chunk.difference(shapely.union_all(near).buffer(tolerance_m))
+            new = (
+                chunk if not near else chunk.difference(shapely.union_all(near).buffer(tolerance_m))
+            )
             for part in getattr(new, "geoms", [new]):
                 if part.geom_type == "LineString" and not part.is_empty:
                     added.append(part)

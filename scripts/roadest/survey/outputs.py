@@ -21,6 +21,8 @@ IRI_BANDS = (
 """The map's IRI bands, m/km, and their colours (display bands, not a standard's classes)."""
 NO_IRI = "#9e9e9e"
 """Colour of a record without an IRI."""
+AREA_GAP_M = 1000.0
+"""Parts of the network farther apart than this get panels of their own in the PNG, m."""
 OFFSET_M = 4.0
 """On the maps each direction is drawn this far to the right of its travel, m."""
 
@@ -95,7 +97,7 @@ def write_html_map(frame, path: str, title: str = "roadest survey") -> None:
         folium.PolyLine(
             [(y, x) for x, y in np.asarray(g.coords)[:, :2]],
             color=band_colour(row["iri_m_per_km"]),
-            weight=5,
+            weight=5 if row["passes"] > 0 else 1,
             opacity=0.9,
             popup=folium.Popup(html, max_width=420),
             tooltip=f"{row['id']} ({row['direction']:+d}): {_fmt(row['iri_m_per_km'])} m/km",
@@ -122,8 +124,22 @@ def _fmt(v) -> str:
     return "-" if v is None else str(v)
 
 
+def areas(frame, gap_m: float = AREA_GAP_M) -> np.ndarray:
+    """An area number per row: sections closer than ``gap_m`` to each other share one."""
+    import shapely
+
+    lat = np.concatenate([np.asarray(g.coords)[:, 1] for g in frame.geometry])
+    lon = np.concatenate([np.asarray(g.coords)[:, 0] for g in frame.geometry])
+    local = frame.to_crs(geo.local_crs(lat, lon)).geometry
+    blobs = shapely.union_all(local.buffer(gap_m / 2).to_numpy())
+    polys = list(getattr(blobs, "geoms", [blobs]))
+    return np.array([next(k for k, p in enumerate(polys) if p.intersects(g)) for g in local])
+
+
 def write_png_map(frame, path: str, title: str = "roadest survey") -> None:
-    """A static PNG of the map (geopandas' plot through matplotlib), the same colours and legend."""
+    """A static PNG of the map (geopandas' plot through matplotlib), the same colours and
+    legend; one panel per area of the network (:func:`areas`), records not driven thin grey
+    beneath the driven ones."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -131,19 +147,37 @@ def write_png_map(frame, path: str, title: str = "roadest survey") -> None:
     from matplotlib.lines import Line2D
 
     shown = offset_frame(frame)
-    lat0 = float(np.mean(shown.total_bounds[[1, 3]]))
-    fig, ax = plt.subplots(figsize=(8, 7), dpi=120)
-    colours = [band_colour(v) for v in shown["iri_m_per_km"]]
-    shown.plot(ax=ax, color=colours, linewidth=2.5)
-    ax.set_aspect(1.0 / math.cos(math.radians(lat0)))
-    ax.set_xlabel("longitude, degrees")
-    ax.set_ylabel("latitude, degrees")
-    ax.set_title(title)
+    area = areas(frame)
+    n = int(area.max()) + 1
+    cols = min(n, 3)
+    rows = int(math.ceil(n / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 4.6 * rows), dpi=120, squeeze=False)
+    driven = shown["passes"].to_numpy() > 0
+    for k, ax in enumerate(axes.ravel()):
+        if k >= n:
+            ax.set_axis_off()
+            continue
+        here = area == k
+        part = shown[here & ~driven]
+        if len(part):
+            part.plot(ax=ax, color=NO_IRI, linewidth=0.8)
+        part = shown[here & driven]
+        if len(part):
+            part.plot(ax=ax, color=[band_colour(v) for v in part["iri_m_per_km"]], linewidth=2.5)
+        lat0 = float(np.mean(shown[here].total_bounds[[1, 3]]))
+        ax.set_aspect(1.0 / math.cos(math.radians(lat0)))
+        ax.ticklabel_format(useOffset=False)
+        ax.tick_params(labelsize=7)
+        ax.locator_params(axis="x", nbins=3)
+        ax.set_title(f"area {k + 1}: {np.count_nonzero(here & driven)} records driven", fontsize=9)
     handles = [Line2D([], [], color=c, lw=3, label=band_label(lo, hi)) for lo, hi, c in IRI_BANDS]
-    handles.append(Line2D([], [], color=NO_IRI, lw=3, label="no IRI"))
-    ax.legend(handles=handles, loc="best", fontsize=8, title=f"each direction {OFFSET_M:g} m right")
-    ax.ticklabel_format(useOffset=False)
-    fig.tight_layout()
+    handles.append(Line2D([], [], color=NO_IRI, lw=1, label="direction not driven"))
+    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=8, frameon=False)
+    fig.suptitle(
+        f"{title}: IRI per section and direction (each drawn {OFFSET_M:g} m right of its travel)",
+        fontsize=10,
+    )
+    fig.tight_layout(rect=(0, 0.08, 1, 0.95))
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
     plt.close(fig)
