@@ -14,8 +14,10 @@ from .. import iso8608
 PASS_REL_SD = 0.08
 """Per-pass error model: the standard deviation of one pass's IRI, a fraction of the IRI (an
 assumption: 8 % is the sd that gives the 9.2 % mean absolute difference measured between two
-same-direction drives of one street, ``E|X - Y| = 2 sd / sqrt(pi)``); the floor of the
-interval's spread."""
+same-direction drives of one street, ``E|X - Y| = 2 sd / sqrt(pi)``), pooled into the
+interval's variance (:func:`interval`)."""
+PRIOR_DF = 2.0
+"""Degrees of freedom the per-pass error model weighs in the interval's variance."""
 LEVEL = 0.95
 """Confidence level of the interval."""
 MIN_PASS_COVERAGE = 0.5
@@ -65,21 +67,22 @@ def passes_of(matches: pd.DataFrame, lengths: dict) -> pd.DataFrame:
 def interval(values: np.ndarray, level: float = LEVEL) -> tuple[float, float, float]:
     """Mean and confidence interval of a section's IRI from its passes' IRIs (m/km).
 
-    A t-interval over the passes, ``mean +- t(level, n - 1) s / sqrt(n)``, with the sample sd
-    ``s`` floored at the per-pass error model ``PASS_REL_SD * mean``; one pass: ``mean +-
-    z(level) PASS_REL_SD mean``. Assumes the passes independent and unbiased (a calibrated
-    car) with normal errors.
+    A t-interval over the passes whose variance pools the passes' sample variance (``n - 1``
+    degrees of freedom) with the per-pass error model ``(PASS_REL_SD * mean)^2`` worth
+    :data:`PRIOR_DF` degrees of freedom: ``s^2 = ((n - 1) s_p^2 + nu0 sd0^2) / (n - 1 + nu0)``,
+    ``mean +- t(level, n - 1 + nu0) s / sqrt(n)``. One pass rests on the model alone. Assumes
+    the passes independent and unbiased (a calibrated car) with normal errors.
     """
     from scipy import stats
 
     v = np.asarray(values, dtype=float)
+    n = v.size
     m = float(np.mean(v))
-    floor = PASS_REL_SD * abs(m)
-    if v.size == 1:
-        half = float(stats.norm.ppf(0.5 + level / 2)) * floor
-    else:
-        s = max(float(np.std(v, ddof=1)), floor)
-        half = float(stats.t.ppf(0.5 + level / 2, v.size - 1)) * s / math.sqrt(v.size)
+    sd0 = PASS_REL_SD * abs(m)
+    ss = float(np.sum((v - m) ** 2)) if n > 1 else 0.0
+    df = n - 1 + PRIOR_DF
+    s = math.sqrt((ss + PRIOR_DF * sd0**2) / df)
+    half = float(stats.t.ppf(0.5 + level / 2, df)) * s / math.sqrt(n)
     return m, m - half, m + half
 
 
@@ -191,3 +194,31 @@ def _record(sid, d, length, passes, spans, drives) -> dict:
     rec["flag"] = bool(reasons)
     rec["flag_reason"] = "; ".join(reasons) if reasons else None
     return rec
+
+
+def direction_spreads(table: pd.DataFrame) -> dict:
+    """Same-direction and opposite-direction spread over the network table (m/km, %).
+
+    Returns
+    -------
+    dict
+        ``same_direction_sd_pct``: mean over records with two passes or more of the sd
+        between their passes in % of their mean (None without such a record);
+        ``same_direction_records``: how many; ``opposite_mad_pct``: mean over sections with an
+        IRI in both directions of ``|IRI(+1) - IRI(-1)|`` in % of their mean;
+        ``opposite_sections``: how many.
+    """
+    multi = table[table["passes"] >= 2]
+    same = None if multi.empty else float(multi["spread_pct"].mean())
+    wide = table.pivot_table(index="id", columns="direction", values="iri_m_per_km")
+    both = wide.dropna() if set(DIRECTIONS) <= set(wide.columns) else wide.iloc[:0]
+    opp = None
+    if len(both):
+        a, b = both[1].to_numpy(), both[-1].to_numpy()
+        opp = float(np.mean(100.0 * np.abs(a - b) / ((a + b) / 2)))
+    return {
+        "same_direction_sd_pct": same,
+        "same_direction_records": int(len(multi)),
+        "opposite_mad_pct": opp,
+        "opposite_sections": int(len(both)),
+    }

@@ -10,8 +10,10 @@ from .. import geo
 
 TRACK_STEP_M = 2.0
 """Spacing of the track points the roads are built from, m of drive distance."""
-CHUNK_M = 50.0
-"""Length of the pieces a track is merged in, m (longer than twice the lane tolerance)."""
+CHUNK_TOLERANCES = 2.0
+"""Length of the pieces a track is merged in, in lane tolerances: the piece before a piece
+is left out of what it is merged with, and one two tolerances long keeps its start farther
+than a tolerance from the one before that."""
 MIN_ROAD_M = 40.0
 """Shortest new piece of track that becomes a road, m (shorter ones are GPS scatter at the
 edge of a road already built, or the stub of a junction)."""
@@ -52,7 +54,7 @@ def track_lines(tracks: dict, crs) -> dict:
 def build_roads(lines: list, tolerance_m: float) -> list:
     """Merge tracks into roads.
 
-    Each track is taken in pieces of :data:`CHUNK_M`, in order; a piece adds what of it lies
+    Each track is taken in pieces of :data:`CHUNK_TOLERANCES` times ``tolerance_m``, in order; a piece adds what of it lies
     farther than ``tolerance_m`` from the roads so far (every earlier track, and this track up
     to the piece before the last, so that a track coming back along itself is merged with its
     own way out). The added parts are joined where they meet (:func:`shapely.line_merge`) and
@@ -68,13 +70,13 @@ def build_roads(lines: list, tolerance_m: float) -> list:
 
     added: list = []
     for line in lines:
-        n = max(1, int(np.ceil(line.length / CHUNK_M)))
+        n = max(1, int(np.ceil(line.length / (CHUNK_TOLERANCES * tolerance_m))))
         edges = np.linspace(0.0, line.length, n + 1)
         first_own = len(added)
         own_ends: list = []  # len(added) after each chunk of this track
         for k, (a, b) in enumerate(zip(edges[:-1], edges[1:])):
             chunk = substring(line, a, b)
-            upto = own_ends[k - 2] if k >= 2 else first_own
+            upto = own_ends[k - 2] if k >= 2 else first_own  # all but the piece before
             near = added[:upto]
             new = (
                 chunk if not near else chunk.difference(shapely.union_all(near).buffer(tolerance_m))

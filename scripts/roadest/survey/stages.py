@@ -84,6 +84,7 @@ def network_table(network_path: str, match_paths: list[str], stem: str) -> dict:
         "driven": int((table["passes"] > 0).sum()),
         "drives": sorted(found),
         "drives_touching_no_section": untouched,
+        **aggregate.direction_spreads(table),
         "outputs": paths,
     }
     with atomic_path(f"{stem}.json") as tmp:
