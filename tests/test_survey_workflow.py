@@ -186,7 +186,8 @@ def test_phyphox_survey_directions_reported_apart(phyphox_survey):
             rows = m[(m["id"] == sid) & (m["direction"] == d)]
             w = rows["end_m"] - rows["start_m"]
             # the record of a direction is that direction's pass, not a mean over both
-            assert rec["iri_m_per_km"] == pytest.approx((rows["iri_m_per_km"] * w).sum() / w.sum())
+            want = (rows["iri_m_per_km"] * w).sum() / w.sum()
+            assert rec["iri_m_per_km"] == pytest.approx(want, rel=1e-8)
     # measured: opposite directions differ by 19.9 % per section (31 sections); no street
     # in tests/data is driven twice in one direction
     assert summary["opposite_sections"] == len(both)

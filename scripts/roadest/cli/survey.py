@@ -38,6 +38,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     r.add_argument(
         "--snakefile", help=f"the workflow's Snakefile (default: ${ENV}, the checkout's)"
     )
+    r.add_argument("--profile", help="a Snakemake profile, e.g. profiles/slurm for a SLURM cluster")
     r.set_defaults(func=run)
     return r
 

@@ -70,7 +70,7 @@ def offset_frame(frame):
 
 def write_csv(table: pd.DataFrame, path: str) -> None:
     with atomic_path(path) as tmp:
-        table.to_csv(tmp, index=False, float_format="%.6g")
+        table.to_csv(tmp, index=False, float_format="%.9g")
 
 
 def write_html_map(frame, path: str, title: str = "roadest survey") -> None:
