@@ -97,7 +97,9 @@ def _union(spans) -> float:
     return total + (0.0 if cur is None else cur[1] - cur[0])
 
 
-def network_table(network, matches: dict, drives: dict) -> pd.DataFrame:
+def network_table(
+    network, matches: dict, drives: dict, min_pass_coverage: float = MIN_PASS_COVERAGE
+) -> pd.DataFrame:
     """The network table from every drive's matches.
 
     Parameters
@@ -108,6 +110,8 @@ def network_table(network, matches: dict, drives: dict) -> pd.DataFrame:
         Drive id -> its match rows (:func:`roadest.survey.match.match_passes`).
     drives : dict
         Drive id -> ``{"car": str, "calibrated": bool}``.
+    min_pass_coverage : float
+        A pass covering less of its section than this enters no figure (counted, flagged).
 
     Returns
     -------
@@ -140,7 +144,11 @@ def network_table(network, matches: dict, drives: dict) -> pd.DataFrame:
     rows = []
     for sid in network["id"]:
         for d in DIRECTIONS:
-            rows.append(_record(sid, d, lengths[sid], passes, spans.get((sid, d), []), drives))
+            rows.append(
+                _record(
+                    sid, d, lengths[sid], passes, spans.get((sid, d), []), drives, min_pass_coverage
+                )
+            )
     return pd.DataFrame.from_records(rows)
 
 
@@ -149,9 +157,9 @@ def _ends(line):
     return xy[:-1, 1], xy[:-1, 0], xy[1:, 1], xy[1:, 0]
 
 
-def _record(sid, d, length, passes, spans, drives) -> dict:
+def _record(sid, d, length, passes, spans, drives, min_cov) -> dict:
     p = passes[(passes["id"] == sid) & (passes["direction"] == d)]
-    used = p[(p["coverage"] >= MIN_PASS_COVERAGE) & p["iri_m_per_km"].notna()]
+    used = p[(p["coverage"] >= min_cov) & p["iri_m_per_km"].notna()]
     short = len(p) - len(used)
     coverage = min(1.0, _union(spans) / length) if spans else 0.0
     ids = sorted(set(used["drive"]))
@@ -184,11 +192,11 @@ def _record(sid, d, length, passes, spans, drives) -> dict:
         if not rec["calibrated"]:
             reasons.append("uncalibrated car: the IRI and interval carry its unknown bias")
     elif len(p):
-        reasons.append("no pass covering half of the section with an IRI")
+        reasons.append(f"no pass covering {min_cov:.0%} of the section with an IRI")
     else:
         reasons.append("not driven in this direction")
     if short and len(used):
-        reasons.append(f"{short} pass(es) covering under {MIN_PASS_COVERAGE:.0%} left out")
+        reasons.append(f"{short} pass(es) covering under {min_cov:.0%} left out")
     if len(p) and coverage < FULL_COVERAGE:
         reasons.append(f"covered {100 * coverage:.0f} % of the section")
     rec["flag"] = bool(reasons)

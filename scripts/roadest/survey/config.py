@@ -169,7 +169,14 @@ def load(config: dict, base: str | Path = ".", *, check_files: bool = True) -> S
                 problems.append(f"drives/{i}: {p} has the id {did!r} of {seen[did]}")
                 continue
             seen[did] = str(p)
-            drives.append(Drive(did, str(p), car, None if calib_path is None else str(calib_path)))
+            drives.append(
+                Drive(
+                    did,
+                    str(p.resolve()),
+                    car,
+                    None if calib_path is None else str(calib_path.resolve()),
+                )
+            )
     network = None if cfg["network"] is None else str(_resolve(base, cfg["network"]).resolve())
     survey = Survey(
         tuple(drives), network, str(_resolve(base, cfg["output"]).resolve()),

@@ -169,7 +169,11 @@ def write_png_map(frame, path: str, title: str = "roadest survey") -> None:
         ax.ticklabel_format(useOffset=False)
         ax.tick_params(labelsize=7)
         ax.locator_params(axis="x", nbins=3)
-        ax.set_title(f"area {k + 1}: {np.count_nonzero(here & driven)} records driven", fontsize=9)
+        ids = sorted({i for v in shown["drive_ids"][here & driven] for i in str(v).split(",") if i})
+        ax.set_title(
+            f"{', '.join(ids) or 'not driven'}: {np.count_nonzero(here & driven)} records",
+            fontsize=9,
+        )
     handles = [Line2D([], [], color=c, lw=3, label=band_label(lo, hi)) for lo, hi, c in IRI_BANDS]
     handles.append(Line2D([], [], color=NO_IRI, lw=1, label="direction not driven"))
     fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=8, frameon=False)

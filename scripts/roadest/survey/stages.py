@@ -67,7 +67,12 @@ def matches(profile_path: str, network_path: str, out: str, tolerance_m: float) 
     print(f"{meta['drive']}: {len(m)} matched runs over {m['id'].nunique()} sections")
 
 
-def network_table(network_path: str, match_paths: list[str], stem: str) -> dict:
+def network_table(
+    network_path: str,
+    match_paths: list[str],
+    stem: str,
+    min_coverage: float = aggregate.MIN_PASS_COVERAGE,
+) -> dict:
     """The network table and its maps; ``stem``.json says which drives touched no section."""
     net = geo.read_network(network_path)
     found, drives = {}, {}
@@ -75,7 +80,7 @@ def network_table(network_path: str, match_paths: list[str], stem: str) -> dict:
         m, meta = estimate.read(p, MATCHES)
         found[meta["drive"]] = m
         drives[meta["drive"]] = {"car": meta["car"], "calibrated": bool(meta["calibrated"])}
-    table = aggregate.network_table(net, found, drives)
+    table = aggregate.network_table(net, found, drives, min_coverage)
     paths = outputs.write_all(net, table, stem)
     untouched = sorted(d for d, m in found.items() if m.empty)
     summary = {

@@ -11,6 +11,8 @@ rule aggregate:
         "logs/aggregate.log",
     benchmark:
         "benchmarks/aggregate.tsv"
+    params:
+        min_coverage=SURVEY.min_coverage,
     conda:
         "../../envs/roadest.yaml"
     script:

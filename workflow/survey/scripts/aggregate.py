@@ -6,7 +6,9 @@ from roadest.survey import stages
 
 def main(s) -> None:
     with stages.logged(s.log[0]):
-        stages.network_table(s.input.network, list(s.input.matches), "sections")
+        stages.network_table(
+            s.input.network, list(s.input.matches), "sections", s.params.min_coverage
+        )
 
 
 if __name__ == "__main__":
