@@ -38,8 +38,8 @@ test: $(STAMP)
 	$(BIN)/python -m pytest
 
 lint: $(STAMP)
-	$(BIN)/ruff check scripts tests benchmarks docs experiments
-	$(BIN)/ruff format --check scripts tests benchmarks docs experiments
+	$(BIN)/ruff check scripts tests benchmarks docs experiments workflow/survey/scripts
+	$(BIN)/ruff format --check scripts tests benchmarks docs experiments workflow/survey/scripts
 	$(BIN)/snakefmt --check Snakefile workflow/rules workflow/survey
 	$(BIN)/snakemake --lint --configfile config/config.yaml
 

@@ -206,7 +206,8 @@ def same_street(export: Path, work: Path) -> dict:
     dict
         ``passes`` (the two windows, s), ``sections`` (how many cut), ``covered`` (per pass,
         the ids of the sections covered 90 % or more), ``iri`` (per pass, id -> m/km),
-        ``mad_pct`` (``roadest compare``'s mean over the sections), ``compare`` (its JSON).
+        ``mad_pct`` (``roadest compare``'s mean over the sections of the opposite-direction
+        differences: the passes drive the street both ways), ``compare`` (its JSON).
     """
     lines = export_lines(export)
     loc = fixes(lines)
@@ -234,7 +235,7 @@ def same_street(export: Path, work: Path) -> dict:
         "sections": len(doc["features"]),
         "covered": [[s["id"] for s in r["sections"] if not s["flag"]] for r in reports],
         "iri": [{s["id"]: s["iri_m_per_km"] for s in r["sections"]} for r in reports],
-        "mad_pct": cmp["mad_pct"],
+        "mad_pct": cmp["opposite_mad_pct"],
         "compare": cmp,
     }
 

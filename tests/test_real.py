@@ -60,9 +60,11 @@ def test_same_street_both_passes_matched(street, run):
     # q2_01's passes stops once on the street, which leaves sections covered < 90 %
     for covered in s["covered"]:
         assert len(covered) >= s["sections"] - 3  # measured: q1_00 8 / 8, q2_01 13 / 15
-    compared = s["compare"]["sections"]
+    # the passes drive the street both ways: compare reports them apart, one pair a section
+    assert s["compare"]["sections"] == []
+    compared = s["compare"]["opposite"]
     assert {c["id"] for c in compared} == set(s["iri"][0])  # every section in both drives
-    assert all(c["n"] == 2 for c in compared)
+    assert all(c["n"] == 1 for c in compared)
 
 
 @pytest.mark.parametrize("run", ["q1_00", "q2_01"])
