@@ -42,6 +42,7 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check scripts tests benchmarks docs experiments workflow/survey/scripts
 	$(BIN)/snakefmt --check Snakefile workflow/rules workflow/survey
 	$(BIN)/snakemake --lint --configfile config/config.yaml
+	$(BIN)/snakemake -s workflow/survey/Snakefile --config survey=config/survey.yaml --lint
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py
