@@ -236,3 +236,23 @@ def test_a_drive_touching_no_section_is_reported_not_fatal(tmp_path):
     assert (table["flag_reason"] == "not driven in this direction").all()
     for suffix in ("csv", "geojson", "gpkg", "html", "png"):
         assert (tmp_path / f"sections.{suffix}").stat().st_size > 0
+
+
+@pytest.mark.slow
+def test_benchmark_small_survey_recovers_the_true_iri():
+    """benchmarks/survey.py on one 500 m road, both directions, two passes each (ORACLE: the
+    true road): calibrated cars within 5 % of the true section IRI on average (measured
+    -4.4 % mean, 4.4 % mean absolute at seed 1), the uncalibrated car's bias far outside its
+    interval (measured -20 %, coverage 0)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "survey.py"
+    spec = importlib.util.spec_from_file_location("survey_bench", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    out = bench.main(["--roads", "1", "--road-m", "500", "--passes", "2", "--seed", "1"])
+    cal, unc = out["results"]["calibrated"], out["results"]["uncalibrated"]
+    assert cal["records"] == cal["of"] == 10
+    assert abs(cal["mean_error_pct"]) < 7.0 and cal["interval_coverage"] >= 0.8
+    assert unc["mean_error_pct"] < -10.0 and unc["interval_coverage"] < 0.5
