@@ -142,13 +142,13 @@ def network_table(
     cols = ["id", "direction", "start_m", "coverage", "iri_m_per_km", "gd_n0", "drive"]
     passes = pd.concat(all_passes, ignore_index=True) if all_passes else pd.DataFrame(columns=cols)
     rows = []
+    groups = dict(tuple(passes.groupby(["id", "direction"])))
+    empty = passes.iloc[:0]
     for sid in network["id"]:
         for d in DIRECTIONS:
-            rows.append(
-                _record(
-                    sid, d, lengths[sid], passes, spans.get((sid, d), []), drives, min_pass_coverage
-                )
-            )
+            p = groups.get((sid, d), empty)
+            span = spans.get((sid, d), [])
+            rows.append(_record(sid, d, lengths[sid], p, span, drives, min_pass_coverage))
     return pd.DataFrame.from_records(rows)
 
 
@@ -157,8 +157,7 @@ def _ends(line):
     return xy[:-1, 1], xy[:-1, 0], xy[1:, 1], xy[1:, 0]
 
 
-def _record(sid, d, length, passes, spans, drives, min_cov) -> dict:
-    p = passes[(passes["id"] == sid) & (passes["direction"] == d)]
+def _record(sid, d, length, p, spans, drives, min_cov) -> dict:
     used = p[(p["coverage"] >= min_cov) & p["iri_m_per_km"].notna()]
     short = len(p) - len(used)
     coverage = min(1.0, _union(spans) / length) if spans else 0.0

@@ -23,6 +23,20 @@ def _clip(iv: sections.Interval, lo: float, hi: float) -> sections.Interval | No
     return sections.Interval(a, b, c0, c0 + rate * (b - a), iv.direction)
 
 
+def near(network: list, frame: pd.DataFrame, margin_m: float) -> list:
+    """The sections whose bounding box comes within ``margin_m`` (plus 1e-3 degrees) of the
+    drive's: what a drive can match, so a drive's cost does not grow with the network."""
+    pad = 1e-3 + margin_m / 111e3
+    la0, la1 = frame["lat"].min() - pad, frame["lat"].max() + pad
+    pad_lon = pad / max(np.cos(np.radians(frame["lat"].mean())), 0.1)
+    lo0, lo1 = frame["lon"].min() - pad_lon, frame["lon"].max() + pad_lon
+    return [
+        s
+        for s in network
+        if s.lat.max() >= la0 and s.lat.min() <= la1 and s.lon.max() >= lo0 and s.lon.min() <= lo1
+    ]
+
+
 def match_passes(
     frame: pd.DataFrame, meta: dict, network: list, tolerance_m: float
 ) -> pd.DataFrame:
@@ -50,7 +64,7 @@ def match_passes(
     dx = float(meta["dx_m"])
     rows = []
     lengths = {s.id: sections.section_length(s) for s in network}
-    for k, g in frame.groupby("stretch", sort=True):
+    for k, g in frame.groupby("stretch", sort=True) if network else ():
         x = g["distance_m"].to_numpy()
         y = g["elevation_m"].to_numpy()
         at = np.append(np.arange(x[0], x[-1], STEP_M), x[-1])

@@ -59,7 +59,7 @@ def built_network(profile_paths: list[str], out: str, section_m: float, toleranc
 def matches(profile_path: str, network_path: str, out: str, tolerance_m: float) -> None:
     """One drive's passes over the network."""
     frame, meta = estimate.read(profile_path, PROFILE)
-    net = sections.read_sections(network_path)
+    net = match.near(sections.read_sections(network_path), frame, tolerance_m)
     m = match.match_passes(frame, meta, net, tolerance_m)
     estimate.write(
         m, out, MATCHES, meta["drive"], {"car": meta["car"], "calibrated": meta["calibrated"]}
