@@ -28,7 +28,7 @@ figures: $(STAMP)
 	$(call run,figures)
 
 report: $(STAMP)
-	$(call run,all)
+	$(call run,all results_page)
 	$(SNAKEMAKE) --report results/report.html
 
 unlock: $(STAMP)

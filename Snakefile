@@ -1,6 +1,7 @@
 # roadest: the robustness study of road profile estimation under uncertainty.
 #   snakemake --profile profiles/default tables    (Tables 3 to 8 and errors.parquet)
 #   snakemake --profile profiles/default figures
+#   snakemake --profile profiles/default results_page   (docs/results.md)
 #   snakemake --report results/report.html
 from snakemake.utils import min_version
 
@@ -35,6 +36,7 @@ include: "workflow/rules/estimates.smk"
 include: "workflow/rules/errors.smk"
 include: "workflow/rules/tables.smk"
 include: "workflow/rules/figures.smk"
+include: "workflow/rules/report.smk"
 
 
 rule all:

@@ -1,5 +1,5 @@
 # roadest: the paper's robustness study and the realism study (the default). Every key is
-# explained in config/README.md and checked by workflow/schemas/config.schema.yaml.
+# explained in config/README.md and checked by scripts/roadest/data/config.schema.yaml.
 seed: 2024
 n_samples: 500          # Monte Carlo samples per cell (the paper: 500)
 shard_size: 500         # samples per artifact (one shard per cell; see config/README.md)

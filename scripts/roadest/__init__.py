@@ -1,15 +1,17 @@
 """roadest: road profile estimation from vehicle responses, and its Monte Carlo robustness study.
 
-Modules: :mod:`iso8608` (roads), :mod:`vehicle` (quarter-car, Newmark), :mod:`noise`,
-:mod:`estimators`, :mod:`metrics`, :mod:`iri`, :mod:`report`, :mod:`cli`. SI units
-throughout; random generators are passed in as ``rng``. Submodules load on first use
-(``roadest.iso8608`` or ``from roadest import iso8608``), so a workflow job pays only for
-what it imports.
+SI units throughout; random generators are passed in as ``rng``. Submodules load on first
+use (``roadest.iso8608`` or ``from roadest import iso8608``), so a workflow job pays only for
+what it imports. docs/design.md maps the modules.
 """
 
 import importlib
+from importlib.metadata import PackageNotFoundError, version
 
-__version__ = "0.1.0"
+try:
+    __version__ = version("roadest")
+except PackageNotFoundError:  # the library on sys.path without being installed
+    __version__ = "unknown"
 __all__ = ["estimators", "iri", "iso8608", "metrics", "noise", "report", "vehicle"]
 
 

@@ -5,7 +5,7 @@ key, as Snakemake's ``--configfile`` does (mappings merge recursively, lists and
 replaced). It is checked in two steps, and the first failure stops with a
 :class:`ConfigError` whose message is one line naming the key and the allowed range:
 
-1. the JSON schema ``workflow/schemas/config.schema.yaml`` (types, ranges, unknown keys),
+1. the JSON schema ``roadest/data/config.schema.yaml`` (types, ranges, unknown keys),
    with :mod:`jsonschema`;
 2. the semantic checks a schema cannot express (:func:`check_semantics`): SNR values, the
    metric band against the ISO band and the Nyquist frequency at the fastest speed, the time
@@ -32,10 +32,11 @@ from .design import to_float
 from .seeds import FACTOR_BOUNDS
 from .units import KMH, SENSORS
 
-SCHEMA = Path(__file__).resolve().parents[2] / "workflow" / "schemas" / "config.schema.yaml"
-"""The config's JSON schema (in the workflow's tree, beside the rules)."""
-DEFAULT = Path(__file__).resolve().parents[2] / "config" / "config.yaml"
-"""The default study (the paper's), the base every overlay is merged over."""
+SCHEMA = Path(__file__).resolve().parent / "data" / "config.schema.yaml"
+"""The config's JSON schema (package data; the workflow validates with it too)."""
+DEFAULT = Path(__file__).resolve().parent / "data" / "config.yaml"
+"""The default study (the paper's), the base every overlay is merged over: package data,
+``config/config.yaml`` of the checkout (a link to it there, a copy in an installed wheel)."""
 
 
 class ConfigError(ValueError):

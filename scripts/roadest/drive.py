@@ -63,15 +63,13 @@ A1_CAR_NOTE = (
 """Said where an estimator identifies the car (:data:`FROM_ABOVE_BAND`) from ``a1`` alone."""
 UNCALIBRATED_NOTE = (
     "the IRI comes from an UNCALIBRATED car (the nominal quarter-car: the paper's, or --car); "
-    "on a half-car with a phone in the cabin (the realism study, Table 9: a sedan +-60 % on "
-    "mass, springs and dampers, the phone on a dashboard holder or on the floor) it was off by "
-    "37 and 39 % on average (wiener; worst samples 200 and 66 %), and it moves with speed (a "
-    "sedan: 31.7 / 19.3 / 12.7 % at 10 / 15 / 20 m/s); calibrated on a reference road it was "
-    "within 1.8 and 2.3 %: calibrate the car once on a known road (roadest calibrate) and "
+    "on a simulated half-car with a phone in the cabin such an IRI is far off and moves with "
+    "speed, and calibrated on a reference road it comes close (the realism study's Table 9, "
+    "docs/results.md): calibrate the car once on a known road (roadest calibrate) and "
     "estimate with --calibration"
 )
-"""What an estimate without a calibration is worth: printed and put in the JSON (Table 9's
-half-car rows; the speeds from tests/test_calibration.py)."""
+"""What an estimate without a calibration is worth: printed and put in the JSON (the figures
+are Table 9's half-car rows, in docs/results.md; the note quotes none)."""
 IRI_GAIN_NOTE = (
     "a gain on the IRI does not carry over to other speeds (measured: fitted at 15 m/s, 2.5 % "
     "off there but 16 % at 10 m/s and 38 % at 20 m/s): survey at the speeds it was fitted at, "
