@@ -1,24 +1,7 @@
 """Realism conditions: named departures from the paper's world, in the road, the car and
 the recorder.
 
-The paper's world (condition ``"paper"``) is an ISO 8608 road of waviness w = 2, Gaussian and
-stationary; the linear quarter-car of its Table 1 with a tyre without damping; an ideal
-recorder on the simulation grid. A condition changes any of the three, given as a mapping
-(the config's ``conditions:``)::
-
-    road:      waviness (ISO 8608 exponent w, 1 to 4), events (potholes, humps, joints at
-               given positions, roadest.features), event_rates (templates drawn at a rate per
-               km), envelope_m (the tyre's contact filter over the events), profile (a
-               measured profile file: each sample drives a window of it) and profile_scale
-    car:       c2, damper_ratio, k3, bump_stop_m, k_bump, lift_off (roadest.vehicle); or a
-               half-car, ``model: halfcar`` with a ``preset`` (sedan) and any HalfCar field
-               (roadest.halfcar: pitch plane, a phone on a holder, sensor a1 only)
-    recorder:  rate_hz, antialias_order, antialias_cutoff, phase, bias, quantum
-               (roadest.recorder)
-
-Every function here is pure: it gets the condition's part and the sample's random generator
-and returns arrays; the workflow's adapters call them, and so can a user's script. The
-estimators never see a condition: they believe the nominal car and the paper's model.
+docs/modules.md (roadest.conditions) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

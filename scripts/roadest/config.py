@@ -1,21 +1,6 @@
 """The study's configuration: load, validate, check, and a typed read-only view.
 
-A configuration is ``config/config.yaml`` with any number of overlays merged over it key by
-key, as Snakemake's ``--configfile`` does (mappings merge recursively, lists and scalars are
-replaced). It is checked in two steps, and the first failure stops with a
-:class:`ConfigError` whose message is one line naming the key and the allowed range:
-
-1. the JSON schema ``roadest/data/config.schema.yaml`` (types, ranges, unknown keys),
-   with :mod:`jsonschema`;
-2. the semantic checks a schema cannot express (:func:`check_semantics`): SNR values, the
-   metric band against the ISO band and the Nyquist frequency at the fastest speed, the time
-   step against the wheel hop of the study's most extreme vehicle, estimators registered and
-   their sensors recorded, the taper inside the margin, the figure cell a cell of the study.
-
-The workflow (``workflow/rules/common.smk``) and the command line (:mod:`roadest.cli`) use
-the same checks; the small ones the command line shares (a car, sensors, an SNR, a speed, a
-time step) are public here (:func:`check_car`, :func:`check_sensors`, :func:`check_snr_db`,
-:func:`check_speed`, :func:`check_dt`).
+docs/modules.md (roadest.config) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

@@ -1,15 +1,7 @@
 """Reports on a drive or a measured profile: what ``roadest estimate`` and ``roadest iri``
 report, as library results.
 
-:func:`drive_report` estimates the road from a conditioned recording
-(:func:`roadest.recording.condition`) stretch by stretch (:func:`roadest.recording.estimate_drive`)
-and returns a :class:`DriveReport`: the drive's Gd(n0), ISO 8608 class and IRI, every stretch
-between stops with what the estimator identified, the stops, the segment records (with mean
-speeds and, when positions were recorded, their ends and paths) and the estimated profile on
-the distance grid. :func:`profile_report` does the same for a measured profile
-(:class:`ProfileReport`). Both give their JSON (:meth:`DriveReport.as_dict`,
-:meth:`DriveReport.to_json`) and the tables the command writes; printing and writing files
-is the command's (:mod:`roadest.cli`).
+docs/modules.md (roadest.drive) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

@@ -1,61 +1,6 @@
 """Discrete road features: potholes, humps and transverse joints, as the tyre sees them.
 
-A stochastic road (:func:`roadest.iso8608.profile`) is Gaussian and stationary; real roads also
-carry isolated features. This module builds their elevation on the road's grid ``x = i dx``
-(metres, ``i = 0 .. n-1``) and adds it to a road. Each feature is an *event*: a plain dict (as
-written in a config file) or an :class:`Event`, checked by :func:`check_events`. Distances,
-lengths and heights are in metres; elevation is positive up.
-
-Shapes (``at_m`` is the centre of a pothole or hump and the position of a joint)
------------------------------------------------------------------------------------
-``{"kind": "pothole", "at_m", "length_m", "depth_m"}``
-    A sharp-edged depression: the elevation is ``-depth_m`` over
-    ``|x - at_m| < length_m / 2`` (a rectangle). The FHWA LTPP Distress Identification Manual
-    (FHWA-HRT-13-092, 2014) rates potholes by depth: low below 25 mm, moderate 25 to 50 mm,
-    high above 50 mm.
-``{"kind": "hump", "at_m", "length_m", "height_m", "shape"}``
-    A speed hump or bump across the lane, of chord ``length_m`` and height ``height_m``:
-
-    - ``shape="circular"`` (default): the round-top (Watts profile) hump, a circular arc
-      through the two ends and the crest, radius ``R = (length^2 / 4 + height^2) / (2 height)``,
-      so ``z = sqrt(R^2 - u^2) - (R - height)`` for ``|u| <= length / 2``; its area is the
-      circular segment's, ``R^2 acos((R - h) / R) - (R - h) sqrt(2 R h - h^2)``. TRL's track
-      trials led to the standard round-top hump 3.7 m long and up to 100 mm high (TRL report
-      TRL377); the UK's Highways (Road Humps) Regulations 1999 allow 25 to 100 mm high and
-      at least 0.9 m long.
-    - ``shape="parabolic"``: ``z = height (1 - (2 u / length)^2)``, area ``2/3 length height``:
-      the ITE recommended practice's speed hump, 12 ft (3.7 m) long, 3 to 3.5 in (75 to
-      90 mm) high (ITE, Guidelines for the Design and Application of Speed Humps).
-    - ``shape="cosine"``: the sinusoidal hump ``z = height (1 + cos(2 pi u / length)) / 2``,
-      area ``length height / 2`` (trialled as "sinusoidal humps", TRL377).
-
-    Short speed bumps (car parks, private roads) are the same shapes with ``length_m`` of
-    about 0.3 to 0.9 m and 75 to 150 mm high (commonly quoted 1 to 3 ft, 3 to 6 in).
-``{"kind": "joint", "at_m", "step_m", "gap_m", "gap_depth_m"}``
-    A transverse joint or crack of a concrete pavement, faulted by ``step_m``: the elevation
-    is 0 before the joint and ``step_m`` after it (positive: the road rises past the joint;
-    AASHTO R 36 defines faulting as the difference in elevation across the joint, signed).
-    With ``gap_m > 0`` the joint is also an open groove of that width, centred on ``at_m``,
-    whose floor lies ``gap_depth_m`` below the lower slab (default 10 mm: of the order of a
-    sealant reservoir, e.g. 3/8 in wide by 1/2 in deep).
-
-Events may overlap: their elevations add. Every event must lie on the road
-(``0 <= at_m - half length`` and ``at_m + half length <= (n - 1) dx``).
-
-The tyre's enveloping
----------------------
-A tyre does not follow a sharp edge: it bridges short gaps and rounds steps over its
-footprint. The contact filter used here is the one ASTM E1926 (the IRI) uses for the tyre: a
-moving average of base length ``envelope_m`` (250 mm), see :func:`envelope`. It keeps the
-feature's area, turns a pothole of length ``L`` into the trapezoid ``rectangle * box``
-(full depth only if ``L >= envelope_m``; a pothole shorter than the footprint is bridged to a
-depth ``depth L / envelope_m``), and spreads a step over ``envelope_m``. The filter is applied
-to the features only: the stochastic road is taken as the tyre already sees it (ISO 8608's
-band ends at 2.83 cycles/m, wavelengths above 0.35 m).
-
-Discretisation: each feature is first sampled as its exact average over every cell
-``[x_i - dx/2, x_i + dx/2]`` (from its closed-form integral), so its area and position are
-exact on any grid; the moving average then acts on the samples.
+docs/modules.md (roadest.features) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

@@ -1,60 +1,6 @@
 """Half-car (pitch plane) with a phone on a holder: what a survey phone in a real car records.
 
-One side of a two-axle car: a rigid body (heave ``z`` at the centre of gravity, pitch
-``theta``, positive nose up) on a front and a rear suspension (spring and damper) and tyre
-(spring, optional damper), each carrying an unsprung mass; the phone sits on a holder fixed
-to the body at ``x_phone`` (m, along the body from the centre of gravity, positive forward).
-Every displacement is measured from static equilibrium (m, rad)::
-
-    body point at x:  y(x) = z + x theta          (front axle x = a, rear axle x = -b)
-    F_f  = k_f (z_f - y(a))  + c_f (z_f' - y(a)')      suspension forces on the body, N
-    F_r  = k_r (z_r - y(-b)) + c_r (z_r' - y(-b)')
-    F_tf = kt_f (r_f - z_f) + ct_f (r_f' - z_f')       tyre forces on the wheels, N
-
-    M z''     = F_f + F_r
-    I theta'' = a F_f - b F_r
-    m_f z_f'' = F_tf - F_f,     m_r z_r'' = F_tr - F_r
-    z_p''     = w_h^2 (y(x_p) - z_p) + 2 zeta_h w_h (y(x_p)' - z_p')   (the holder)
-
-- Road: a profile in space ``r(x)``; the front wheel meets ``r(s(t))`` with ``s(t)`` the
-  front axle's position at time t, the rear wheel ``r(s(t) - L)`` one wheelbase ``L = a + b``
-  behind, whatever the speed profile. At a constant speed ``v`` the rear input is the front
-  one delayed by ``L / v``: the response to the front road is ``H_f + H_r exp(-2 pi i f L /
-  v)``, with notches that move with speed (at the centre of gravity of a symmetric car, where
-  pitch does not show, a full notch at ``f = v (2 k + 1) / (2 L)``).
-- Holder: a single-degree-of-freedom base-excited oscillator (natural frequency
-  ``holder_hz``, damping ratio ``holder_zeta``) between the body point under the phone and
-  the phone; its transfer function is ``(w^2 + 2 zeta w s) / (s^2 + 2 zeta w s + w^2)``. The
-  phone's mass (~0.2 kg) is negligible against the body's, so the holder does not load the
-  body (one-way coupling). ``holder_hz=None`` is a rigid mount: the phone moves with the body.
-- Gravity and tilt: the recorder's files (:mod:`roadest.recording`) give the phone's vertical
-  axis, gravity included, and the reader removes the mean (the constant g and any bias). The
-  phone's axis tilts with the body's pitch: along it the accelerometer reads the specific
-  force ``(a_p + g) cos(alpha + theta) + a_x sin(alpha + theta)`` with ``alpha`` the
-  mounting tilt and ``a_x`` the longitudinal acceleration (:meth:`HalfResponse.specific_force`).
-  For the small pitch of a car on a road (milliradians) and a phone lying flat this is ``g +
-  a_p`` to within ``g theta^2 / 2`` (~1e-5 g), so after the mean is removed the recorded
-  signal is the dynamic vertical acceleration ``a_p`` this module's linear model describes.
-
-Parameters of :data:`SEDAN` (one side of a mid-size sedan, about 1500 kg kerb mass plus a
-driver), each from a stated rule of thumb rather than a particular car:
-
-- Sprung mass per side ``M = 710 kg``: 1580 kg laden minus 4 x ~40 kg unsprung, halved.
-- Axle positions ``a = 1.2 m``, ``b = 1.5 m``: wheelbase 2.7 m, ~56 % of the sprung weight on
-  the front axle (front-engined car).
-- Pitch inertia ``I = 1215 kg m^2``: dynamic index ``I / (M a b)`` = 0.95, passenger cars
-  0.8 to 1.2 (Gillespie, *Fundamentals of Vehicle Dynamics*, 1992, ch. 5).
-- Springs ``k_f = 25.2 kN/m``, ``k_r = 25.6 kN/m``: ride frequencies (suspension and tyre in
-  series, on the axle's static load) 1.2 Hz front and 1.35 Hz rear, the rear ~10 % higher
-  (Olley's flat-ride rule; comfort cars 1.0 to 1.5 Hz, Gillespie ch. 5).
-- Dampers ``c_f = 1900``, ``c_r = 1700 N s/m``: damping ratio ~0.3 of each corner
-  (``2 zeta sqrt(k m)``; passenger cars 0.2 to 0.4).
-- Tyres ``kt = 200 kN/m``, undamped: a 205/55 R16 at ~2.3 bar is 180 to 250 kN/m.
-- Unsprung masses 40 kg front (hub, brake, half the drive shaft), 35 kg rear: wheel hop
-  ~12 Hz, the usual 10 to 12 Hz.
-- Phone ``x_phone = 0.9 m``: a dashboard or windscreen mount ~0.3 m behind the front axle.
-- Holder 12 Hz, damping ratio 0.1: suction-cup and vent arms resonate at ~8 to 20 Hz and are
-  lightly damped (plastic arms, a ~0.2 kg phone).
+docs/modules.md (roadest.halfcar) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

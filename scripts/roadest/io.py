@@ -1,17 +1,6 @@
 """Parquet artifacts of the workflow: atomic writes, and reads that check what they get.
 
-Every file the project writes (artifacts, tables, figures, the command's outputs) goes
-through :func:`atomic_path`; :func:`write_columns` writes plain CSV or Parquet tables with it.
-
-Every artifact holds one row per Monte Carlo sample. Scalar columns are plain Parquet
-columns; time series and profiles are ``list<float32>`` columns (one list per row, all of one
-length within a file). Units, grids (``dt`` s, ``dx_m`` m, ``speed_kmh``), cell keys, the
-sample range and the config hash live in the file's key-value metadata, each value
-JSON-encoded under a key ``roadest.<name>``.
-
-A write goes to a hidden temporary file in the target directory, is flushed to disk and
-then renamed over the target (:func:`os.replace`, atomic on POSIX), so a killed job never
-leaves a file that looks complete.
+docs/modules.md (roadest.io) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

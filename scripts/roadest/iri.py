@@ -1,47 +1,6 @@
 """International Roughness Index (IRI) of a road profile, following ASTM E1926.
 
-The IRI is the average rectified suspension velocity of a reference quarter-car (the "golden
-car") driven at 80 km/h over the profile, divided by the speed: a slope, reported in m/km
-(= mm/m). ASTM E1926 and Sayers (1995, TRR 1501) define it as follows, and this module
-implements exactly these steps:
-
-1. The golden car, normalised by the sprung mass: ``K1 = k_tyre / m_s = 653 s^-2``,
-   ``K2 = k_susp / m_s = 63.3 s^-2``, ``C = c_susp / m_s = 6 s^-1``,
-   ``mu = m_u / m_s = 0.15``, at ``V = 80 km/h``.
-2. The profile is smoothed by a 250 mm moving average (the tyre's footprint), which is the
-   same as taking the slope over a 250 mm base: ``u_i = (y[i + k] - y[i]) / (k dx)`` with
-   ``k = max(1, round(0.25 / dx))`` intervals.
-3. The car is started in the steady state of the average slope of the first 11 m
-   (sprung and unsprung "slopes" equal to it, velocities zero).
-4. The response is advanced interval by interval with the exact state-transition solution
-   for a slope held constant over each interval: ``z_i = ST z_{i-1} + PR u_i`` with
-   ``ST = expm(A dt)``, ``PR = A^-1 (ST - I) B``, ``dt = dx / V``.
-5. IRI = 1000 * mean |z1 - z3| (sprung minus unsprung slope), m/km.
-
-The state is the quarter-car's displacement and velocity expressed in slope units (the
-input is the profile slope, so every state is the derivative of a displacement divided by
-V): ``z = [z_s, z_s', z_u, z_u']`` with
-
-.. code-block:: text
-
-    A = [[0, 1, 0, 0], [-K2, -C, K2, C], [0, 0, 0, 1], [K2/mu, C/mu, -(K1+K2)/mu, -C/mu]]
-    B = [0, 0, 0, K1/mu]
-
-Implementation: the steady state of a constant slope ``s`` is ``z = s [1, 0, 1, 0]`` (a
-fixed point of the recursion), so the deviation from the 11 m initial state evolves from rest
-under the input ``u - s``, and ``z1 - z3`` equals the deviation's ``z1 - z3``. The recursion
-is diagonalised (``ST = V diag(lambda) V^-1``); each conjugate pair of modes becomes a real
-second-order filter, and the two run in parallel with :func:`scipy.signal.lfilter`,
-vectorised over profiles.
-
-References
-----------
-ASTM E1926-08, Standard Practice for Computing International Roughness Index of Roads from
-Longitudinal Profile Measurements.
-M. W. Sayers, T. D. Gillespie, W. D. O. Paterson (1986), Guidelines for Conducting and
-Calibrating Road Roughness Measurements, World Bank Technical Paper 46.
-M. W. Sayers (1995), On the calculation of International Roughness Index from longitudinal
-road profile, Transportation Research Record 1501, 1-12.
+docs/modules.md (roadest.iri) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

@@ -1,14 +1,6 @@
 """ISO 8608 random road profiles: classes, generators and spectral fits.
 
-ISO 8608 describes a road's displacement PSD as ``Gd(n) = Gd(n0) (n / n0)**-w`` with
-``n0 = 0.1`` cycles/m over ``0.011 <= n <= 2.83`` cycles/m. The class is set by
-``Gd(n0)``; each class spans a factor of four, its limits being the geometric mean times 2
-and divided by 2. The waviness ``w`` is 2 in the standard's class definitions (and the
-paper's roads); ISO 8608 states the general law with ``w`` free for fitting measured roads.
-This module accepts ``1 <= w <= 4`` (:data:`WAVINESS_RANGE`) wherever it takes ``w``.
-
-Units: elevation in metres, distance in metres, spatial frequency ``n`` in cycles/m, the
-one-sided displacement PSD ``Gd`` in m^2 / (cycles/m) = m^3.
+docs/modules.md (roadest.iso8608) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

@@ -1,22 +1,6 @@
 """Error metrics between a true and an estimated road, per sample.
 
-Both roads are on the time grid ``t = i * dt`` at constant ``speed`` (so at spacing
-``dx = speed * dt``). Every metric is computed on the central part of the run, dropping
-``margin_m`` metres at each end (start-up transients and filter edges), and all but
-:func:`rms_error` in a spatial band ``band = (n_lo, n_hi)`` cycles/m.
-
-Band limiting: a 4th-order Butterworth band-pass between ``n_lo * speed`` and
-``n_hi * speed`` Hz, run forwards and backwards (``scipy.signal.sosfiltfilt``; zero phase,
-gain 1/2 at the band edges), applied to the whole run (odd extension over one period of the low band edge at each end)
-before the margins are cut, to both roads alike.
-
-Definitions, with ``B`` the band-pass, ``W`` the central window and ``e = est - true``:
-
-- ``relative_error`` = 100 ||W B e||_2 / ||W B true||_2  (percent)
-- ``rms_error`` = 100 rms(W (e - mean e)) / rms(W (true - mean true))  (percent, full band)
-- ``gd_error`` = 100 (Gd_est - Gd_true) / Gd_true, Gd the fit of
-  :func:`roadest.iso8608.fit_gd_n0` over ``band`` on the central window  (percent, signed)
-- ``correlation`` = Pearson correlation of ``W B est`` and ``W B true``
+docs/modules.md (roadest.metrics) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

@@ -1,42 +1,6 @@
 """Measured road profiles: reading profiler files, resampling, grade removal.
 
-What profiler users do first is compute the IRI of a measured longitudinal profile; the
-workflow can also drive the simulated car over a measured profile instead of an ISO road.
-This module reads the two formats such profiles come in and conditions them.
-
-Formats (:func:`read_profile`)
-------------------------------
-CSV or Parquet
-    Columns ``distance_<unit>`` and ``elevation_<unit>`` (header row required), e.g.
-    ``distance_m, elevation_m`` (what ``roadest estimate --out profile.csv`` writes), with
-    distance units :data:`DISTANCE_UNITS` and elevation units :data:`ELEVATION_UNITS`. Other
-    columns are ignored.
-ERD (``.erd``, text data)
-    The University of Michigan Transportation Research Institute's "Engineering Research
-    Division" format, written by profilers, ProVAL and the LTPP database, e.g.::
-
-        ERDFILEV2.00
-              3,   6295,     -1,      1,      5,       0.0250,     -1,
-        TITLE   LTPP SPS Section 06B410SF: Run 1
-        SHORTNAMLeft    Right   Center
-        UNITSNAMmm      mm      mm
-        XUNITS  m
-        END
-         1.23 1.10 0.98
-         ...
-
-    Line 1 starts with ``ERDFILEV`` (and the version). Line 2 holds comma-separated numbers
-    describing the data: the number of channels (1st), of scans, i.e. rows (2nd), the data
-    format (3rd to 5th; only text data in the same file is read here) and the sample
-    interval of the independent variable, distance (6th). Then keyword lines, an 8-character
-    keyword followed by its value (channel-wise keywords such as ``SHORTNAM`` and
-    ``UNITSNAM`` hold one 8-character field per channel), up to a line ``END``; then the
-    scans, one row of ``NCHAN`` numbers each. Distance runs from 0 at the first scan, in
-    ``XUNITS``; each channel's elevation unit is its ``UNITSNAM`` field. ERD files with
-    binary data (a ``.bin`` beside the header) are not read.
-
-Every problem (an unknown format, a non-increasing distance, NaN, too few points, unknown
-units) raises one ``ValueError`` with a clear message.
+docs/modules.md (roadest.profiles) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

@@ -1,47 +1,6 @@
 """The data logger between the vehicle's response and the sensor noise.
 
-A real logger does not see the simulation's 1 kHz grid: its sensors carry a bias, its
-front end low-passes the signal (the anti-alias filter), it samples at its own rate and it
-quantises every sample to the converter's step. :func:`record` applies these to the clean
-responses of :func:`roadest.vehicle.simulate`, in the order of the hardware::
-
-    signal -> anti-alias low-pass -> sample at t = k / rate_hz -> + bias -> round to quantum
-
-(the bias is a constant, so it passes the unit-gain filter unchanged; adding it after the
-filter is the filter in steady state, without the start-up transient that a filter started
-at rest on an offset would show). Noise (:mod:`roadest.noise`) comes after.
-
-Anti-alias filter: a Butterworth low-pass of ``antialias_order`` N at ``fc = antialias_cutoff
-* rate_hz``, designed on the simulation grid (``scipy.signal.butter(..., fs=1/dt)``, the
-bilinear transform of the analogue prototype, warped to be exact at fc). With
-``w(f) = tan(pi f dt) / tan(pi fc dt)`` (= f / fc to within (f dt)^2):
-
-- ``phase="zero"``: run forwards and backwards (``scipy.signal.sosfiltfilt``, the ends
-  padded by an odd extension of ``3 N / (fc dt)`` points), the model of a sigma-delta
-  logger's linear-phase digital filter whose delay the logger removes from its timestamps:
-  real gain ``1 / (1 + w^(2N))`` (the squared magnitude of the Butterworth: -6 dB at fc),
-  no delay.
-- ``phase="causal"``: run once (``scipy.signal.sosfilt``, started in steady state on the
-  first value), an analogue front end with its delay: gain ``1 / sqrt(1 + w^(2N))`` (-3 dB
-  at fc) and, at low frequency, the group delay ``tau0 = 1 / (2 pi fc' sin(pi / (2 N)))``
-  with ``fc' = tan(pi fc dt) / (pi dt)`` (10.3 ms for N = 4, fc = 40 Hz). The timestamps
-  are not corrected: the recording lags the road.
-
-Sampling: the logger's grid is ``t_k = k / rate_hz`` for every ``t_k`` within the simulated
-span (:func:`logger_times`). When ``1 / (rate_hz dt)`` is an integer the filtered signal is
-decimated exactly; otherwise it is read between grid points by a cubic spline
-(``scipy.interpolate.make_interp_spline``, not-a-knot), whose error on a sinusoid of
-frequency f is about ``(2 pi f dt)^4 / 400`` of its amplitude (measured: 4e-8 at 10 Hz,
-7e-6 at 40 Hz for dt = 1 ms), where linear interpolation would lose ``(2 pi f dt)^2 / 8``
-(0.8 % at 40 Hz). A linear signal is kept exactly.
-
-The truth a recording is scored against is the road at the logger's sample times, without
-any filter: :func:`resample` puts the road of the simulation grid there, and
-``vehicle.road_to_time(profile, dx, speed, 1 / rate_hz, duration=(n - 1) * dt)`` samples the
-profile itself at the same times (same length, same points). The two agree to rounding when
-``1 / (rate_hz dt)`` is an integer; otherwise :func:`resample` reads the piecewise-linear
-road of the simulation grid with a spline (0.2 % of the road's standard deviation apart for
-class C at 15 m/s), and ``road_to_time`` on the profile is the exact truth.
+docs/modules.md (roadest.recorder) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

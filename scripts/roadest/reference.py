@@ -1,18 +1,6 @@
 """A calibration drive for each sample: the sample's own true car over a known reference road.
 
-A surveyor calibrates their own car: before the survey they drive it over a road whose profile
-they know, record it with the same logger, and fit the car's model to it. The study does the
-same for each sample (estimator ``calibrated``, :mod:`roadest.estimators.calibrated`): the
-sample's true vehicle (its varied quarter-car with the condition's car part, or its half-car)
-drives a reference road that is not the scored one (its own seed stream, stage
-``"reference"``), ISO 8608 class :data:`ROAD_CLASS`, :data:`LENGTH_M` long, at the cell's
-speed times each of :data:`SPEED_FACTORS`; the condition's logger records it and white noise at
-the cell's SNR is added (its own seed stream too). The calibration knows where its drive
-starts (offset 0) and works at :data:`RATE_HZ` (the recording decimated, zero-phase FIR), which
-keeps a half-car's fit near 1 s of CPU per sample (measured: 1.2 s at 160 m, 100 Hz).
-
-Every function is pure; the estimates job calls :func:`drives` with the sample's true car and
-hands the result, not the scored road, to the estimator.
+docs/modules.md (roadest.reference) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

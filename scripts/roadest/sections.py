@@ -1,26 +1,6 @@
 """Road network sections: a drive matched to the network, IRI per section, repeatability.
 
-A road agency keeps its network as sections (a GeoJSON FeatureCollection of LineStrings,
-each with an ``id``) and wants the IRI of each section, from whichever drives crossed it.
-
-Matching (:func:`match_drive`): positions go to local planar coordinates (equirectangular
-around the network's centroid, with the WGS84 meridional and prime-vertical radii there:
-well under 0.1 % of distance error over the tens of kilometres of a network); each drive
-point goes to the nearest section segment within ``tolerance_m`` whose direction is within
-``max_angle_deg`` of the drive's direction of travel or of its reverse (so a parallel road or
-a crossing street is not taken); the drive's direction is taken from the track itself over
-+-``heading_base_m`` of drive distance when no heading is given. Unmatched stretches of up to
-``max_gap_m`` (20 m of drive: wild fixes) inside a run are bridged; runs shorter than
-``min_run_m`` (20 m) are dropped (a jump that lands near another section). Each run gives a drive distance
-interval and the chainage (m along the section from its first vertex) at its ends.
-
-Per section (:func:`section_records`) the estimated profile on the drive's distance grid is
-cut to the matched intervals, the IRI (ASTM E1926, :func:`roadest.iri.rectified_slope` run
-over each piece) averaged over them, the ISO 8608 Gd(n0) and class fitted as in the segment
-report, and a flag raised when the drive covered less than ``min_coverage`` of the section.
-:func:`compare_reports` then gives, section by section, what profiler certification reports
-for repeated runs: the mean, the mean absolute difference between runs in % of the mean, and
-the correlation across sections between runs.
+docs/modules.md (roadest.sections) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

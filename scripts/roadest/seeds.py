@@ -1,14 +1,7 @@
 """The study's random numbers: one generator per (base seed, stage, cell keys, sample), and
 the vehicle variation drawn from them.
 
-Everything random is keyed through :class:`numpy.random.SeedSequence`, so a sample's numbers
-never depend on the shard size or on the order in which jobs run. Common random numbers
-across cells:
-
-- the road of sample ``i`` of class ``X`` is the same in every cell of that class;
-- the vehicle of sample ``i`` depends on the cell's (parameter set, variation) only through
-  the scaling of one standard draw per parameter, the same in every cell;
-- the sensor noise of sample ``i`` is drawn per cell and per sensor.
+docs/modules.md (roadest.seeds) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

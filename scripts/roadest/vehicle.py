@@ -1,33 +1,6 @@
 """Quarter-car of the paper (eq. 2.1, Table 1) and the real car around it.
 
-Equations of motion, every state measured from static equilibrium (x1 sprung, x2 unsprung
-displacement, r road elevation under the tyre, all m; d = x1 - x2 the suspension travel)::
-
-    m1 x1'' = -Fs(d) - Fd(d')
-    m2 x2'' =  Fs(d) + Fd(d') + Ft
-
-    Fs(d)  = k1 d + k3 d^3 + k_bump (d - clip(d, -bump_stop_m, bump_stop_m))
-    Fd(d') = c_compression d'  (d' < 0)    or    c_rebound d'  (d' > 0)
-    Ft     = k2 (r - x2) + c2 (r' - x2'),  clipped at -(m1 + m2) g when ``lift_off``
-
-- The paper's car is the linear one: ``c2 = 0`` (a tyre without damping), ``damper_ratio =
-  1``, ``k3 = 0``, no bump stop and no lift-off. Those are the defaults, so
-  ``QuarterCar(m1=, m2=, k1=, k2=, c1=)`` is the paper's model.
-- Damper: ``c1`` is the mean of the compression and rebound coefficients and ``damper_ratio``
-  their ratio rebound / compression, so compression (d' < 0, the wheel moving up towards the
-  body) is ``2 c1 / (1 + ratio)`` and rebound (extension, d' > 0) ``2 c1 ratio / (1 + ratio)``.
-  Passenger cars are about 2 to 4.
-- Spring: ``k1`` is the rate at the static ride height; ``k3`` adds a progressive (cubic)
-  term about that height, the same in compression and rebound. The bump stop adds a rate
-  ``k_bump`` beyond a clearance ``bump_stop_m`` from the ride height, symmetrically: a jounce
-  bumper in compression (d < -bump_stop_m) and a rebound stop in extension (d > bump_stop_m).
-- Tyre: a spring ``k2`` and a damper ``c2`` in parallel. With ``lift_off`` the tyre cannot
-  pull the wheel down: the total contact force ``(m1 + m2) g + Ft`` is clipped at zero
-  (``g`` = :data:`G` = 9.81 m/s^2), so the wheel flies when ``Ft < -(m1 + m2) g``.
-
-The linear car is integrated with Newmark's method (equal to the bilinear transform of its
-transfer function), the nonlinear one with the classical Runge-Kutta method; both are
-vectorised over samples (see :func:`simulate`).
+docs/modules.md (roadest.vehicle) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations
@@ -482,6 +455,9 @@ def _rk4(car: QuarterCar, rows: np.ndarray, dt: float, n_sub: int) -> dict[str, 
     exact zeros, so each row's numbers do not depend on the other rows. The loop works on
     rows of preallocated buffers (forces per unit wheel mass) to keep numpy's per-call
     overhead, which dominates for blocks of tens of samples, low.
+
+    One function on purpose (over 80 lines): the stages' closures and the time loop share
+    those buffers, which a split would hand through every call of the inner loop.
     """
     n_rows, n = rows.shape
     p = _nonlinear_params(car, n_rows)

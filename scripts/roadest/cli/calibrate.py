@@ -1,15 +1,7 @@
 """``roadest calibrate``: calibrate a car with its phone once, on a road whose profile (or IRI)
 is known, for ``roadest estimate --calibration``.
 
-With ``--reference PROFILE`` (CSV or ERD, read as ``roadest iri`` reads it) each recording
-(read as ``estimate`` reads it) is aligned on the profile (:func:`roadest.calibration.align`:
-where the front axle was at the recording's first row) and a half-car fitted to all of them
-(:func:`roadest.calibration.calibrate`, from :data:`roadest.halfcar.SEDAN` or ``--car``'s
-half-car YAML). A parameter that ended on a bound is a failed fit: nothing is written unless
-``--allow-bound``. With ``--reference-iri SECTIONS.csv`` (``start_m``, ``end_m``,
-``iri_m_per_km``, distances from each recording's first row) only a gain on the uncalibrated
-estimate's IRI is fitted (:func:`roadest.calibration.calibrate_iri_gain`), which holds at the
-speeds it was fitted at only (:data:`roadest.drive.IRI_GAIN_NOTE`).
+docs/modules.md (roadest.cli.calibrate) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

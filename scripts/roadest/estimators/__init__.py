@@ -1,26 +1,6 @@
 """Road estimators: a registry and one entry point.
 
-Every estimator maps what a vehicle records to the road on the same time grid::
-
-    road = estimate(name, observed, dt, speed, car, truth=None, **options)
-
-``observed`` maps sensor names to arrays of shape ``(n,)`` or ``(samples, n)``:
-``"a1"`` sprung-mass acceleration (m/s^2), ``"a2"`` unsprung-mass acceleration (m/s^2),
-``"deflection"`` suspension travel x1 - x2 (m). ``car`` is the nominal vehicle the estimator
-believes in. ``truth`` (the true road, m) is accepted only by oracles, whose names end in
-``_oracle`` and whose results must be labelled as such everywhere.
-
-:func:`estimate_with_info` also returns per-sample diagnostics, always including
-``"flag"`` (bool, True where the estimate failed or did not converge; the road is then still
-finite, zeros where nothing better exists) so that tables can count failures, and
-``"converged"`` (bool; True for non-iterative estimators, which need not return either).
-
-Estimators from other packages: an installed distribution that declares an entry point in
-the group ``roadest.estimators`` (its value a module, e.g. ``my_estimator = my_pkg.road``)
-has that module imported when this package is, and the module registers its estimators with
-the same :func:`register` decorator and contract as the built-in ones
-(docs/adding-an-estimator.md). A plug-in that fails to load does not stop roadest: its error
-is kept in :data:`PLUGIN_ERRORS` and named when an unknown estimator is asked for.
+docs/modules.md (roadest.estimators) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

@@ -1,18 +1,6 @@
 """Identification steps of the ``adaptive`` estimator (private, vectorised over samples).
 
-Every function works on a batch: signals ``(samples, n)`` on the time grid ``t = i dt``,
-spectra ``(samples, nf)`` on a one-sided FFT grid. Conventions:
-
-- ``Z = rfft(w x) sqrt(2 dt / sum(w^2))`` with a Tukey window ``w`` (times an optional
-  per-sample mask): ``E|Z|^2`` is the one-sided PSD of ``x`` (unit^2/Hz); white noise of
-  variance ``sigma^2`` has ``2 sigma^2 dt``.
-- model of one frequency bin: ``Z = h(f; theta) R + E``, one road input ``R`` of PSD
-  ``S_r`` (``_adaptive_model``) and independent white noise ``E_i`` of PSD ``N_i`` per
-  sensor, so ``E[Z Z^H] = S_r h h^H + diag(N)`` (rank one plus diagonal), whose negative
-  Whittle log-likelihood per bin is ``log(1 + S_r g) - S_r |u|^2 / (1 + S_r g)`` with
-  ``g = h^H N^-1 h`` and ``u = h^H N^-1 Z`` (constants dropped).
-- vehicle parameters ``theta = log(m1, k1/m1, c1/m1)``; prior parameters ``beta``
-  (``_adaptive_model.design``).
+docs/modules.md (roadest.estimators._adaptive_ident) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

@@ -1,26 +1,6 @@
 """The model of the ``adaptive`` estimator (private): transfer functions and the road prior.
 
-Vectorised over samples: per-sample parameters are ``(samples,)`` arrays, frequencies a
-``(nf,)`` grid, results ``(samples, nf)``.
-
-Vehicle. Linear quarter car with a tyre spring ``k2`` and tyre damper ``c2`` in parallel
-(``c2 = 0`` is the paper's car), parametrised by ``m1``, ``p = k1 / m1``, ``q = c1 / m1``
-(``c1`` the mean of the compression and rebound damping), ``m2``, ``k2``, ``c2``::
-
-    m1 s^2 X1 = -m1 (p + q s) D - F                       (D = X1 - X2)
-    m2 s^2 X2 =  m1 (p + q s) D + F + (k2 + c2 s)(R - X2)
-
-``R`` is the road and ``F`` an *internal* suspension force (between the two masses): the part
-of a nonlinear suspension force that the linear ``p, q`` do not describe (for an asymmetric
-damper, ``F = (c_rebound - c_compression) / 2 * |d'|``). Adding the two equations gives the
-wheel equation ``m1 A1 + m2 A2 = (k2 + c2 s)(R - X2)``, which holds whatever the suspension
-does: an internal force moves the sensors but never appears as road.
-
-Road prior. The road's PSD seen in time at speed ``V`` is ``S_r(f) = Gd(n) / V`` with
-``n = f / V`` and ``log Gd(n) = log Gd(n0) - w L + c L^2``, ``L = ln(n / n0)``, ``n0 = 0.1``
-cycles/m: ISO 8608's law with waviness ``w`` (``kind="iso"``: ``w = 2`` fixed; ``"slope"``:
-``w`` free; ``"convex"``: ``w`` free and a curvature ``c >= 0``, the log-log convex shape of a
-road that mixes stretches of different slopes or follows two slopes).
+docs/modules.md (roadest.estimators._adaptive_model) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

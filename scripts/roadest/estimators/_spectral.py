@@ -1,18 +1,6 @@
 """Spectral helpers shared by the model-based estimators (private).
 
-Everything here works on batches: signals of shape ``(samples, n)`` on the time grid
-``t = i * dt``, one-sided spectra on ``f = k / (nfft dt)``, ``k = 0 .. nfft // 2``.
-
-Conventions (one-sided PSDs, per Hz):
-
-- periodogram of a run extended to ``nfft`` points (:func:`extend`):
-  ``P(f) = 2 dt |FFT(x)(f)|^2 / m``, ``m`` the points holding data (units of x squared per Hz); for white noise of variance
-  ``sigma^2`` its expectation is ``2 sigma^2 dt`` at every bin.
-- road prior, the ISO 8608 law seen in time at speed ``V``:
-  ``S_r(f) = Gd(n0) n0^2 V / f^2`` (m^2/Hz), i.e. ``Gd(f / V) / V``, with ``Gd(n0)`` fitted to
-  the data (:func:`road_level`), never taken from the truth.
-- sensor noise: white, ``N`` (one-sided PSD) estimated from the high-frequency end of the
-  periodogram (:func:`noise_floor`), where a road-excited vehicle has no response left.
+docs/modules.md (roadest.estimators._spectral) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

@@ -1,44 +1,6 @@
 """``adaptive``: identify the real vehicle from the recording, then rebuild the road.
 
-Blind (never sees the true road or the true vehicle): it gets the recorded sensors and the
-nominal car, and per sample
-
-1. estimates each sensor's white-noise PSD from the top of its spectrum; when the vehicle
-   still responds there (a low sample rate), a2's from the kinematic identity
-   ``a1 - a2 = d''``, which holds noise only for any car and road;
-2. fits the suspension ratios ``p = k1/m1`` and ``q = c1/m1`` by weighted complex least
-   squares of a road-free equation between two sensors (``A1 = -(p + q s) D`` with the
-   deflection ``D``, else ``(A2 - A1)(p + q s) = s^2 A1``); with ``a1`` alone they start on a
-   coarse grid;
-3. finds ``m1`` by a 1-D search of the Whittle likelihood of the multichannel model -- one
-   road input with a smooth PSD (ISO 8608's ``Gd(n0) (n/n0)^-w``, level and slope profiled
-   out) seen through the vehicle, plus independent white noise per sensor;
-4. polishes ``(m1, k1/m1, c1/m1)`` and the road prior together by Fisher scoring, for three
-   nested priors (``w = 2``; ``w`` free; ``w`` free and a convex log-log curvature), scored
-   by a Bayesian information criterion (the likelihood pools neighbouring bins into blocks
-   4 % of their frequency wide);
-5. leaves discrete events (potholes, humps) out of the identification and repeats 2-4 where
-   it found some;
-6. with the deflection: estimates the damper's asymmetry from the sprung-mass equation
-   ``m1 a1 = -k1 d - c(d') d'`` (linear in the compression and rebound coefficients; the
-   deflection rate from the posterior), and removes the internal force the linear model does
-   not describe from the data before identifying again;
-7. returns the multichannel Wiener estimate (posterior mean) of the road with the identified
-   model, averaged over the three prior families with their BIC weights; through the model it
-   is the wheel equation ``m1 a1 + m2 a2 = (k2 + c2 s)(r - x2)``, which holds whatever the
-   suspension does, weighted by the sensors' noise.
-
-The search stays within :data:`roadest.vehicle.PHYSICAL_RANGES` (body frequency, damping
-ratio, m1 over the nominal's), with a Gaussian prior on ``log(m1, k1, c1)`` around the nominal
-car (option ``car_prior``; default a factor 2 on each). A search that ends on a range's bound
-is not a car: that coordinate is held at the nominal car's value and the rest identified
-again (with a1 alone, the whole nominal car is used); ``info["at_bound"]``, ``info["bound"]``
-and ``info["fallback"]`` say so per sample.
-
-``m2``, ``k2`` and ``c2`` are taken from the nominal car: with the road unknown, only ratios of
-the vehicle's parameters reach the sensors, and m1 only through the road prior. See
-docs/adaptive.md for the method, its assumptions, what is identifiable from which sensors, and
-where it fails.
+docs/modules.md (roadest.estimators.adaptive) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

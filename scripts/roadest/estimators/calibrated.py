@@ -1,25 +1,7 @@
 """``calibrated``: the surveyor's way, a car calibrated on a known reference road, then the
 scored recording inverted with the calibrated model. Blind: it never sees the scored road.
 
-Besides the scored recording it takes the option ``reference``, one calibration drive per
-sample (:mod:`roadest.reference`: the sample's own true car over a reference road that is not
-the scored one, at two speeds, recorded by the same logger with noise), as per-sample arrays:
-``road`` (the reference profile, m, on ``x = j dx``), ``dx`` (m), ``a1_k``, ``dt_k``,
-``speed_k`` for drive k = 0, 1 (m/s^2, s, m/s; each drive starts at the road's start), and
-``half_<field>`` for every :class:`roadest.halfcar.HalfCar` field of the condition's NOMINAL
-half-car (what the surveyor assumes of their car: the calibration's starting point and what
-it holds; never the sample's true car; NaN for a quarter-car sample; ``half_holder_hz`` NaN also for a rigid mount, told by ``half_model``: 1 for a
-half-car sample, 0 for a quarter-car).
-
-- Half-car (a phone in a car): :func:`roadest.calibration.calibrate` fits the half-car from
-  the nominal one given, at the known offset 0; :func:`roadest.calibration.estimate_profile`
-  inverts the scored recording (the road under the front wheel), mapped back to its time grid.
-- Quarter-car: m1, k1 and c1 are fitted (m2, k2 and c2 are the nominal car's, as ``adaptive``
-  takes the tyre as given) by least squares on the known-road frequency response: ``H(f) =
-  S_ra(f) / S_rr(f)`` (Welch, 4 s segments) of each drive, the road under the tyre ``r`` and
-  the recorded ``a1``, against :func:`roadest.vehicle.frequency_response`'s ``a1``, relative
-  error weighted by the square root of the coherence, 0.5 to 20 Hz; then the Wiener inversion
-  (:func:`roadest.estimators.wiener.wiener_road`) with the calibrated car.
+docs/modules.md (roadest.estimators.calibrated) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

@@ -1,81 +1,6 @@
 """``ica`` and ``ica_oracle``: the paper's Independent Component Analysis, done as its text allows.
 
-What the paper says (section 2, eqs. 2.3 to 2.5, section 4): the vehicle responses are the
-observed signals ``V = M S``; only the sprung-mass acceleration is fed to the ICA; the
-observations are centred and whitened; an unmixing matrix gives ``S = M_unmixing^H V``
-(a conjugate transpose, eq. 2.5); and "the ICA method swaps the estimated sources and random
-profiles in order to get the exact road profile", i.e. the true profile picks the
-component (and, necessarily, its sign and scale, which ICA cannot fix).
-
-Interpretations made here (each is an option; defaults in brackets):
-
-1. Multichannel observation from one sensor. ICA needs at least as many observed channels
-   as sources, and the paper feeds one signal, ``a1``. We build ``channels`` [4] channels
-   by time-delay embedding, ``x_j(t) = a1(t - j tau)``, ``j = 0 .. channels - 1``, with lag
-   ``tau = lag_s`` [0.05 s] (the embedding spans 0.15 s: longer than the wheel-hop period,
-   about a fifth of the body-mode period); before ``t = 0`` the vehicle is at rest, so the
-   delayed copies start with zeros. The paper gives neither the number of channels nor a
-   lag; docs/estimators.md shows that other choices give the same picture.
-2. Time-domain ICA (``domain="time"``, the default): scikit-learn ``FastICA`` with
-   ``n_components = channels``, ``whiten="unit-variance"`` (centring and PCA whitening, as
-   the paper says), ``algorithm="parallel"``, ``fun`` [``"logcosh"``, the negentropy
-   approximation of Hyvarinen and Oja], ``max_iter`` [50], ``tol`` [1e-4, scikit-learn's
-   default] and a fixed ``random_state`` [0]. ``max_iter`` is below scikit-learn's 200 for
-   the cost budget: on these data FastICA either converges within a few tens of iterations
-   or not at all (measured on class C, 15 m/s, 9.5 dB: the same 50 % of samples converge
-   with 50, 100 or 200 iterations, and the errors do not change). ICA ignores the order of
-   the observations, so the unmixing is fitted on every ``fit_stride``-th time point [16]
-   (the rows are identically distributed; this divides the cost) and then applied to
-   every time point. Each source is then an FIR filter of ``a1`` with taps at the lags.
-3. Frequency-domain complex ICA (``domain="frequency"``), the variant that eq. (2.5)'s
-   conjugate transpose suggests: the embedded channels are Fourier transformed, and each
-   frequency bin of the spatial band ``fit_band`` [0.05 to 1 cycles/m] is one complex
-   observation of the ``channels`` channels (with one sensor, a short-time transform would
-   give, in each bin, channels that differ only by a phase factor: a rank-one problem, so
-   the bins themselves are the observations). They are centred across bins and whitened
-   (eigen-decomposition of the Hermitian covariance), then unmixed by the complex FastICA
-   of Bingham and Hyvarinen (2000), symmetric, with ``G(y) = log(0.1 + y)``,
-   ``y = |w^H z|^2``, same ``max_iter``, ``tol`` and ``random_state``; scikit-learn has
-   no complex ICA, so this is a short implementation here. The unmixing ``S = U^H V`` is applied to every bin (without the centring, which
-   only serves the fit), and each source is brought back to time by the inverse FFT.
-4. Component, sign and scale. ICA returns sources in arbitrary order, sign and scale.
-   ``ica`` (blind) picks the source that, scaled by least squares, best matches a
-   reference a real vehicle can compute: by default the nominal model's ``wiener``
-   estimate from the same ``a1`` (``reference="wiener"``, or ``"kalman"``); the fitted
-   least-squares coefficient gives the sign and scale. ``ica_oracle`` does the same against
-   the true road, as the paper does ("swaps the estimated sources and random profiles"): it
-   is an oracle, registered with ``oracle=True``. The FastICA fit itself never sees the
-   road, so ``ica_oracle`` can take ``ica``'s fits of the same recordings (option ``fit``,
-   from ``ica``'s info; the workflow does this) instead of fitting again, with the same
-   result. Both compare in the spatial band
-   ``select_band`` [0.05 to 1 cycles/m, the metrics' default] over the whole run, with the
-   squared gain of the metrics' zero-phase Butterworth band-pass as the weight of each
-   frequency bin (Parseval). The road is the chosen source times its coefficient.
-
-What to expect (docs/design.md, "What the physics allows"; docs/estimators.md): an ISO 8608 road is Gaussian and one road drives
-every channel, so FastICA, which separates non-Gaussian, instantaneously mixed sources, can
-only return arbitrary rotations of the whitened channels; its non-convergence is common.
-The results are shown as they are.
-
-Cost (time domain; the method and its numbers are those above). The fits are
-scikit-learn's, called cheaply (:func:`_fastica`): one ``FastICA`` per batch, the initial
-unmixing scikit-learn would draw for every fit (``RandomState(random_state).normal``) drawn
-once and passed as ``w_init``, ``logcosh`` passed as :func:`logcosh` (scikit-learn's
-arithmetic, without its Python loop over the components), and scikit-learn's per-fit checks
-of parameters and finiteness off (ours come first): the fits are bit for bit those of
-``FastICA(...)`` built as in 2. (tested). The choice needs only weighted sums over the
-sources' spectra, quadratic and linear forms of the weighted Gram matrix of the embedded
-channels' and the reference's spectra (:func:`select_combination`): one FFT call and one
-matrix product per sample, and only the chosen source is formed. Choice, sign and scale are
-those of forming every source, up to rounding (about 1e-15 relative). What is left is mostly
-scikit-learn's own work per FastICA iteration.
-
-Failures: FastICA's ``ConvergenceWarning`` (and any other warning from the fit, e.g. a
-``RuntimeWarning`` from degenerate whitening; deprecation notices excepted) is caught and
-recorded per sample in ``info["converged"]`` (False) and ``info["flag"]`` (True); it is
-never raised. A fit that raises (e.g. degenerate, all-zero data) gives a zero road with
-``flag`` True. Other info: ``n_iter`` (iterations used), ``component`` (index of the chosen
-source), ``scale`` (its least-squares coefficient, m per source unit).
+docs/modules.md (roadest.estimators.ica) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations
@@ -396,7 +321,7 @@ def ica_road(
         Road (m) the source is matched to, ``(samples, n)``: a blind estimate for ``ica``,
         the true road for ``ica_oracle``.
     channels, lag_s, domain, fun, max_iter, tol, random_state, fit_stride, fit_band, select_band
-        See the module docstring (lag in s, bands in cycles/m).
+        See docs/modules.md, roadest.estimators.ica (lag in s, bands in cycles/m).
     fit : dict, optional
         The time-domain FastICA fits of these samples: :func:`fit_from_info` of the ``info``
         of an earlier call on the same ``a1`` with the same options. FastICA is then not run
@@ -412,6 +337,11 @@ def ica_road(
         ``domain="time"`` also the fit: ``fit_converged`` and the unmixing
         ``unmix_<i>_<j>`` and centre ``center_<j>`` (sources ``(X - center) @ unmix.T``;
         NaN where the fit raised).
+
+    Notes
+    -----
+    Over 80 lines with its docstring, which lists twelve options; the body (embedding,
+    fitting or reusing the fit, choosing and scaling a source) reads as the paper's steps.
     """
     lag = _check_options(channels, lag_s, dt, domain, fun, max_iter, fit_stride, tol)
     channels = int(channels)

@@ -1,40 +1,6 @@
 """``kalman``: Kalman filter and Rauch-Tung-Striebel smoother, the road as an augmented state.
 
-Blind: it sees only the sprung-mass acceleration ``a1`` and the nominal car.
-
-Model (continuous time, nominal car, state ``z = [x1, x2, v1, v2, r]``):
-
-- the quarter-car of :func:`roadest.vehicle.state_space` driven by the road ``r``;
-- the road as the ISO 8608 time-domain model of docs/design.md ("Reference facts"), a first-order process driven by
-  white noise, ``r' = -2 pi n00 V r + w(t)``, with ``w`` of two-sided intensity
-  ``q = 2 pi^2 n0^2 Gd(n0) V`` (m^2/s), so that the road's one-sided spatial PSD is
-  ``Gd(n0) n0^2 / (n^2 + n00^2)``: the ISO slope above ``n00`` (default 0.011 cycles/m), flat
-  below; the same process as ``roadest.iso8608.profile(method="white_noise")``. (docs/design.md
-  writes the driving term as ``2 pi n0 sqrt(Gd V) W(t)``; the intensity above is the one that
-  reproduces the ISO PSD with a one-sided PSD convention, checked against iso8608.)
-- measurement ``a1 = -(k1 (x1 - x2) + c1 (v1 - v2)) / m1 + e``, ``e`` white, variance
-  ``sigma^2`` per sample.
-
-Discretisation: exact for the continuous model at step ``dt`` (``Phi = expm(A dt)``, process
-noise covariance by Van Loan's method, ``scipy.linalg.expm``).
-
-Parameters from the data, never from the truth (shared with ``wiener``,
-:mod:`roadest.estimators._spectral`): ``sigma^2 = N / (2 dt)`` from the noise floor ``N`` of
-the ``a1`` periodogram between 50 % and 95 % of the Nyquist frequency, and ``Gd(n0)`` fitted
-by the method of moments in the band ``fit_band`` (default 0.05 to 1 cycles/m). For
-numerical conditioning the noise variance is floored at ``10^(-max_snr_db / 10)`` times the
-power of ``a1`` (default 60 dB).
-
-Filter and smoother: the model is time-invariant, so the gains are the steady-state ones,
-computed per sample (they depend on the sample's ``Gd / sigma^2``) by the structured
-doubling algorithm, vectorised over samples (:func:`solve_dare`; scipy's
-``solve_discrete_are`` fails on this model at high SNR), in states scaled by their
-stationary standard deviations: a priori covariance ``P``, gain
-``K = P C^T / (C P C^T + sigma^2)``, a posteriori ``P_f = P - K C P``, smoother gain
-``J = P_f Phi^T P^-1``. The filter starts from the zero state (the vehicle starts at rest on
-a road that starts at zero); the RTS pass runs backwards from the filtered last state. Both
-passes are vectorised over samples (one time loop for the whole batch). The info dict reports
-``gd_n0`` (m^3) and ``noise_std`` (m/s^2) per sample.
+docs/modules.md (roadest.estimators.kalman) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

@@ -1,36 +1,6 @@
 """``wiener``: regularised (Wiener) inversion of the nominal model's road-to-a1 response.
 
-Blind: it sees only the sprung-mass acceleration ``a1`` and the nominal car.
-
-Method, per sample, over the whole run at once (vectorised over samples):
-
-1. ``A(f)``: FFT of the mean-removed ``a1`` extended by its mirror image (``extension=
-   "reflect"``, length ``2 n``): the periodic FFT then sees no jump at the end of the run,
-   which a nearly double-integrating inverse would spread over the last tens of metres
-   (``extension="zero"``, zero padding to ``2 n``, is the option; measured on clean class C
-   data at 15 m/s: 0.1 % error with the mirror, about 3 % with zeros).
-2. ``H(f)``: road-to-a1 transfer function of the nominal car
-   (:func:`roadest.vehicle.frequency_response`), by default at the bilinear-warped
-   frequency, which is exactly the discrete response of the Newmark recording
-   (``warp=False``: the continuous one).
-3. Noise floor ``N``: mean periodogram of ``a1`` between 50 % and 95 % of the Nyquist
-   frequency (``noise_band_hz``), where a road-excited quarter-car has no response left
-   (one-sided PSD, so ``N = 2 sigma^2 dt`` for white noise of variance ``sigma^2``).
-4. Road prior ``S_r(f) = Gd(n0) n0^2 V / f^2``: the ISO 8608 slope, with the level
-   ``Gd(n0)`` fitted from the data by the method of moments,
-   ``Gd = sum(P - N) / sum(|H|^2 n0^2 V / f^2)`` over the bins of the spatial band
-   ``fit_band`` (default 0.05 to 1 cycles/m).
-5. Road: ``R(f) = conj(H) S_r / (|H|^2 S_r + N) A(f)``, inverse FFT, cut to the run. The
-   DC term is set to zero (the mean road height is unobservable from accelerations).
-
-Nothing here uses the true road or the true noise level. Where the data carry no noise at
-all, ``N`` is floored at 1e-10 of the peak modelled signal PSD (a numerical floor only).
-The info dict reports the fitted ``gd_n0`` (m^3) and ``noise_std`` (estimated sensor noise
-standard deviation, m/s^2) per sample.
-
-:func:`oracle_bound` (not registered, not an estimator) is the ORACLE reference the tests and
-the realism study judge estimators against: the multichannel Wiener filter given the true
-vehicle, the true road spectrum and the true noise PSDs.
+docs/modules.md (roadest.estimators.wiener) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

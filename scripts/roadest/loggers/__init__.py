@@ -1,60 +1,6 @@
 """Reading what phone loggers write: phyphox, Sensor Logger, plain CSV; one table for roadest.
 
-:func:`read_recording` takes a logger's export as the app wrote it and returns the table
-:func:`roadest.recording.condition` takes (``time`` s, ``a1`` m/s^2, optional ``speed``
-m/s, ``lat``, ``lon`` degrees, ``a2``, ``deflection``) with a :class:`ReadReport` saying
-what was read and how. Formats, detected from the files:
-
-phyphox (RWTH Aachen, https://phyphox.org; the export of an experiment as a folder or a
-``.zip``, as written by phyphox 1.1 on iOS in the drives of ``tests/data/phyphox-gyor``)
-    ``Accelerometer.csv`` ("Acceleration with g": ``"Time (s)","X (m/s^2)","Y (m/s^2)",
-    "Z (m/s^2)"``, or newer ``"Acceleration x (m/s^2)"`` ..., gravity included) or
-    ``Linear Acceleration.csv`` / ``Linear Accelerometer.csv`` ("Acceleration without g",
-    ``"Linear Acceleration x (m/s^2)"`` ...), and an optional ``Location.csv``
-    (``"Time (s)","Latitude (°)","Longitude (°)","Height (m)","Velocity (m/s)",
-    "Direction (°)","Horizontal Accuracy (m)","Vertical Accuracy (°)"``, about 1 Hz;
-    velocity -1 means none). Both share the experiment's clock, in seconds. phyphox's other
-    CSV flavours (tab or semicolon, decimal comma) are read the same way.
-Sensor Logger (Kelvin Choi, iOS and Android; the zip or folder export, as documented in
-github.com/tszheichoi/awesome-sensor-logger, ``README.md`` "Understanding Timestamps" and
-``UNITS.md`` at commit b10f5c5, MIT)
-    ``TotalAcceleration.csv`` (Android, with gravity) or ``Accelerometer.csv`` (without
-    gravity) with ``Gravity.csv``; columns ``time`` (epoch ns), ``seconds_elapsed`` (s),
-    ``z``, ``y``, ``x`` (m/s^2); ``Location.csv`` with ``latitude``, ``longitude``,
-    ``speed`` (m/s, negative: invalid), ``horizontalAccuracy`` (m, negative: invalid). The
-    time is the epoch ``time``, made relative. iOS and Android differ by a sign on every
-    axis (inertial versus applied force), and so does the gravity vector, so a projection on
-    gravity's reported direction is the upward acceleration on both.
-plain CSV (or Parquet)
-    ``time`` and either ``a1`` (roadest's own columns, see the README) or three axes ``ax``,
-    ``ay``, ``az`` (also ``acc_x``, ``x``, ``gFx`` ...), with optional ``speed``, ``lat``,
-    ``lon``. Headers in any case, with units in them (``Time (s)``, ``ax (m/s^2)``,
-    ``AZ [g]``, ``speed (km/h)``, ``time_ms``); accelerations in g when the header says so.
-
-Decisions
----------
-- Delimiter and decimal mark: :func:`roadest.loggers._table.sniff` (``,`` ``;`` tab; a
-  decimal comma when the delimiter is not a comma and numbers read ``1,5``), or stated.
-- Time unit: stated (``time_unit=``), else the header's (``Time (s)``), else the one unit of
-  s, ms, us, ns in which the median step gives 40 Hz to 2 kHz (the ranges are a factor 50
-  wide and 1000 apart, so at most one fits). An epoch time stamp (the first time 1973 to
-  2286 in seconds since 1970) is recognised and reported; the table's time always starts
-  at 0 at the first acceleration row, and the fixes are put on that clock.
-- Rows that repeat the previous row's time are merged (the mean of their values), counted.
-  Time that goes backwards is refused, naming the row.
-- The vertical of three axes: :func:`roadest.loggers._vertical.gravity_vertical` (the mean
-  gravity direction; followed over time only when the phone evidently moved, see
-  :data:`roadest.loggers._vertical.DRIFT_DEG`); the tilt from lying flat and the drift are
-  reported. Without gravity in the axes and no gravity sensor the vertical cannot be found
-  unless stated (``vertical='z'``).
-- Fixes: rows repeating a time merged; no value (NaN, out of range, 0/0) or a stated
-  horizontal accuracy worse than ``max_accuracy_m`` (20 m) left out and counted; positions
-  interpolated onto the acceleration's times. The GPS (Doppler) speed becomes the ``speed``
-  column when it covers the drive (:func:`roadest.loggers._fixes.speed_usable`); otherwise
-  there is no speed column and roadest derives the speed from the positions.
-
-Every refusal is a :class:`RecordingError` (a ``ValueError``) of one line; nothing
-half-read is returned.
+docs/modules.md (roadest.loggers) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

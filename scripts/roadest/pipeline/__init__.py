@@ -1,14 +1,7 @@
 """The study's pipeline: the simulation chain and the estimation of a shard, on typed,
 read-only job settings.
 
-- :mod:`~roadest.pipeline.jobs`: each stage's job settings (:class:`RoadsJob`,
-  :class:`ResponsesJob`, :class:`TruthJob`, :class:`NoisyJob`, :class:`EstimatesJob`);
-- :mod:`~roadest.pipeline.simulation`: roads, true cars and responses, true roads, recorded
-  signals, and :func:`simulate`, a cell's samples as the workflow's artifacts hold them;
-- :mod:`~roadest.pipeline.estimation`: :func:`estimate_shard` and what the estimates job
-  writes of it.
-
-The names are loaded on first use, so a stage's job imports only the part it runs.
+docs/modules.md (roadest.pipeline) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

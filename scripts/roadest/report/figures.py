@@ -331,6 +331,54 @@ def fig_convergence(
     return fig
 
 
+_AXIS_NAMES = {
+    "road_class": "road class",
+    "var_pct": "variation",
+    "speed_kmh": "speed",
+    "snr_db": "SNR",
+    "param": "parameter",
+    CONDITION: "condition",
+}
+"""How the error distribution's x axis names each cell key."""
+_BOX_STYLE = {
+    "whis": (5, 95),
+    "showfliers": False,
+    "showmeans": True,
+    "patch_artist": True,
+    "manage_ticks": False,
+    "meanprops": {
+        "marker": "o",
+        "markerfacecolor": "white",
+        "markeredgecolor": "k",
+        "markersize": 3,
+    },
+    "medianprops": {"color": "k", "lw": 1},
+}
+"""The boxes of the error distribution: quartiles, whiskers at 5 and 95 %, a white mean dot."""
+
+
+def _boxes(ax, rows: pd.DataFrame, metric: str, ests: list, g: int, width: float, colors) -> None:
+    """One box per estimator of a cell's ``rows`` (non-flagged), around group ``g``."""
+    for j, est in enumerate(ests):
+        v = rows.loc[rows["estimator"] == est, metric].astype(float).to_numpy()
+        if len(v) == 0:
+            continue
+        position = g + (j - (len(ests) - 1) / 2) * width
+        bp = ax.boxplot(v, positions=[position], widths=width * 0.85, **_BOX_STYLE)
+        for box in bp["boxes"]:
+            box.set(facecolor=colors[est], alpha=0.75)
+
+
+def _box_legend(ests, oracle_of, colors) -> list:
+    """The error distribution's legend: one patch per estimator, oracles labelled."""
+    return [
+        matplotlib.patches.Patch(
+            facecolor=colors[e], alpha=0.75, label=estimator_label(e, bool(oracle_of[e]))
+        )
+        for e in ests
+    ]
+
+
 @_styled
 def fig_error_distribution(
     errors: pd.DataFrame,
@@ -387,29 +435,7 @@ def fig_error_distribution(
         groups = sub_cells.drop_duplicates(group_keys)[group_keys].to_dict("records")
         for g, group in enumerate(groups):
             rows = cell_rows(ok, {**group, **({facet: fval} if facet else {})})
-            for j, est in enumerate(ests):
-                v = rows.loc[rows["estimator"] == est, metric].astype(float).to_numpy()
-                if len(v) == 0:
-                    continue
-                bp = ax.boxplot(
-                    v,
-                    positions=[g + (j - (len(ests) - 1) / 2) * width],
-                    widths=width * 0.85,
-                    whis=(5, 95),
-                    showfliers=False,
-                    showmeans=True,
-                    patch_artist=True,
-                    manage_ticks=False,
-                    meanprops={
-                        "marker": "o",
-                        "markerfacecolor": "white",
-                        "markeredgecolor": "k",
-                        "markersize": 3,
-                    },
-                    medianprops={"color": "k", "lw": 1},
-                )
-                for box in bp["boxes"]:
-                    box.set(facecolor=colors[est], alpha=0.75)
+            _boxes(ax, rows, metric, ests, g, width, colors)
         ax.set_xticks(range(len(groups)))
         ax.set_xticklabels(["\n".join(format_key(k, grp[k]) for k in group_keys) for grp in groups])
         ax.set_xlim(-0.6, len(groups) - 0.4)
@@ -418,25 +444,8 @@ def fig_error_distribution(
         ax.set_ylabel(f"{metric}" + (f" ({unit})" if unit else ""))
         if facet:
             ax.set_title(f"Uncertain parameter {fval} ({PARAM_LABELS.get(fval, fval)})")
-    axes[-1].set_xlabel(
-        " / ".join(
-            {
-                "road_class": "road class",
-                "var_pct": "variation",
-                "speed_kmh": "speed",
-                "snr_db": "SNR",
-                "param": "parameter",
-                CONDITION: "condition",
-            }[k]
-            for k in group_keys
-        )
-    )
-    handles = [
-        matplotlib.patches.Patch(
-            facecolor=colors[e], alpha=0.75, label=estimator_label(e, bool(oracle_of[e]))
-        )
-        for e in ests
-    ]
+    axes[-1].set_xlabel(" / ".join(_AXIS_NAMES[k] for k in group_keys))
+    handles = _box_legend(ests, oracle_of, colors)
     fig.legend(handles=handles, loc="outside lower center", ncol=min(len(ests), 4))
     fixed = _cell_title(
         {k: cells[k].iloc[0] for k in CELL_KEYS if k not in group_keys and k != facet}
@@ -460,6 +469,60 @@ def save_figure(fig: Figure, stem: str) -> list[str]:
             fig.savefig(tmp, format=ext)
         paths.append(path)
     return paths
+
+
+def _realism_bars(ax, table, ests, raw, groups, row_keys, width, colors) -> None:
+    """Per estimator, a bar at each group's mean and a diamond at its max (oracles hatched)."""
+    for j, (label, oracle) in enumerate(ests):
+        block = table.xs(label, level="estimator").droplevel("oracle")
+        block = block.reindex(
+            pd.MultiIndex.from_tuples(groups, names=row_keys)
+            if len(row_keys) > 1
+            else pd.Index([g[0] for g in groups], name=row_keys[0])
+        )
+        x = np.arange(len(groups)) + (j - (len(ests) - 1) / 2) * width
+        c = colors[raw[label]]
+        ax.bar(
+            x,
+            block["mean"].to_numpy(float),
+            width * 0.9,
+            color=c,
+            alpha=0.8,
+            hatch="///" if oracle else None,
+            edgecolor="firebrick" if oracle else c,
+            lw=0.6,
+            label=f"{label}: mean",
+        )
+        ax.plot(
+            x,
+            block["max"].to_numpy(float),
+            ls="none",
+            marker="D",
+            markersize=4.5,
+            markerfacecolor=c,
+            markeredgecolor="k",
+            label=f"{label}: max",
+        )
+
+
+def _realism_legend(ests, raw, colors) -> list:
+    """The realism figure's legend: one patch per estimator (oracles hatched), and the max."""
+    handles = [
+        matplotlib.patches.Patch(
+            facecolor=colors[raw[label]],
+            alpha=0.8,
+            hatch="///" if oracle else None,
+            edgecolor="firebrick" if oracle else colors[raw[label]],
+            label=label,
+        )
+        for label, oracle in ests
+    ]
+    handles.append(
+        matplotlib.lines.Line2D(
+            [], [], ls="none", marker="D", color="0.6", markeredgecolor="k", label="max"
+        )
+    )
+    return handles
 
 
 @_styled
@@ -517,39 +580,10 @@ def fig_realism(
     width = 0.8 / max(len(ests), 1)
     fig = Figure(figsize=(max(7.0, 0.3 * len(ests) * len(groups) + 3.5), 4.8), layout="constrained")
     ax = fig.subplots()
-    for j, (label, oracle) in enumerate(ests):
-        block = table.xs(label, level="estimator").droplevel("oracle")
-        block = block.reindex(
-            pd.MultiIndex.from_tuples(groups, names=row_keys)
-            if len(row_keys) > 1
-            else pd.Index([g[0] for g in groups], name=row_keys[0])
-        )
-        x = np.arange(len(groups)) + (j - (len(ests) - 1) / 2) * width
-        c = colors[raw[label]]
-        ax.bar(
-            x,
-            block["mean"].to_numpy(float),
-            width * 0.9,
-            color=c,
-            alpha=0.8,
-            hatch="///" if oracle else None,
-            edgecolor="firebrick" if oracle else c,
-            lw=0.6,
-            label=f"{label}: mean",
-        )
-        ax.plot(
-            x,
-            block["max"].to_numpy(float),
-            ls="none",
-            marker="D",
-            markersize=4.5,
-            markerfacecolor=c,
-            markeredgecolor="k",
-            label=f"{label}: max",
-        )
+    _realism_bars(ax, table, ests, raw, groups, row_keys, width, colors)
     many = len(groups) > 5
-    ax.set_xticks(range(len(groups)))
-    ax.set_xticklabels(
+    ax.set_xticks(
+        range(len(groups)),
         ["\n".join(format_key(k, v) for k, v in zip(row_keys, g)) for g in groups],
         rotation=25 if many else 0,
         ha="right" if many else "center",
@@ -559,21 +593,7 @@ def fig_realism(
         ax.set_yscale("log")
     ax.set_xlabel("Realism condition")
     ax.set_ylabel(f"{metric}" + (f" ({unit})" if unit else ""))
-    handles = [
-        matplotlib.patches.Patch(
-            facecolor=colors[raw[label]],
-            alpha=0.8,
-            hatch="///" if oracle else None,
-            edgecolor="firebrick" if oracle else colors[raw[label]],
-            label=label,
-        )
-        for label, oracle in ests
-    ]
-    handles.append(
-        matplotlib.lines.Line2D(
-            [], [], ls="none", marker="D", color="0.6", markeredgecolor="k", label="max"
-        )
-    )
+    handles = _realism_legend(ests, raw, colors)
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     fixed = _cell_title({k: cells[k].iloc[0] for k in CELL_KEYS if cells[k].nunique() == 1})
     ax.set_title(
@@ -583,6 +603,12 @@ def fig_realism(
             width=int(fig.get_figwidth() * 10),
         )
     )
+    _list_conditions(fig, table, descriptions)
+    return fig
+
+
+def _list_conditions(fig: Figure, table: pd.DataFrame, descriptions: Mapping) -> None:
+    """The conditions' descriptions under the realism figure's axes (when any has one)."""
     shown = list(dict.fromkeys(table.index.get_level_values(CONDITION)))
     listed = [condition_label(c, descriptions) for c in shown]
     if listed != shown:
@@ -590,7 +616,6 @@ def fig_realism(
             textwrap.fill("Conditions: " + "; ".join(listed), width=int(fig.get_figwidth() * 15)),
             fontsize=8,
         )
-    return fig
 
 
 def write_figures(

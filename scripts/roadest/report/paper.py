@@ -1,24 +1,6 @@
 """The paper's published values (Tables 3, 7 and 8), transcribed exactly, and its inconsistencies.
 
-Source: *Robustness study of the road profile estimation technique under uncertainty*
-(docs/design.md, "The paper"). All values are errors in percent between the real and
-the ICA-estimated road profile. The paper never defines its error metric, so these numbers
-are shown beside ours, never used as a target.
-
-Each table is a tidy :class:`pandas.DataFrame` with one row per published number:
-
-- :func:`table3`: ``road_class, param, var_pct, statistic, value`` (uncertainty of m, k, c).
-- :func:`table7`: ``road_class, speed_kmh, statistic, value`` (speed study).
-- :func:`table8`: ``road_class, snr_db, statistic, value`` (the paper's "wind variation [db]").
-
-``statistic`` is ``"Min"``, ``"Average"`` or ``"Max"`` as printed. The conditions the paper
-states (or implies) for each table are in :data:`CONDITIONS`; a report should put the paper's
-value beside its own only in cells that match them.
-
-The paper's own inconsistencies are listed in :data:`INCONSISTENCIES`; the ordering ones
-(Min <= Average <= Max violated) can be recomputed with :func:`order_violations`.
-:func:`comparison_note` is the sentence a table's caption carries about the paper's values
-beside ours. ``roadest.paper`` re-exports this module (an alias for old imports).
+docs/modules.md (roadest.report.paper) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

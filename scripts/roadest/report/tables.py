@@ -452,37 +452,62 @@ def write_tables(
     sensors = (
         str(errors["sensors"].iloc[0]) if "sensors" in errors.columns and len(errors) else None
     )
-    paths: list[str] = []
-
-    def summary_of(name: str) -> tuple[pd.DataFrame, pd.DataFrame]:
-        cells = study_cells(studies[name], name)
-        others = extra_estimators(studies)
-        rows = select_study(errors, studies[name], name, others)
-        return summarize(rows, headline_metric), cells
-
-    def cap(title, summ, cells, skip, paper_name):
-        note = (
-            paper.comparison_note(paper_name)
-            if paper_name
-            else (
-                "The paper prints this table empty and never states its error metric, so no published "
-                "value stands beside ours."
-            )
+    paths = _uncertainty_tables(errors, studies, outdir, headline_metric, band, sensors)
+    paths += _grid_tables(errors, studies, outdir, headline_metric, band, sensors)
+    if REALISM in studies:
+        summ, cells = _summary_of(errors, studies, REALISM, headline_metric)
+        t9 = realism_table(summ, cells)
+        paths += _write_table(
+            t9,
+            os.path.join(outdir, "table9"),
+            realism_caption(summ, cells, headline_metric, band, conditions, sensors),
+            "columns",
+            _realism_display(t9),
         )
-        return caption(title, headline_metric, band, summ, cells, skip, note, sensors)
+    return paths
 
-    summ, cells = summary_of("uncertainty")
+
+def _summary_of(
+    errors: pd.DataFrame, studies: Mapping, name: str, metric: str
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """A study's per-cell statistics and its cells."""
+    cells = study_cells(studies[name], name)
+    rows = select_study(errors, studies[name], name, extra_estimators(studies))
+    return summarize(rows, metric), cells
+
+
+def _paper_caption(title, summ, cells, skip, paper_name, metric, band, sensors) -> str:
+    """A caption of Tables 3 to 8, with the comparison note of the paper's table (or the
+    note that the paper prints it empty)."""
+    note = (
+        paper.comparison_note(paper_name)
+        if paper_name
+        else (
+            "The paper prints this table empty and never states its error metric, so no published "
+            "value stands beside ours."
+        )
+    )
+    return caption(title, metric, band, summ, cells, skip, note, sensors)
+
+
+def _uncertainty_tables(errors, studies, outdir, metric, band, sensors) -> list[str]:
+    """Table 3 (the grid of the uncertainty study) and Tables 4, 5, 6 (its quantiles for m,
+    k and c)."""
+    summ, cells = _summary_of(errors, studies, "uncertainty", metric)
     t3 = grid_table(summ, cells, ("var_pct", "param"), paper.table3(), paper.CONDITIONS["table3"])
-    paths += _write_table(
+    paths = _write_table(
         t3,
         os.path.join(outdir, "table3"),
-        cap(
+        _paper_caption(
             "Table 3. Minimum, average and maximum error between the true and the estimated road profile "
             "for mass, stiffness and damping uncertainty, per road class (uncertainty study)",
             summ,
             cells,
             ("road_class", "param", "var_pct"),
             "table3",
+            metric,
+            band,
+            sensors,
         ),
         "index",
     )
@@ -496,7 +521,7 @@ def write_tables(
         paths += _write_table(
             t,
             os.path.join(outdir, f"table{number}"),
-            cap(
+            _paper_caption(
                 f"Table {number}. Impact of the {PARAM_LABELS[p]} variation: percentiles (5, 50, 95), "
                 "mean and counts of the error per variation and road class (uncertainty study); "
                 "the paper prints this table empty; the figure fig_errors_uncertainty shows these "
@@ -505,11 +530,20 @@ def write_tables(
                 sub_c if len(sub_c) else cells,
                 ("road_class", "var_pct"),
                 None,
+                metric,
+                band,
+                sensors,
             ),
             "columns",
         )
+    return paths
+
+
+def _grid_tables(errors, studies, outdir, metric, band, sensors) -> list[str]:
+    """Tables 7 (speed study) and 8 (noise study), beside the paper's values."""
+    paths: list[str] = []
     for number, name, key in ((7, "speed", "speed_kmh"), (8, "noise", "snr_db")):
-        summ, cells = summary_of(name)
+        summ, cells = _summary_of(errors, studies, name, metric)
         t = grid_table(
             summ,
             cells,
@@ -525,24 +559,17 @@ def write_tables(
         paths += _write_table(
             t,
             os.path.join(outdir, f"table{number}"),
-            cap(
+            _paper_caption(
                 f"Table {number}. Impact of the {what}: minimum, average and maximum error per road class "
                 f"({name} study)",
                 summ,
                 cells,
                 ("road_class", key),
                 f"table{number}",
+                metric,
+                band,
+                sensors,
             ),
             "index",
-        )
-    if REALISM in studies:
-        summ, cells = summary_of(REALISM)
-        t9 = realism_table(summ, cells)
-        paths += _write_table(
-            t9,
-            os.path.join(outdir, "table9"),
-            realism_caption(summ, cells, headline_metric, band, conditions, sensors),
-            "columns",
-            _realism_display(t9),
         )
     return paths
