@@ -69,6 +69,19 @@ def test_package_data_holds_what_the_installed_package_reads():
     assert "data/*.yaml" in data
 
 
+def test_config_load_takes_a_path_or_finds_the_packaged_one(tmp_path, monkeypatch):
+    """``roadest.config.load`` takes one overlay path (or several) over the packaged default,
+    from any folder."""
+    from roadest import config
+
+    tiny = ROOT / "tests" / "config" / "tiny.yaml"
+    monkeypatch.chdir(tmp_path)
+    assert config.load().n_samples == config.read_yaml(ROOT / "config" / "config.yaml")["n_samples"]
+    one, listed = config.load(tiny), config.load([str(tiny)])
+    assert one.to_dict() == listed.to_dict()
+    assert one.n_samples == config.read_yaml(tiny)["n_samples"] != config.load().n_samples
+
+
 def test_version_answers(capsys):
     """``roadest --version`` prints the installed distribution's version."""
     from importlib.metadata import version

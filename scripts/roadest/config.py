@@ -66,16 +66,19 @@ def read_yaml(path: str | Path, *, mapping: bool = True):
     return data
 
 
-def load(paths: Sequence[str | Path] = (), *, base: str | Path | None = DEFAULT) -> Config:
+def load(
+    paths: str | Path | Sequence[str | Path] = (), *, base: str | Path | None = DEFAULT
+) -> Config:
     """Load, merge, validate and check a configuration.
 
     Parameters
     ----------
-    paths : sequence of path
+    paths : path or sequence of paths
         Overlays merged in order over ``base`` (as ``--configfile`` files are).
     base : path or None
-        The base configuration (default: the paper's study, ``config/config.yaml``); None
-        to start from an empty mapping (then the overlays must give every key).
+        The base configuration (default: the paper's study, :data:`DEFAULT`, which an
+        installed package carries); None to start from an empty mapping (then the overlays
+        must give every key).
 
     Returns
     -------
@@ -88,7 +91,7 @@ def load(paths: Sequence[str | Path] = (), *, base: str | Path | None = DEFAULT)
         One line naming the first offending key and its allowed range.
     """
     raw: dict = {} if base is None else read_yaml(base)
-    for path in paths:
+    for path in [paths] if isinstance(paths, str | Path) else paths:
         raw = merge(raw, read_yaml(path))
     return validate(raw)
 
