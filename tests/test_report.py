@@ -745,3 +745,56 @@ def test_roadest_paper_is_report_paper():
 
     assert alias.table3 is report.paper.table3 and alias.INCONSISTENCIES is paper.INCONSISTENCIES
     assert "Average exceeds its Max" in report.paper.comparison_note("table3")
+
+
+def test_results_page_against_numpy(realism, tmp_path):
+    """docs/results.md's tables (roadest.report.results), read back, against numpy on the
+    synthetic samples: the pooled mean and max of each paper study, the flagged counts and
+    the class-hit range, and Table 9's mean / max, |IRI error| and flagged per condition."""
+    from roadest.report import results
+
+    studies = {**STUDIES, "realism": REALISM}
+    text = results.results_markdown(realism, studies, "relative_error", CONDITIONS)
+    path = results.write_results(tmp_path / "results.md", text)
+    got = results.read_results(path)
+    assert set(got) == {
+        results.PAPER_WORLD, results.REALISM_ERROR, results.REALISM_IRI, results.REALISM_FLAGGED
+    }  # fmt: skip
+    paper_rows = realism[realism["condition"] == "paper"]
+    world = got[results.PAPER_WORLD]
+    for est, oracle in ESTIMATORS:
+        label = report.estimator_label(est, oracle)
+        flagged = n = 0
+        for name, study in STUDIES.items():
+            cells = report.study_cells(study)
+            rows = paper_rows[paper_rows["estimator"] == est].merge(
+                cells, on=list(report.CELL_KEYS)
+            )
+            m = rows["relative_error"].to_numpy(float)
+            ok = ~rows["flag"].to_numpy(bool) & np.isfinite(m)
+            mean, mx = results.pair(world.loc[label, f"{name} mean / max"])
+            assert mean == pytest.approx(m[ok].mean(), abs=0.05)
+            assert mx == pytest.approx(m[ok].max(), abs=0.05)
+            flagged, n = flagged + int((~ok).sum()), n + len(rows)
+        assert world.loc[label, "flagged"] == f"{flagged} of {n}"
+    cond_rows = realism.merge(
+        report.study_cells(REALISM).drop(columns="condition").drop_duplicates()
+    )
+    for cond in REALISM["conditions"]:
+        for est, oracle in ESTIMATORS:
+            rows = cond_rows[(cond_rows["condition"] == cond) & (cond_rows["estimator"] == est)]
+            m = rows["relative_error"].to_numpy(float)
+            ok = ~rows["flag"].to_numpy(bool) & np.isfinite(m)
+            label = report.estimator_label(est, oracle)
+            mean, mx = results.pair(got[results.REALISM_ERROR].loc[label, cond])
+            assert (mean, mx) == pytest.approx((m[ok].mean(), m[ok].max()), abs=0.05)
+            iri = float(got[results.REALISM_IRI].loc[label, cond])
+            assert iri == pytest.approx(
+                np.abs(rows["iri_error"].to_numpy(float)[ok]).mean(), abs=0.05
+            )
+            assert got[results.REALISM_FLAGGED].loc[label, cond] == f"{(~ok).sum()} of {len(rows)}"
+    for cond, spec in CONDITIONS.items():
+        if cond in REALISM["conditions"] and spec.get("description"):
+            assert f"- `{cond}`: {spec['description']}" in text
+    with pytest.raises(ValueError, match="mean / max"):
+        results.pair("12.5")
