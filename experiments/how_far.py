@@ -1,4 +1,4 @@
-"""How far to trust ``roadest estimate``: the README's table, reproduced.
+"""How far to trust ``roadest estimate``: docs/cli.md's table, reproduced.
 
 Simulated class C roads (600 m at 15 m/s), recorded at 1 kHz or by a 100 Hz logger (its
 anti-alias filter), with a1 alone (a phone) or a1, a2 and the deflection, 9.5 dB on every
