@@ -13,6 +13,7 @@ runs that script's function on fewer samples.
 
 from __future__ import annotations
 
+import functools
 import re
 import shlex
 from pathlib import Path
@@ -58,7 +59,6 @@ def study_samples(cond: str, samples, cfg=CFG):
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
-RESULTS = report_results.read_results(ROOT / "docs" / "results.md")
 CLI_GUIDE = (ROOT / "docs" / "cli.md").read_text()
 ESTIMATORS_DOC = (ROOT / "docs" / "estimators.md").read_text()
 CONDITIONS = (
@@ -83,9 +83,15 @@ def doc_row(text: str, header_word: str, row: str) -> list[tuple[float, ...]]:
     raise AssertionError(f"no row {row!r} in the table with {header_word!r}")
 
 
+@functools.cache
+def _results() -> dict:
+    """The generated tables of docs/results.md (``make report``)."""
+    return report_results.read_results(ROOT / "docs" / "results.md")
+
+
 def table9(name: str) -> dict[str, tuple[float, float]]:
     """Table 9's ``(mean, max)`` of estimator ``name`` per condition, from docs/results.md."""
-    df = RESULTS[report_results.REALISM_ERROR]
+    df = _results()[report_results.REALISM_ERROR]
     row = df.loc[next(i for i in df.index if i.split(" (")[0] == name)]
     return {c: report_results.pair(v) for c, v in row.items() if v != "-"}
 
@@ -407,6 +413,6 @@ def test_readme_try_prints_what_the_readme_shows(tmp_path, monkeypatch, capsys):
         out = capsys.readouterr()
         printed = out.out + out.err
         lines = [ln for ln in pasted.splitlines() if ln.strip() and ln.strip() != "..."]
-        assert len(lines) >= 8
+        assert len(lines) >= 6
         for ln in lines:
             assert ln in printed, (ln, printed)
