@@ -796,5 +796,6 @@ def test_results_page_against_numpy(realism, tmp_path):
     for cond, spec in CONDITIONS.items():
         if cond in REALISM["conditions"] and spec.get("description"):
             assert f"- `{cond}`: {spec['description']}" in text
+    assert "band-limited relative L2 error (%)" in text and "{" not in text
     with pytest.raises(ValueError, match="mean / max"):
         results.pair("12.5")
