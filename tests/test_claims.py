@@ -86,7 +86,12 @@ def doc_row(text: str, header_word: str, row: str) -> list[tuple[float, ...]]:
 @functools.cache
 def _results() -> dict:
     """The generated tables of docs/results.md (``make report``)."""
-    return report_results.read_results(ROOT / "docs" / "results.md")
+    path = ROOT / "docs" / "results.md"
+    if not path.exists():  # a checkout before its first full run
+        pytest.skip(
+            "docs/results.md is not generated yet: make report writes it from the full study"
+        )
+    return report_results.read_results(path)
 
 
 def table9(name: str) -> dict[str, tuple[float, float]]:
