@@ -1,21 +1,6 @@
 """The study's configuration: load, validate, check, and a typed read-only view.
 
-A configuration is ``config/config.yaml`` with any number of overlays merged over it key by
-key, as Snakemake's ``--configfile`` does (mappings merge recursively, lists and scalars are
-replaced). It is checked in two steps, and the first failure stops with a
-:class:`ConfigError` whose message is one line naming the key and the allowed range:
-
-1. the JSON schema ``workflow/schemas/config.schema.yaml`` (types, ranges, unknown keys),
-   with :mod:`jsonschema`;
-2. the semantic checks a schema cannot express (:func:`check_semantics`): SNR values, the
-   metric band against the ISO band and the Nyquist frequency at the fastest speed, the time
-   step against the wheel hop of the study's most extreme vehicle, estimators registered and
-   their sensors recorded, the taper inside the margin, the figure cell a cell of the study.
-
-The workflow (``workflow/rules/common.smk``) and the command line (:mod:`roadest.cli`) use
-the same checks; the small ones the command line shares (a car, sensors, an SNR, a speed, a
-time step) are public here (:func:`check_car`, :func:`check_sensors`, :func:`check_snr_db`,
-:func:`check_speed`, :func:`check_dt`).
+docs/modules.md (roadest.config) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations
@@ -33,10 +18,11 @@ from .study.design import to_float
 from .study.seeds import FACTOR_BOUNDS
 from .units import KMH, SENSORS
 
-SCHEMA = Path(__file__).resolve().parents[2] / "workflow" / "schemas" / "config.schema.yaml"
-"""The config's JSON schema (in the workflow's tree, beside the rules)."""
-DEFAULT = Path(__file__).resolve().parents[2] / "config" / "config.yaml"
-"""The default study (the paper's), the base every overlay is merged over."""
+SCHEMA = Path(__file__).resolve().parent / "data" / "config.schema.yaml"
+"""The config's JSON schema (package data; the workflow validates with it too)."""
+DEFAULT = Path(__file__).resolve().parent / "data" / "config.yaml"
+"""The default study (the paper's), the base every overlay is merged over: package data,
+``config/config.yaml`` of the checkout (a link to it there, a copy in an installed wheel)."""
 
 
 class ConfigError(ValueError):
@@ -81,16 +67,19 @@ def read_yaml(path: str | Path, *, mapping: bool = True):
     return data
 
 
-def load(paths: Sequence[str | Path] = (), *, base: str | Path | None = DEFAULT) -> Config:
+def load(
+    paths: str | Path | Sequence[str | Path] = (), *, base: str | Path | None = DEFAULT
+) -> Config:
     """Load, merge, validate and check a configuration.
 
     Parameters
     ----------
-    paths : sequence of path
+    paths : path or sequence of paths
         Overlays merged in order over ``base`` (as ``--configfile`` files are).
     base : path or None
-        The base configuration (default: the paper's study, ``config/config.yaml``); None
-        to start from an empty mapping (then the overlays must give every key).
+        The base configuration (default: the paper's study, :data:`DEFAULT`, which an
+        installed package carries); None to start from an empty mapping (then the overlays
+        must give every key).
 
     Returns
     -------
@@ -103,7 +92,7 @@ def load(paths: Sequence[str | Path] = (), *, base: str | Path | None = DEFAULT)
         One line naming the first offending key and its allowed range.
     """
     raw: dict = {} if base is None else read_yaml(base)
-    for path in paths:
+    for path in [paths] if isinstance(paths, str | Path) else paths:
         raw = merge(raw, read_yaml(path))
     return validate(raw)
 

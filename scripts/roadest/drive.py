@@ -1,15 +1,7 @@
 """Reports on a drive or a measured profile: what ``roadest estimate`` and ``roadest iri``
 report, as library results.
 
-:func:`drive_report` estimates the road from a conditioned recording
-(:func:`roadest.recording.condition`) stretch by stretch (:func:`roadest.recording.estimate_drive`)
-and returns a :class:`DriveReport`: the drive's Gd(n0), ISO 8608 class and IRI, every stretch
-between stops with what the estimator identified, the stops, the segment records (with mean
-speeds and, when positions were recorded, their ends and paths) and the estimated profile on
-the distance grid. :func:`profile_report` does the same for a measured profile
-(:class:`ProfileReport`). Both give their JSON (:meth:`DriveReport.as_dict`,
-:meth:`DriveReport.to_json`) and the tables the command writes; printing and writing files
-is the command's (:mod:`roadest.cli`).
+docs/modules.md (roadest.drive) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations
@@ -64,15 +56,13 @@ A1_CAR_NOTE = (
 """Said where an estimator identifies the car (:data:`FROM_ABOVE_BAND`) from ``a1`` alone."""
 UNCALIBRATED_NOTE = (
     "the IRI comes from an UNCALIBRATED car (the nominal quarter-car: the paper's, or --car); "
-    "on a half-car with a phone in the cabin (the realism study, Table 9: a sedan +-60 % on "
-    "mass, springs and dampers, the phone on a dashboard holder or on the floor) it was off by "
-    "37 and 39 % on average (wiener; worst samples 200 and 66 %), and it moves with speed (a "
-    "sedan: 31.7 / 19.3 / 12.7 % at 10 / 15 / 20 m/s); calibrated on a reference road it was "
-    "within 1.8 and 2.3 %: calibrate the car once on a known road (roadest calibrate) and "
+    "on a simulated half-car with a phone in the cabin such an IRI is far off and moves with "
+    "speed, and calibrated on a reference road it comes close (the realism study's Table 9, "
+    "docs/results.md): calibrate the car once on a known road (roadest calibrate) and "
     "estimate with --calibration"
 )
-"""What an estimate without a calibration is worth: printed and put in the JSON (Table 9's
-half-car rows; the speeds from tests/test_calibration.py)."""
+"""What an estimate without a calibration is worth: printed and put in the JSON (the figures
+are Table 9's half-car rows, in docs/results.md; the note quotes none)."""
 IRI_GAIN_NOTE = (
     "a gain on the IRI does not carry over to other speeds (measured: fitted at 15 m/s, 2.5 % "
     "off there but 16 % at 10 m/s and 38 % at 20 m/s): survey at the speeds it was fitted at, "
