@@ -258,7 +258,31 @@ def est_name_is(name: str, wanted: str) -> bool:
         return False
 
 
-def _say_stretches(quiet: bool, estimates, skipped, stops, car) -> None:
+def mass_text(info, car, car_prior: dict) -> str | None:
+    """What ``adaptive`` did with a stated mass (the car file's ``m1_uncertainty_pct``): held
+    within it or identified against it, with the evidence; None without a stated mass (or
+    where a physical bound decided, which :func:`roadest.drive.bound_text` says)."""
+    if "m1" not in car_prior or "m1_source" not in info:
+        return None
+    source = drive.info_text(info, "m1_source")
+
+    def first(key):
+        return float(np.asarray(info[key]).ravel()[0])
+
+    m1, weight, evidence = first("m1"), first("likelihood_weight"), first("m1_conflict")
+    stated = f"the stated {float(car.m1):.4g} kg +-{100 * car_prior['m1']:g} %"
+    why = (
+        f"the recording's information on m1, its likelihood weighted {weight:.2g} for how far "
+        f"the road departs from its spectral model, is {evidence:.2g} times the statement's"
+    )
+    if source == "stated":
+        return f"m1 held within {stated}: {m1:.4g} kg ({why})"
+    if source == "identified":
+        return f"m1 identified against {stated}: {m1:.4g} kg ({why})"
+    return None
+
+
+def _say_stretches(quiet: bool, estimates, skipped, stops, car, car_prior=None) -> None:
     """Each stretch estimated (with what was identified), left out, and each stop."""
     for e in estimates:
         st, ident = e.stretch, drive.identified(e.info)
@@ -276,6 +300,9 @@ def _say_stretches(quiet: bool, estimates, skipped, stops, car) -> None:
         held = drive.bound_text(e.info, car)
         if held:
             c.say(quiet, f"    {held}")
+        mass = mass_text(e.info, car, car_prior or {})
+        if mass:
+            c.say(quiet, f"    {mass}")
     for st in skipped:
         c.say(quiet, f"  left out {st.start_m:.1f} to {st.end_m:.1f} m: {st.reason}")
     for stop in stops:
@@ -399,7 +426,7 @@ def run(args) -> int:
         raise CLIError(str(exc)) from None
     except ValueError as exc:
         raise CLIError(str(exc)) from None
-    _say_stretches(quiet, report.estimates, report.skipped, report.stops, car)
+    _say_stretches(quiet, report.estimates, report.skipped, report.stops, car, car_prior)
     _write_outputs(args, report, quiet)
     if args.json:
         print(report.to_json())

@@ -328,7 +328,27 @@ class CarPrior:
         return np.stack([w[:, 0] + w[:, 1] + w[:, 2], w[:, 1], w[:, 2]], -1)
 
     def hessian(self) -> np.ndarray:
-        return self.A.T @ (self.precision[:, None] * self.A)
+        """``(3, 3)``, or ``(samples, 3, 3)`` for a per-sample prior (:meth:`tightened`)."""
+        p = self.precision
+        return np.einsum("ji,...j,jk->...ik", self.A, p, self.A)
+
+    def tightened(self, m1_factor: np.ndarray) -> CarPrior:
+        """The same prior with the precision of ``log m1`` multiplied by ``m1_factor`` per
+        sample, ``(samples,)``: a likelihood tempered by ``1 / m1_factor`` in m1 only."""
+        out = object.__new__(CarPrior)
+        out.centre = self.centre
+        prec = np.tile(np.atleast_2d(self.precision)[:1], (np.size(m1_factor), 1))
+        prec[:, 0] = prec[:, 0] * np.asarray(m1_factor, dtype=float)
+        out.precision = prec
+        return out
+
+    def take(self, rows) -> CarPrior:
+        """The prior of the samples ``rows`` (itself when it is not per sample)."""
+        if self.precision.ndim == 1:
+            return self
+        out = object.__new__(CarPrior)
+        out.centre, out.precision = self.centre, self.precision[rows]
+        return out
 
 
 BLOCK_REL = 0.04
@@ -405,7 +425,16 @@ class Whittle:
         sub.N = {k: v[rows] for k, v in self.N.items()}
         sub.sq = {k: v[rows] for k, v in self.sq.items()}
         sub.M = {k: v[rows] for k, v in self.M.items()}
+        if self.car_prior is not None:
+            sub.car_prior = self.car_prior.take(rows)
         return sub
+
+    def with_prior(self, car_prior: CarPrior | None) -> Whittle:
+        """The same likelihood with another car prior."""
+        out = object.__new__(Whittle)
+        out.__dict__.update(self.__dict__)
+        out.car_prior = car_prior
+        return out
 
     def responses(self, theta: np.ndarray) -> dict:
         """Road-to-sensor responses of the cars ``theta`` (log m1, p, q) at the block centres."""
@@ -432,10 +461,14 @@ class Whittle:
 
     def value(self, g, u2, beta, kind):
         """Negative log-likelihood from the statistics and prior parameters."""
+        return np.sum(self.block_values(g, u2, beta, kind), axis=-1)
+
+    def block_values(self, g, u2, beta, kind):
+        """The negative log-likelihood's term of every block, ``(samples, nb)``."""
         X, off = model.design(self.L, kind, self.speed)
         t = np.exp(np.clip(beta @ X.T + off, -700.0, 300.0))
         a = 1.0 + t * g
-        return np.sum(self.K * np.log(a) - t * u2 / a, axis=-1)
+        return self.K * np.log(a) - t * u2 / a
 
     def penalty(self, theta: np.ndarray) -> np.ndarray:
         """The car prior's negative log-density at ``theta``, per sample (0 without one)."""
@@ -607,9 +640,10 @@ def car_sd(like: Whittle, theta, beta, codes, held) -> np.ndarray:
         rows = np.flatnonzero(codes == code)
         k = int(code) + 1
         X, off = model.design(like.L, model.PRIOR_KINDS[code], like.speed)
-        _, F = _score_and_information(like.take(rows), theta[rows], beta[rows, :k], X, off)
-        if like.car_prior is not None:
-            F[:, :3, :3] += like.car_prior.hessian()
+        sub = like.take(rows)
+        _, F = _score_and_information(sub, theta[rows], beta[rows, :k], X, off)
+        if sub.car_prior is not None:
+            F[:, :3, :3] += sub.car_prior.hessian()
         B = np.eye(F.shape[1])
         B[:3, :3] = THETA_FROM_U
         F = B.T @ F @ B  # in the physical coordinates u
@@ -672,9 +706,9 @@ def polish(
             break
         sub = like if act.size == b else like.take(act)
         grad, F = _score_and_information(sub, theta[act], beta[act], X, off)
-        if like.car_prior is not None:
-            grad[:, :kv] += like.car_prior.gradient(theta[act])
-            F[:, :kv, :kv] += like.car_prior.hessian()
+        if sub.car_prior is not None:
+            grad[:, :kv] += sub.car_prior.gradient(theta[act])
+            F[:, :kv, :kv] += sub.car_prior.hessian()
         if physical:  # theta = M u (THETA_FROM_U): grad_u = M^T grad, F_u = M^T F M
             grad[:, 1] += 0.5 * grad[:, 2]
             F[:, :, 1] += 0.5 * F[:, :, 2]
@@ -709,3 +743,71 @@ def polish(
         theta[act], beta[act], f0[act], lam[act] = th, be, fa, la
         done[act] = accepted & (size < tol)
     return theta, beta, f0, done
+
+
+MISFIT_BAND_OCTAVES = 1.0
+"""Width of the bands whose m1 scores :func:`m1_misfit` compares, octaves of frequency."""
+MISFIT_STEP = 0.05
+"""Step in ``log m1`` of :func:`m1_misfit`'s central differences."""
+MISFIT_LEVEL = 0.95
+"""A dispersion below the chi-square quantile of this level is taken for the road prior's
+own scatter (the likelihood keeps its full weight)."""
+
+
+def m1_misfit(like: Whittle, theta: np.ndarray, beta: np.ndarray, codes: np.ndarray):
+    """How far the bands of the recording agree about m1: the likelihood's weight for it.
+
+    At the fit (``theta``; ``beta`` and the prior families ``codes`` per sample), each
+    block's profile score for ``log m1`` (the road prior's parameters re-fitted at
+    ``log m1 +- MISFIT_STEP``, central differences) is summed over bands of
+    :data:`MISFIT_BAND_OCTAVES`; with the profile curvature ``H`` (its second difference)
+    and each band's share ``H_j``, the scores' dispersion is
+    ``phi = J / (J - 1) sum_j (S_j - H_j / H S)^2 / H`` over the ``J`` bands. If the
+    model holds, the band scores are independent with variance ``H_j`` and ``phi`` is about
+    1 (a chi-square with ``J - 1`` degrees of freedom over ``J - 1``); where the road's
+    spectrum does not follow the prior family, the bands read different m1 and ``phi``
+    grows. The weight is 1 below the chi-square's :data:`MISFIT_LEVEL` quantile, else
+    ``1 / (1 + J (phi - 1))``: the band readings' excess variance, ``(phi - 1)`` over a
+    band's information ``H / J``, taken as one error common to the whole fit (m1 is read
+    from a feature about one band wide, so the road's departure from its family on that
+    scale moves it coherently and does not average out over the bands), so that the
+    tempered information is ``1 / (1 / H + J (phi - 1) / H)``.
+
+    Returns
+    -------
+    weight, information : ndarray
+        ``(samples,)`` each: the weight in (0, 1] and the untempered curvature ``H`` of the
+        profile likelihood in ``log m1`` (its car prior not included).
+    """
+    from scipy import stats
+
+    b = theta.shape[0]
+    weight, info = np.ones(b), np.full(b, np.nan)
+    band = np.floor((like.L - like.L.min()) / (MISFIT_BAND_OCTAVES * np.log(2.0))).astype(int)
+    onehot = (band[:, None] == np.unique(band)[None, :]).astype(float)  # (nb, J)
+    n_bands = onehot.shape[1]
+    if n_bands < 3:
+        return weight, info
+    cut = stats.chi2.ppf(MISFIT_LEVEL, n_bands - 1) / (n_bands - 1)
+    for code in np.unique(codes):
+        rows = np.flatnonzero(codes == code)
+        sub, kind, k = like.take(rows), model.PRIOR_KINDS[code], int(code) + 1
+        vals = []
+        for d in (-MISFIT_STEP, 0.0, MISFIT_STEP):
+            th = theta[rows].copy()
+            th[:, 0] += d
+            g, u2 = sub.stats(th)
+            be, _ = sub.profile_prior(g, u2, beta[rows, :k].copy(), kind)
+            vals.append(sub.block_values(g, u2, be, kind) @ onehot)  # (rows, J)
+        score = (vals[2] - vals[0]) / (2.0 * MISFIT_STEP)
+        curv = (vals[2] - 2.0 * vals[1] + vals[0]) / MISFIT_STEP**2
+        H = curv.sum(-1)
+        ok = H > 0
+        with np.errstate(invalid="ignore", divide="ignore"):
+            share = curv / H[:, None]
+            resid = score - share * score.sum(-1, keepdims=True)
+            phi = n_bands / (n_bands - 1) * np.sum(resid**2, -1) / H
+        phi = np.where(ok & np.isfinite(phi), phi, 1.0)
+        weight[rows] = np.where(phi > cut, 1.0 / (1.0 + n_bands * (phi - 1.0)), 1.0)
+        info[rows] = np.where(ok, H, np.nan)
+    return np.clip(weight, 1e-6, 1.0), info

@@ -106,6 +106,15 @@ to 4; below it the internal force changes the road by little, docs/adaptive.md).
 ASYMMETRY_ITERS = 2
 """Passes of the asymmetric-damper correction (deflection rate, fit, force removed)."""
 PRIORS = ("auto",) + model.PRIOR_KINDS
+STATED_CONFLICT = 1.96
+"""A stated mass is held unless the recording's own m1 (its likelihood tempered by the
+road's misfit) differs from it by more than this many standard deviations of their
+difference (a two-sided 5 % test of the statement against the recording)."""
+FALLBACKS = ("nominal", "bound")
+FALLBACK = "nominal"
+"""Where a coordinate whose search ended on a physical bound is held (with the wheel's
+sensors; with a1 alone the whole car is the nominal one): at the nominal car's value, or
+on the bound itself (docs/adaptive.md measures both)."""
 
 
 def _kind_code(kind: str) -> int:
@@ -206,7 +215,7 @@ class _Identification:
 
     def __init__(
         self, Z, f, dt, speed, car, warp, iters, prior, m1_known=False, bounds=None,
-        car_prior=None,
+        car_prior=None, stated=False, hold=None,
     ):  # fmt: skip
         self.sensors = [s for s in ORDER if s in Z]
         self.f, self.dt, self.speed, self.iters, self.prior = f, dt, speed, iters, prior
@@ -231,6 +240,10 @@ class _Identification:
         self.blocks = ident.block_ids(f[self.fit])
         self.lower, self.upper = physical_bounds(car) if bounds is None else bounds
         self.car_prior = _car_prior(car, None) if car_prior is None else car_prior
+        # A mass the user states (car_prior["m1"]) is held within its uncertainty unless the
+        # recording, its likelihood tempered by the road prior's misfit, outweighs it.
+        self.stated = bool(stated) and len(self.sensors) > 1 and not m1_known
+        self.hold = FALLBACK if hold is None else hold
 
     def whittle(self, Z, N):
         Zf = {k: np.compress(self.fit, Z[k], axis=-1) for k in self.sensors}
@@ -281,8 +294,67 @@ class _Identification:
         like = self.whittle(Z, N)
         theta, beta = self._start(like, Z, N, leak)
         fit = self._choose_family(like, theta, beta)
+        if self.stated:
+            like = self._hold_stated(like, Z, N, leak, fit)
         self.fall_back(like, fit)
         return fit, like
+
+    def _hold_stated(self, like, Z, N, leak, fit):
+        """The stated mass: held unless the recording contradicts it.
+
+        The likelihood's weight in m1 comes from its misfit
+        (:func:`_adaptive_ident.m1_misfit`, with the untempered information ``H``). The
+        likelihood's own m1 (the fit's, with the stated prior's pull taken out,
+        ``lm1_s + (lm1 - lm1_s)(H + P) / H``, ``P`` the prior's precision) and the stated one
+        differ by ``z`` standard deviations of their difference, ``sqrt(1 / (w H) + 1 / P)``.
+        The recording says otherwise where it knows m1 better than the statement
+        (``w H > P``) and contradicts it (``z`` above :data:`STATED_CONFLICT`): there m1 is
+        identified with the likelihood tempered by its weight (the prior on log m1
+        tightened by ``1 / w``); elsewhere m1 is held at the stated value and the rest
+        polished again. Sets ``fit.m1_weight``, ``fit.m1_conflict`` (``z``), ``fit.m1_ratio``
+        (``w H / P``) and ``fit.stated``; returns the tempered likelihood."""
+        weight, info = ident.m1_misfit(like, fit.theta, fit.beta, fit.codes)
+        tempered = like.with_prior(self.car_prior.tightened(1.0 / weight))
+        P = float(self.car_prior.precision[0])
+        centre = self.car_prior.centre[0]
+        ok = np.isfinite(info) & (info > 0)
+        H = np.where(ok, info, 1.0)
+        own = centre + (fit.theta[:, 0] - centre) * (H + P) / H
+        z = np.abs(own - centre) / np.sqrt(1.0 / (weight * H) + 1.0 / P)
+        z = np.where(ok, z, 0.0)  # no curvature: the recording says nothing of m1
+        ratio = np.where(ok, weight * H / P, 0.0)
+        stated = (z <= STATED_CONFLICT) | (ratio < 1.0)
+        rows = np.flatnonzero(~stated & (weight < 1.0))
+        if rows.size:
+            sub_like = tempered.take(rows)
+            th, be = self._start(sub_like, _take(Z, rows), _take(N, rows),
+                                 None if leak is None else leak[rows])  # fmt: skip
+            fit.assign(rows, self._choose_family(sub_like, th, be))
+        fit.m1_weight, fit.m1_conflict, fit.m1_ratio, fit.stated = weight, z, ratio, stated
+        rows = np.flatnonzero(fit.stated)
+        if rows.size:
+            theta = fit.theta[rows].copy()
+            theta[:, 0] = centre
+            self._polish_held(tempered, fit, rows, theta, np.array([True, False, False]))
+        return tempered
+
+    def _polish_held(self, like, fit, rows, theta, held):
+        """Polish the samples ``rows`` from ``theta`` in their chosen family with the
+        physical coordinates ``held`` (``(3,)`` or ``(rows, 3)`` bool) fixed; ``fit``
+        updated in place (the model average dropped for them)."""
+        held = np.broadcast_to(held, (rows.size, 3))
+        pattern = fit.codes[rows] * 8 + held @ np.array([1, 2, 4])
+        for key in np.unique(pattern):
+            sub = np.flatnonzero(pattern == key)
+            r = rows[sub]
+            code = int(fit.codes[r[0]])
+            k = code + 1
+            th, be, va, cv = self.polish(
+                like.take(r), theta[sub], fit.beta[r, :k], model.PRIOR_KINDS[code],
+                tuple(np.flatnonzero(held[sub[0]])),
+            )  # fmt: skip
+            fit.theta[r], fit.beta[r, :k], fit.value[r], fit.converged[r] = th, be, va, cv
+        fit.only_chosen(rows)
 
     def _start(self, like, Z, N, leak):
         """The car and road prior the polish starts from: with the wheel's sensors the
@@ -410,26 +482,19 @@ class _Identification:
         if len(self.sensors) == 1:  # a1 alone: nothing is road-free, one failure fails all
             new = np.repeat(new.any(axis=1, keepdims=True), 3, axis=1)
         nominal_u = ident.to_physical(self.nominal[None])[0]
+        # With a1 alone the whole nominal car; else per :data:`FALLBACK`.
+        at_nominal = len(self.sensors) == 1 or self.hold == "nominal"
         for _ in range(3):
             rows = np.flatnonzero(new.any(axis=1))
             if not rows.size:
                 break
             fit.held[rows] |= new[rows]
             u = ident.to_physical(fit.theta[rows])
-            u = np.where(fit.held[rows], nominal_u, u)
-            theta = ident.from_physical(u)
-            pattern = fit.codes[rows] * 8 + fit.held[rows] @ np.array([1, 2, 4])
-            for key in np.unique(pattern):
-                sub = np.flatnonzero(pattern == key)
-                r = rows[sub]
-                code = int(fit.codes[r[0]])
-                k = code + 1
-                held = tuple(np.flatnonzero(fit.held[r[0]]))
-                th, be, va, cv = self.polish(
-                    like.take(r), theta[sub], fit.beta[r, :k], model.PRIOR_KINDS[code], held
-                )
-                fit.theta[r], fit.beta[r, :k], fit.value[r], fit.converged[r] = th, be, va, cv
-            fit.only_chosen(rows)
+            if at_nominal:
+                u = np.where(new[rows], nominal_u, u)
+            else:  # held where the search ended: on the bound
+                fit.held_at_bound[rows] |= new[rows]
+            self._polish_held(like, fit, rows, ident.from_physical(u), fit.held[rows])
             new = (self.at_bound(fit.theta) != 0) & ~fit.held
 
 
@@ -447,11 +512,16 @@ class _Fit:
         self.thetas = np.repeat(theta[:, None], 3, 1)
         self.betas = np.repeat(beta[:, None], 3, 1)
         self.bound = np.zeros((b, 3), int)  # side of a physical bound the search ended on
-        self.held = np.zeros((b, 3), bool)  # coordinates held at the nominal car's
+        self.held = np.zeros((b, 3), bool)  # coordinates held by the fallback
+        self.held_at_bound = np.zeros((b, 3), bool)  # ... of them, held on the bound
+        self.m1_weight = np.ones(b)  # the likelihood's weight in m1 (a stated mass)
+        self.m1_conflict = np.zeros(b)  # the recording's m1 against the stated one, in sd
+        self.m1_ratio = np.zeros(b)  # its tempered information over the statement's
+        self.stated = np.zeros(b, bool)  # m1 kept within the stated mass's uncertainty
 
     _FIELDS = (
         "theta", "beta", "codes", "value", "converged", "weights", "thetas", "betas", "bound",
-        "held",
+        "held", "held_at_bound", "m1_weight", "m1_conflict", "m1_ratio", "stated",
     )  # fmt: skip
 
     def copy(self) -> _Fit:
@@ -526,13 +596,18 @@ def _take(d: dict, rows) -> dict:
     return {k: v[rows] for k, v in d.items()}
 
 
-def _batch(obs, dt, speed, car, iters, prior, warp, events, asymmetry, m1_known, bounds, cprior):
+def _batch(
+    obs, dt, speed, car, iters, prior, warp, events, asymmetry, m1_known, bounds, cprior,
+    stated=False, hold=None,
+):  # fmt: skip
     """Steps 1-7 of the module docstring on one batch ``{sensor: (samples, n)}``."""
     sensors = [s for s in ORDER if s in obs]
     obs = {s: obs[s] for s in sensors}
     b = obs["a1"].shape[0]
     Z, f = ident.spectra(obs, dt)
-    idn = _Identification(Z, f, dt, speed, car, warp, iters, prior, m1_known, bounds, cprior)
+    idn = _Identification(
+        Z, f, dt, speed, car, warp, iters, prior, m1_known, bounds, cprior, stated, hold
+    )
     N = ident.noise_psds(obs, Z, f, dt, speed, idn.fit)
     dead = np.any([np.all(Z[s] == 0, axis=-1) for s in sensors], axis=0)
     leak = ident.window_leak(obs["deflection"], dt) if "deflection" in obs else None
@@ -620,14 +695,18 @@ def _remove_asymmetry(dt, Z, N, leak, idn, fit, grid, mask, R, D):
         th0[:, 1], th0[:, 2] = np.log(p[rows]), np.log(q[rows])
         th0 = idn.clip(th0)
         like_c = idn.whittle(Zc, _take(N, rows))
-        kinds = fit.codes[rows]
-        for code in np.unique(kinds):
-            sub = np.flatnonzero(kinds == code)
+        if idn.stated:
+            like_c = like_c.with_prior(idn.car_prior.tightened(1.0 / fit.m1_weight[rows]))
+        kinds = fit.codes[rows] * 2 + fit.stated[rows]
+        for key in np.unique(kinds):
+            sub = np.flatnonzero(kinds == key)
+            code = key // 2
             kind = model.PRIOR_KINDS[code]
             k = code + 1
             # p and q stay those of the road-free fit with the |d'| regressor: the
-            # likelihood would trade a softer spring for what is left of the force.
-            held = tuple(np.flatnonzero(fit.held[rows[sub]].any(axis=0)))
+            # likelihood would trade a softer spring for what is left of the force; a
+            # stated mass kept within its uncertainty stays where it was kept.
+            held = tuple(np.flatnonzero(fit.held[rows[sub]].any(axis=0))) + ((0,) if key % 2 else ())
             th, be, va, cv = idn.polish(
                 like_c.take(sub), th0[sub], fit.beta[rows[sub], :k], kind, (1,) + held
             )
@@ -658,6 +737,11 @@ def _info(fit, idn, car, delta, found, dead, sd) -> dict:
     factors = np.column_stack([m1, k1, c1]) / nominal
     implausible = np.any((factors < PLAUSIBLE[0]) | (factors > PLAUSIBLE[1]), axis=1)
     c_delta = delta * m1
+    source = np.where(
+        fit.held[:, 0],
+        np.where(fit.held_at_bound[:, 0], "bound", "nominal"),
+        np.where(fit.stated, "stated", "known" if idn.m1_known else "identified"),
+    ).astype(object)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(c1 > np.abs(c_delta), (c1 + c_delta) / (c1 - c_delta), np.inf)
     return {
@@ -671,6 +755,13 @@ def _info(fit, idn, car, delta, found, dead, sd) -> dict:
         "bound": _describe(fit.bound, lambda n, side: f"{n} {'low' if side < 0 else 'high'}"),
         "fallback": _describe(fit.held, lambda n, held: n),
         "held": fit.held @ np.array([1, 2, 4]),
+        "held_at": np.where(
+            fit.held.any(axis=1), np.where(fit.held_at_bound.any(axis=1), "bound", "nominal"), ""
+        ).astype(object),
+        "m1_source": source,
+        "likelihood_weight": fit.m1_weight,
+        "m1_conflict": fit.m1_conflict,
+        "m1_information_ratio": fit.m1_ratio,
         "c2": np.full(b, idn.c2),
         "damper_ratio": ratio,
         "gd_n0": np.exp(beta[:, 0]),
@@ -707,6 +798,7 @@ def adaptive(
     m1_known: bool = False,
     car_prior: Mapping | None = None,
     ranges: Mapping | None = None,
+    fallback: str = FALLBACK,
 ):
     """Identify the vehicle (m1, k1, c1), the road's spectrum and the damper's asymmetry from
     the data, then rebuild the road.
@@ -786,8 +878,11 @@ def adaptive(
         raise ValueError(f"iters must be an integer >= 1, got {iters!r}")
     if prior not in PRIORS:
         raise ValueError(f"prior must be one of {PRIORS}, got {prior!r}")
+    if fallback not in FALLBACKS:
+        raise ValueError(f"fallback must be one of {FALLBACKS}, got {fallback!r}")
     bounds = physical_bounds(car, ranges)
     cprior = _car_prior(car, car_prior)
+    stated = car_prior is not None and "m1" in car_prior and math.isfinite(car_prior["m1"])
     n_samples = observed["a1"].shape[0]
     roads, infos = [], []
     for start in range(0, n_samples, int(batch)):
@@ -805,6 +900,8 @@ def adaptive(
             bool(m1_known),
             bounds,
             cprior,
+            stated,
+            fallback,
         )
         roads.append(r)
         infos.append(i)

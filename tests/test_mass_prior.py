@@ -1,0 +1,207 @@
+"""A stated sprung mass (``adaptive``'s ``car_prior={"m1": u}``) and the fallback on a bound.
+
+References are independent of the estimator: the true road, the true car drawn per sample,
+and the ORACLE multichannel Wiener filter given the true car and noise
+(:func:`roadest.estimators.wiener.oracle_bound`); finite differences for the prior's
+derivatives. Roads are Gaussian with a piecewise power-law spectrum, simulated by roadest's
+own linear quarter car (the bench of experiments/mass_prior.py measures the same on an
+independent simulation).
+"""
+
+import numpy as np
+import pytest
+
+from roadest import estimators, iso8608, metrics, noise, vehicle
+from roadest.cli import estimate as cli_estimate
+from roadest.estimators import _adaptive_ident as ident
+from roadest.estimators import wiener
+
+DT, SPEED, DX, MARGIN, SNR = 1e-3, 15.0, 0.05, 20.0, 9.5
+NOMINAL = vehicle.PAPER_CAR
+N = 12
+STATED = {"m1": 0.10}
+
+
+def _road(slopes, breaks, n, rng, length=140.0, gd=256e-6):
+    """Gaussian roads of a continuous piecewise power-law PSD (waviness ``slopes`` between
+    ``breaks``, cycles/m; class C's level at 0.1 cycles/m), on the time grid at SPEED."""
+    m = int(round(length / DX))
+    nu = np.fft.rfftfreq(2 * m, DX)
+    S = np.zeros_like(nu)
+    k = nu > 0.011
+    logs = np.log(gd) - slopes[0] * np.log(nu[k] / iso8608.N0)
+    for j, nb in enumerate(breaks):
+        logs -= (slopes[j + 1] - slopes[j]) * np.log(np.maximum(nu[k], nb) / nb)
+    S[k] = np.exp(logs)
+    c = rng.standard_normal((n, nu.size)) + 1j * rng.standard_normal((n, nu.size))
+    prof = np.fft.irfft(c * np.sqrt(S / (2 * m * DX) / 2) * 2 * m, n=2 * m, axis=-1)[:, :m]
+    return vehicle.road_to_time(iso8608.taper(prof, DX, 5.0), DX, SPEED, DT)
+
+
+def _case(slopes, breaks, seed, m1_var=0.10, kc_var=0.60):
+    """Road, recording, true car and the ORACLE's road (true car and noise PSDs, class C's
+    level with the road's waviness if it has one slope, else 2)."""
+    rng = np.random.default_rng(seed)
+    road = _road(slopes, breaks, N, rng)
+    u = rng.uniform(-1.0, 1.0, (3, N))
+    car = NOMINAL.replace(
+        m1=NOMINAL.m1 * (1 + m1_var * u[0]),
+        k1=NOMINAL.k1 * (1 + kc_var * u[1]),
+        c1=NOMINAL.c1 * (1 + kc_var * u[2]),
+        m2=np.full(N, NOMINAL.m2),
+    )
+    clean = vehicle.simulate(car, road, DT).sensors()
+    obs = {s: noise.add_noise(clean[s], SNR, rng) for s in ("a1", "a2", "deflection")}
+    psd = {s: 2 * DT * noise.noise_std(clean[s], SNR) ** 2 for s in obs}
+    w = slopes[0] if len(slopes) == 1 else 2.0
+    oracle = wiener.oracle_bound(obs, DT, SPEED, car, iso8608.GD_N0["C"], psd, waviness=w)
+    return road, obs, car, oracle
+
+
+def _err(road, est):
+    return metrics.relative_error(road, est, DT, SPEED, margin_m=MARGIN)
+
+
+SHAPES = {
+    "iso": ((2.0,), ()),
+    "bent": ((1.3, 5.6), (0.3,)),
+    "two_slopes": ((3.0, 1.3), (0.15,)),
+    "bends_twice": ((2.0, 4.0, 1.5), (0.25, 0.8)),
+}
+
+
+@pytest.fixture(scope="module")
+def cases():
+    out = {}
+    for i, (name, (slopes, breaks)) in enumerate(SHAPES.items()):
+        road, obs, car, oracle = _case(slopes, breaks, 40 + i)
+        blind, info_blind = estimators.estimate_with_info("adaptive", obs, DT, SPEED, NOMINAL)
+        est, info = estimators.estimate_with_info(
+            "adaptive", obs, DT, SPEED, NOMINAL, car_prior=STATED
+        )
+        out[name] = dict(
+            road=road, car=car, oracle=_err(road, oracle), blind=_err(road, blind),
+            est=_err(road, est), info=info, info_blind=info_blind,
+        )  # fmt: skip
+    return out
+
+
+def test_the_misfit_weight_is_one_on_iso_roads_and_below_where_the_road_bends(cases):
+    """The bands' disagreement about m1 (``likelihood_weight``): full weight on the roads of
+    the model, tempered on the roads that bend (measured: 11 of 12 at 1 on the ISO road; at
+    most 1 on the bent roads on 9 and 10 of 12)."""
+    w = {k: c["info"]["likelihood_weight"] for k, c in cases.items()}
+    print({k: np.round(v, 2).tolist() for k, v in w.items()})
+    assert np.sum(w["iso"] == 1.0) >= 10
+    assert np.sum(w["bent"] < 1.0) >= 9
+    assert np.sum(w["bends_twice"] < 1.0) >= 5
+    assert np.all((w["iso"] > 0) & (w["iso"] <= 1))
+    np.testing.assert_array_equal(cases["iso"]["info_blind"]["likelihood_weight"], 1.0)
+
+
+@pytest.mark.parametrize("shape", ["bent", "two_slopes", "bends_twice"])
+def test_a_stated_mass_holds_where_the_road_departs_from_its_model(cases, shape):
+    """k1 and c1 +-60 %, m1 within the stated 10 %: the road within 2 points of the ORACLE's
+    mean and its worst sample within 3 times the ORACLE's worst; blind, the road's bend is
+    taken for a car. A mass held as stated is the stated one."""
+    c = cases[shape]
+    e, o, info = c["est"], c["oracle"], c["info"]
+    print(shape, e.mean(), e.max(), o.mean(), o.max(), c["blind"].mean())
+    assert e.mean() <= o.mean() + 2.0
+    assert e.max() <= 3.0 * o.max()
+    assert e.mean() < c["blind"].mean()
+    held = info["m1_source"] == "stated"
+    assert held.sum() >= 8
+    np.testing.assert_allclose(info["m1"][held], NOMINAL.m1, rtol=1e-9)
+
+
+def test_on_an_iso_road_a_true_statement_changes_little(cases):
+    """The model's road: with a true statement the road is no worse than blind (within 0.3
+    point) and within 2 points of the ORACLE."""
+    c = cases["iso"]
+    print(c["est"].mean(), c["blind"].mean(), c["oracle"].mean())
+    assert c["est"].mean() <= c["blind"].mean() + 0.3
+    assert c["est"].mean() <= c["oracle"].mean() + 2.0
+
+
+def test_the_recording_outweighs_a_wrong_statement_on_an_iso_road():
+    """An ISO road, the true m1 1.5 times the stated one (k1 and c1 nominal), 20 dB, runs of
+    300 m (on 140 m the recording knows m1 about as well as a 10 % statement, and the
+    statement is kept): the recording says otherwise on most runs, and m1 moves most of the
+    way to the truth."""
+    rng = np.random.default_rng(4)
+    prof = iso8608.profile("C", 300.0, DX, rng, n_profiles=6)
+    road = vehicle.road_to_time(iso8608.taper(prof, DX, 5.0), DX, SPEED, DT)
+    true = NOMINAL.replace(m1=np.full(6, 1.5 * NOMINAL.m1), m2=np.full(6, NOMINAL.m2))
+    clean = vehicle.simulate(true, road, DT).sensors()
+    obs = {s: noise.add_noise(clean[s], 20.0, rng) for s in clean}
+    _, info = estimators.estimate_with_info(
+        "adaptive", obs, DT, SPEED, NOMINAL, car_prior=STATED
+    )
+    print(info["m1"] / NOMINAL.m1, info["m1_source"], info["m1_conflict"], info["m1_information_ratio"])
+    assert np.sum(info["m1_source"] == "identified") >= 5
+    assert np.median(info["m1"]) > 1.2 * NOMINAL.m1  # measured: 1.29 to 1.32 (the truth 1.5)
+
+
+@pytest.mark.parametrize(("hold", "factor"), [("nominal", 1.0), ("bound", 1.2)])
+def test_a_search_on_a_bound_holds_where_the_fallback_says(hold, factor):
+    """The true m1 1.4 times the nominal and the m1 range 0.8 to 1.2: the search ends on the
+    upper bound, and m1 is held at the nominal or on the bound, as ``fallback`` asks and
+    ``held_at`` and ``m1_source`` say."""
+    rng = np.random.default_rng(5)
+    prof = iso8608.profile("C", 140.0, DX, rng, n_profiles=4)
+    road = vehicle.road_to_time(iso8608.taper(prof, DX, 5.0), DX, SPEED, DT)
+    true = NOMINAL.replace(m1=np.full(4, 1.4 * NOMINAL.m1), m2=np.full(4, NOMINAL.m2))
+    clean = vehicle.simulate(true, road, DT).sensors()
+    obs = {s: noise.add_noise(clean[s], 20.0, rng) for s in clean}
+    _, info = estimators.estimate_with_info(
+        "adaptive", obs, DT, SPEED, NOMINAL, ranges={"m1_over_nominal": (0.8, 1.2)},
+        fallback=hold,
+    )  # fmt: skip
+    assert np.all(info["bound"] == "m1 high")
+    np.testing.assert_allclose(info["m1"], factor * NOMINAL.m1, rtol=2e-3)
+    assert np.all(info["held_at"] == hold) and np.all(info["m1_source"] == hold)
+    assert np.all(info["fallback"] == "m1")
+
+
+def test_bad_fallback_is_refused():
+    obs = {"a1": np.random.default_rng(0).standard_normal((1, 4000))}
+    with pytest.raises(ValueError, match="fallback must be one of"):
+        estimators.estimate("adaptive", obs, DT, SPEED, NOMINAL, fallback="median")
+
+
+def test_a_tightened_prior_has_the_derivatives_of_its_value():
+    """Per-sample precision (a tempered likelihood): gradient and Hessian against central
+    differences of the value."""
+    prior = ident.CarPrior(np.log([372.0, 36540.0, 3300.0]), np.log1p([0.1, 1.0, 1.0]))
+    tight = prior.tightened(np.array([1.0, 4.0, 25.0]))
+    theta = np.log([[400.0, 90.0, 8.0], [300.0, 120.0, 10.0], [372.0, 98.0, 8.9]])
+    h = 1e-5
+    eye = np.eye(3)
+    grad = np.stack(
+        [(tight.value(theta + h * eye[i]) - tight.value(theta - h * eye[i])) / (2 * h) for i in range(3)], -1
+    )  # fmt: skip
+    np.testing.assert_allclose(tight.gradient(theta), grad, rtol=1e-6, atol=1e-6)
+    hess = np.stack(
+        [(tight.gradient(theta + h * eye[i]) - tight.gradient(theta - h * eye[i])) / (2 * h) for i in range(3)], -1
+    )  # fmt: skip
+    np.testing.assert_allclose(tight.hessian(), hess, rtol=1e-6, atol=1e-4)
+    np.testing.assert_allclose(tight.take([0]).hessian()[0], prior.hessian(), rtol=1e-12)
+    r = theta[:, 0] - np.log(372.0)
+    extra = 0.5 * (np.array([1.0, 4.0, 25.0]) - 1.0) * r**2 / np.log1p(0.1) ** 2
+    np.testing.assert_allclose(tight.value(theta) - prior.value(theta), extra, rtol=1e-12)
+
+
+def test_the_command_says_what_it_held_and_what_it_identified():
+    car = NOMINAL
+    base = {"m1": np.array([380.0]), "likelihood_weight": np.array([0.25]),
+            "m1_conflict": np.array([0.4])}  # fmt: skip
+    held = cli_estimate.mass_text({**base, "m1_source": np.array(["stated"], object)}, car, STATED)
+    assert held.startswith("m1 held within the stated 372 kg +-10 %: 380 kg")
+    assert "weighted 0.25" in held and "0.4 times the statement's" in held
+    ident_ = cli_estimate.mass_text(
+        {**base, "m1_source": np.array(["identified"], object)}, car, STATED
+    )
+    assert ident_.startswith("m1 identified against the stated 372 kg +-10 %: 380 kg")
+    assert cli_estimate.mass_text({**base, "m1_source": ["stated"]}, car, {}) is None
+    assert cli_estimate.mass_text({**base, "m1_source": ["nominal"]}, car, STATED) is None
