@@ -195,13 +195,56 @@ def test_a_tightened_prior_has_the_derivatives_of_its_value():
 def test_the_command_says_what_it_held_and_what_it_identified():
     car = NOMINAL
     base = {"m1": np.array([380.0]), "likelihood_weight": np.array([0.25]),
-            "m1_conflict": np.array([0.4])}  # fmt: skip
+            "m1_conflict": np.array([0.4]), "m1_information_ratio": np.array([0.3])}  # fmt: skip
     held = cli_estimate.mass_text({**base, "m1_source": np.array(["stated"], object)}, car, STATED)
-    assert held.startswith("m1 held within the stated 372 kg +-10 %: 380 kg")
-    assert "weighted 0.25" in held and "0.4 times the statement's" in held
+    assert held.startswith("m1 held at the stated 372 kg +-10 %: 380 kg")
+    assert "weighted 0.25" in held and "0.4 standard deviations" in held
+    assert "0.3 times the statement's" in held
     ident_ = cli_estimate.mass_text(
         {**base, "m1_source": np.array(["identified"], object)}, car, STATED
     )
     assert ident_.startswith("m1 identified against the stated 372 kg +-10 %: 380 kg")
     assert cli_estimate.mass_text({**base, "m1_source": ["stated"]}, car, {}) is None
     assert cli_estimate.mass_text({**base, "m1_source": ["nominal"]}, car, STATED) is None
+
+
+def test_the_bound_text_says_where_a_coordinate_was_held():
+    """The command's line for a search that ended on a bound: the nominal value, or the
+    bound's, as ``held_at`` says."""
+    from roadest import drive
+
+    info = {"at_bound": np.array([True]), "bound": np.array(["m1 low"], object),
+            "fallback": np.array(["m1"], object), "held_at": np.array(["bound"], object),
+            "m1": np.array([124.0]), "body_frequency_hz": np.array([1.4]),
+            "damping_ratio": np.array([0.5])}  # fmt: skip
+    assert drive.bound_text(info, NOMINAL) == (
+        "search for m1 ended on its lower bound: m1 held on its bound, 124 kg"
+    )
+    info["held_at"] = np.array(["nominal"], object)
+    assert drive.bound_text(info, NOMINAL).endswith("m1 held at the nominal 372 kg")
+
+
+def test_roadest_estimate_says_what_it_did_with_a_stated_mass(tmp_path, capsys):
+    """End to end: a car file with m1 and m1_uncertainty_pct, a three-sensor recording on the
+    bent road (the nominal car): the command prints the stated mass and what it did."""
+    import pandas as pd
+    import yaml
+
+    from roadest import cli
+
+    rng = np.random.default_rng(8)
+    road = _road((1.3, 5.6), (0.3,), 1, rng, length=150.0)
+    cars = NOMINAL.replace(m1=np.full(1, NOMINAL.m1), m2=np.full(1, NOMINAL.m2))
+    clean = vehicle.simulate(cars, road, DT).sensors()
+    cols = {s: noise.add_noise(clean[s], 20.0, rng)[0] for s in ("a1", "a2", "deflection")}
+    path = tmp_path / "drive.csv"
+    pd.DataFrame({"time": np.arange(road.shape[1]) * DT, **cols}).to_csv(path, index=False)
+    car = tmp_path / "car.yaml"
+    fields = {k: float(getattr(NOMINAL, k)) for k in ("m1", "m2", "k1", "k2", "c1")}
+    car.write_text(yaml.safe_dump({**fields, "m1_uncertainty_pct": 10}))
+    status = cli.main(["estimate", str(path), "--speed", "15", "--car", str(car),
+                       "--estimator", "adaptive"])  # fmt: skip
+    out = capsys.readouterr()
+    text = out.out + out.err
+    assert status == 0, text
+    assert "m1 held at the stated 372 kg +-10 %: 372 kg" in text

@@ -238,6 +238,7 @@ def bound_record(info: Mapping) -> dict:
         "at_bound": bool(np.asarray(info["at_bound"]).ravel()[0]),
         "bound": info_text(info, "bound"),
         "fallback": info_text(info, "fallback"),
+        **({"held_at": info_text(info, "held_at")} if "held_at" in info else {}),
     }
 
 
@@ -252,12 +253,16 @@ def bound_text(info: Mapping, car) -> str | None:
     for item in filter(None, (b.strip() for b in rec["bound"].split(","))):
         name, _, side = item.rpartition(" ")
         hits.append(f"{name or side} ended on its {sides.get(side, side)} bound")
-    nominal = nominal_held(car)
+    nominal, where = nominal_held(car), "at the nominal"
+    if info_text(info, "held_at") == "bound":  # held where the search ended
+        keys = {"m1": "m1", "body_frequency": "body_frequency_hz", "damping_ratio": "damping_ratio"}
+        nominal = {k: float(np.asarray(info[v]).ravel()[0]) for k, v in keys.items() if v in info}
+        where = "on its bound,"
     held = []
     for name in filter(None, (h.strip() for h in rec["fallback"].split(","))):
         v, unit = nominal.get(name), HELD_UNITS.get(name, "")
         held.append(
-            name if v is None else f"{name} held at the nominal {v:.4g}{' ' + unit if unit else ''}"
+            name if v is None else f"{name} held {where} {v:.4g}{' ' + unit if unit else ''}"
         )
     text = "search for " + ", ".join(hits) if hits else "search ended on a bound"
     return text + (": " + ", ".join(held) if held else "")

@@ -260,8 +260,8 @@ def est_name_is(name: str, wanted: str) -> bool:
 
 def mass_text(info, car, car_prior: dict) -> str | None:
     """What ``adaptive`` did with a stated mass (the car file's ``m1_uncertainty_pct``): held
-    within it or identified against it, with the evidence; None without a stated mass (or
-    where a physical bound decided, which :func:`roadest.drive.bound_text` says)."""
+    at it or identified against it, with the evidence; None without a stated mass (or where
+    a physical bound decided, which :func:`roadest.drive.bound_text` says)."""
     if "m1" not in car_prior or "m1_source" not in info:
         return None
     source = drive.info_text(info, "m1_source")
@@ -269,14 +269,16 @@ def mass_text(info, car, car_prior: dict) -> str | None:
     def first(key):
         return float(np.asarray(info[key]).ravel()[0])
 
-    m1, weight, evidence = first("m1"), first("likelihood_weight"), first("m1_conflict")
+    m1, weight = first("m1"), first("likelihood_weight")
+    z, ratio = first("m1_conflict"), first("m1_information_ratio")
     stated = f"the stated {float(car.m1):.4g} kg +-{100 * car_prior['m1']:g} %"
     why = (
-        f"the recording's information on m1, its likelihood weighted {weight:.2g} for how far "
-        f"the road departs from its spectral model, is {evidence:.2g} times the statement's"
+        f"the recording's m1, its likelihood weighted {weight:.2g} for how far the road "
+        f"departs from its spectral model, is {z:.2g} standard deviations from the statement; "
+        f"its information {ratio:.2g} times the statement's"
     )
     if source == "stated":
-        return f"m1 held within {stated}: {m1:.4g} kg ({why})"
+        return f"m1 held at {stated}: {m1:.4g} kg ({why})"
     if source == "identified":
         return f"m1 identified against {stated}: {m1:.4g} kg ({why})"
     return None

@@ -767,11 +767,8 @@ def m1_misfit(like: Whittle, theta: np.ndarray, beta: np.ndarray, codes: np.ndar
     1 (a chi-square with ``J - 1`` degrees of freedom over ``J - 1``); where the road's
     spectrum does not follow the prior family, the bands read different m1 and ``phi``
     grows. The weight is 1 below the chi-square's :data:`MISFIT_LEVEL` quantile, else
-    ``1 / (1 + J (phi - 1))``: the band readings' excess variance, ``(phi - 1)`` over a
-    band's information ``H / J``, taken as one error common to the whole fit (m1 is read
-    from a feature about one band wide, so the road's departure from its family on that
-    scale moves it coherently and does not average out over the bands), so that the
-    tempered information is ``1 / (1 / H + J (phi - 1) / H)``.
+    ``1 / phi`` (the sandwich, or Godambe, information ``H / phi`` of a misspecified
+    likelihood, with the bands' scatter as the score's variance).
 
     Returns
     -------
@@ -808,6 +805,6 @@ def m1_misfit(like: Whittle, theta: np.ndarray, beta: np.ndarray, codes: np.ndar
             resid = score - share * score.sum(-1, keepdims=True)
             phi = n_bands / (n_bands - 1) * np.sum(resid**2, -1) / H
         phi = np.where(ok & np.isfinite(phi), phi, 1.0)
-        weight[rows] = np.where(phi > cut, 1.0 / (1.0 + n_bands * (phi - 1.0)), 1.0)
+        weight[rows] = np.where(phi > cut, 1.0 / phi, 1.0)
         info[rows] = np.where(ok, H, np.nan)
     return np.clip(weight, 1e-6, 1.0), info

@@ -111,7 +111,7 @@ STATED_CONFLICT = 1.96
 road's misfit) differs from it by more than this many standard deviations of their
 difference (a two-sided 5 % test of the statement against the recording)."""
 FALLBACKS = ("nominal", "bound")
-FALLBACK = "nominal"
+FALLBACK = "bound"
 """Where a coordinate whose search ended on a physical bound is held (with the wheel's
 sensors; with a1 alone the whole car is the nominal one): at the nominal car's value, or
 on the bound itself (docs/adaptive.md measures both)."""
@@ -592,6 +592,13 @@ def _posterior(grid, N, ident_, theta, beta, phi=None):
     )
 
 
+def _m1_column(rows_held: np.ndarray) -> np.ndarray:
+    """``(samples, 3)`` bool: m1's column set where ``rows_held``."""
+    out = np.zeros((rows_held.size, 3), bool)
+    out[:, 0] = rows_held
+    return out
+
+
 def _take(d: dict, rows) -> dict:
     return {k: v[rows] for k, v in d.items()}
 
@@ -629,7 +636,7 @@ def _batch(
         delta,
         found,
         dead,
-        ident.car_sd(like, fit.theta, fit.beta, fit.codes, fit.held),
+        ident.car_sd(like, fit.theta, fit.beta, fit.codes, fit.held | _m1_column(fit.stated)),
     )
     return grid.series(R), info
 
@@ -841,15 +848,22 @@ def adaptive(
         nominal car's value; a Gaussian prior on ``log m1``, ``log k1``, ``log c1`` (standard
         deviation ``ln(1 + u)``) centred on the nominal car is added to the likelihood.
         Keys left out keep :data:`DEFAULT_CAR_PRIOR` (1.0: a factor 2). A car file's
-        ``*_uncertainty_pct`` keys give it through :func:`prior_from_car_fields`.
+        ``*_uncertainty_pct`` keys give it through :func:`prior_from_car_fields`. A finite
+        ``"m1"`` is a stated mass (with a2 or the deflection recorded): m1 is held at the
+        nominal car's value unless the recording knows it better than the statement, its
+        likelihood tempered by how far the road departs from its spectral model, and
+        contradicts it (``info["m1_source"]``; docs/adaptive.md, "A stated mass").
     ranges : mapping, optional
         Overrides of :data:`roadest.vehicle.PHYSICAL_RANGES` (keys ``m1_over_nominal``,
         ``body_frequency_hz``, ``damping_ratio``; ``(low, high)``). The search never leaves
         them, and a search that ends on one of their bounds is not taken for a car: that
-        coordinate (m1, the body frequency or the damping ratio) is held at the nominal
-        car's value and the rest identified again, until none is on a bound (all three held:
-        the nominal car's inversion, its road prior still fitted); with a1 alone all three
-        are held at once. ``info`` says where.
+        coordinate (m1, the body frequency or the damping ratio) is held (``fallback``) and
+        the rest identified again, until none is on a bound; with a1 alone all three are
+        held at the nominal car's values at once. ``info`` says where.
+    fallback : {"bound", "nominal"}
+        Where such a coordinate is held with the wheel's sensors: on the bound the search
+        ended on (:data:`FALLBACK`, measured the better on the study's realism conditions,
+        docs/adaptive.md) or at the nominal car's value.
 
     Returns
     -------
@@ -866,9 +880,15 @@ def adaptive(
         ``damping_ratio``; ``at_bound`` (bool: the search ended on a physical bound),
         ``bound`` (str, e.g. ``"m1 high"``; "" if none), ``fallback`` (str: the coordinates
         held at the nominal car's value, e.g. ``"m1"`` or ``"m1, body_frequency,
-        damping_ratio"`` for the nominal car; "" if none) and ``held`` (the same as bits: 1
-        m1, 2 body frequency, 4 damping ratio). The reported m1, k1, c1 are the car the road
-        was rebuilt with (after any fallback).
+        damping_ratio"`` for the nominal car; "" if none), ``held`` (the same as bits: 1
+        m1, 2 body frequency, 4 damping ratio) and ``held_at`` (``"bound"``, ``"nominal"``
+        or ""); ``m1_source`` (``"identified"``, ``"stated"``: held at a stated mass,
+        ``"known"``: ``m1_known``, ``"bound"`` or ``"nominal"``: held by the fallback),
+        ``likelihood_weight`` (the likelihood's weight in m1 for the road's misfit, 1
+        without a stated mass), ``m1_conflict`` (the recording's m1 against the stated one,
+        in standard deviations of their difference) and ``m1_information_ratio`` (the
+        tempered likelihood's information in log m1 over the statement's). The reported
+        m1, k1, c1 are the car the road was rebuilt with (after any fallback).
     """
     if truth is not None:
         raise ValueError("adaptive is blind: truth must be None")
