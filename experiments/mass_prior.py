@@ -21,6 +21,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import contextlib
 import functools
 import importlib.util
 import json
@@ -100,12 +101,28 @@ def recordings(road: str, n: int, seed: int, m1_var: float, kc_var: float = 0.6)
     return prof[:, :: 2 * b.SUB], obs, b.DT, car, clean, w
 
 
+@contextlib.contextmanager
+def prior_only():
+    """Within the block a stated mass is only a Gaussian prior added to the likelihood (no
+    misfit weight, no decision): ``adaptive``'s stated-mass step is patched out for the run
+    (with ``fallback="nominal"`` this is the estimator of the commit before the step)."""
+    from roadest.estimators import adaptive
+
+    saved = adaptive._Identification._hold_stated
+    adaptive._Identification._hold_stated = lambda self, like, *a: like
+    try:
+        yield
+    finally:
+        adaptive._Identification._hold_stated = saved
+
+
 def _rms_pct(ratio) -> float:
     return float(100 * np.sqrt(np.mean((np.asarray(ratio) - 1.0) ** 2)))
 
 
 def run(roads, n: int, seed: int, m1_vars, u: float) -> list[dict]:
-    """Per road and m1 variation: the oracle, ``adaptive`` blind and with the stated m1."""
+    """Per road and m1 variation: the oracle, ``adaptive`` blind, with the stated m1 as a
+    prior only (:func:`prior_only`) and with the stated mass held unless contradicted."""
     b = _bench()
     nom = vehicle.PAPER_CAR
     out = []
@@ -124,8 +141,14 @@ def run(roads, n: int, seed: int, m1_vars, u: float) -> list[dict]:
             e_or = score(b.oracle(obs, clean, 9.5, dt, v, true_car, gd_n0=b.GD_C, waviness=w))
             rec = {"road": road, "m1 var %": 100 * m1_var, "samples": n}
             rec["oracle mean / max %"] = (float(e_or.mean()), float(e_or.max()))
-            for label, opts in (("blind", {}), (f"m1 {100 * u:g} %", {"car_prior": {"m1": u}})):
-                est, info = estimators.estimate_with_info("adaptive", obs, dt, v, nom, **opts)
+            stated = {"car_prior": {"m1": u}}
+            for label, opts, ctx in (
+                ("blind", {}, contextlib.nullcontext),
+                ("prior only", {**stated, "fallback": "nominal"}, prior_only),
+                (f"m1 {100 * u:g} %", stated, contextlib.nullcontext),
+            ):
+                with ctx():
+                    est, info = estimators.estimate_with_info("adaptive", obs, dt, v, nom, **opts)
                 e = score(est)
                 rec[f"{label} mean / max %"] = (float(e.mean()), float(e.max()))
                 rec[f"{label} m1 rms %"] = _rms_pct(info["m1"] / car["m1"])
@@ -190,7 +213,9 @@ def run_fallback(n: int, seed: int, conditions=STUDY_CONDITIONS) -> list[dict]:
     for name in ("bent (1.3 / 5.6 at 0.3 c/m)", "bends twice (2 / 4 / 1.5 at 0.25, 0.8 c/m)"):
         truth, obs, dt, car, _, _ = recordings(name, n, seed, 0.6)
         out.append(
-            _fallback_row(f"bench {name}, +-60 %", truth, obs, dt, b.SIM_SPEED, car["m1"], n, b.MARGIN_M)
+            _fallback_row(
+                f"bench {name}, +-60 %", truth, obs, dt, b.SIM_SPEED, car["m1"], n, b.MARGIN_M
+            )
         )
     return out
 

@@ -135,10 +135,13 @@ def test_the_recording_outweighs_a_wrong_statement_on_an_iso_road():
     true = NOMINAL.replace(m1=np.full(6, 1.5 * NOMINAL.m1), m2=np.full(6, NOMINAL.m2))
     clean = vehicle.simulate(true, road, DT).sensors()
     obs = {s: noise.add_noise(clean[s], 20.0, rng) for s in clean}
-    _, info = estimators.estimate_with_info(
-        "adaptive", obs, DT, SPEED, NOMINAL, car_prior=STATED
+    _, info = estimators.estimate_with_info("adaptive", obs, DT, SPEED, NOMINAL, car_prior=STATED)
+    print(
+        info["m1"] / NOMINAL.m1,
+        info["m1_source"],
+        info["m1_conflict"],
+        info["m1_information_ratio"],
     )
-    print(info["m1"] / NOMINAL.m1, info["m1_source"], info["m1_conflict"], info["m1_information_ratio"])
     assert np.sum(info["m1_source"] == "identified") >= 5
     assert np.median(info["m1"]) > 1.2 * NOMINAL.m1  # measured: 1.29 to 1.32 (the truth 1.5)
 

@@ -713,7 +713,9 @@ def _remove_asymmetry(dt, Z, N, leak, idn, fit, grid, mask, R, D):
             # p and q stay those of the road-free fit with the |d'| regressor: the
             # likelihood would trade a softer spring for what is left of the force; a
             # stated mass kept within its uncertainty stays where it was kept.
-            held = tuple(np.flatnonzero(fit.held[rows[sub]].any(axis=0))) + ((0,) if key % 2 else ())
+            held = tuple(np.flatnonzero(fit.held[rows[sub]].any(axis=0))) + (
+                (0,) if key % 2 else ()
+            )
             th, be, va, cv = idn.polish(
                 like_c.take(sub), th0[sub], fit.beta[rows[sub], :k], kind, (1,) + held
             )
