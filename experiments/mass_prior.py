@@ -10,12 +10,18 @@ flattens (3 below 0.15 cycles/m, 1.3 above) and a road that bends twice (2 to 0.
 4 to 0.8, 1.5 above). Per road and car: the ORACLE true-car filter
 (:func:`roadest.estimators.wiener.oracle_bound`, given the true car and noise PSDs and
 class C's level with the road's own waviness for the one-slope roads, w = 2 for the others),
-``adaptive`` blind and with ``car_prior={"m1": u}``, and the band-limited error's mean and
-max, m1's rms error and what ``info["m1_source"]`` says was done with the stated mass.
+``adaptive`` blind, with ``car_prior={"m1": u}`` as a prior only (:func:`prior_only`) and as
+a stated mass, and the band-limited error's mean and max, m1's rms error and what
+``info["m1_source"]`` says was done with the stated mass.
+
+``fallback``: where a search that ends on a physical bound is better held, at the nominal
+car's value or on the bound, on the default study's own samples of each realism condition
+(:data:`STUDY_CONDITIONS`) and on the bench's bent roads with the car +-60 % off.
 
 Usage::
 
     PYTHONPATH=scripts .venv/bin/python experiments/mass_prior.py --samples 12 --json out.json
+    PYTHONPATH=scripts .venv/bin/python experiments/mass_prior.py fallback --samples 500 --seed 2024
 """
 
 from __future__ import annotations

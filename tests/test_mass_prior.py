@@ -88,8 +88,8 @@ def cases():
 
 def test_the_misfit_weight_is_one_on_iso_roads_and_below_where_the_road_bends(cases):
     """The bands' disagreement about m1 (``likelihood_weight``): full weight on the roads of
-    the model, tempered on the roads that bend (measured: 11 of 12 at 1 on the ISO road; at
-    most 1 on the bent roads on 9 and 10 of 12)."""
+    the model, tempered on the roads that bend (measured: 11 of 12 at 1 on the ISO road;
+    below 1 on 11 and 7 of 12 on the bent road and the road that bends twice)."""
     w = {k: c["info"]["likelihood_weight"] for k, c in cases.items()}
     print({k: np.round(v, 2).tolist() for k, v in w.items()})
     assert np.sum(w["iso"] == 1.0) >= 10
@@ -103,7 +103,10 @@ def test_the_misfit_weight_is_one_on_iso_roads_and_below_where_the_road_bends(ca
 def test_a_stated_mass_holds_where_the_road_departs_from_its_model(cases, shape):
     """k1 and c1 +-60 %, m1 within the stated 10 %: the road within 2 points of the ORACLE's
     mean and its worst sample within 3 times the ORACLE's worst; blind, the road's bend is
-    taken for a car. A mass held as stated is the stated one."""
+    taken for a car. A mass held as stated is the stated one. Measured (mean / max %, the
+    ORACLE's beside): bent 3.96 / 6.82 (2.92 / 4.18), two slopes 4.21 / 5.11 (3.50 / 4.55),
+    bends twice 4.08 / 11.18 (2.83 / 3.97); blind 14.6, 5.9, 21.3 % mean; m1 held as stated
+    on 11, 12 and 10 of 12."""
     c = cases[shape]
     e, o, info = c["est"], c["oracle"], c["info"]
     print(shape, e.mean(), e.max(), o.mean(), o.max(), c["blind"].mean())
@@ -117,7 +120,8 @@ def test_a_stated_mass_holds_where_the_road_departs_from_its_model(cases, shape)
 
 def test_on_an_iso_road_a_true_statement_changes_little(cases):
     """The model's road: with a true statement the road is no worse than blind (within 0.3
-    point) and within 2 points of the ORACLE."""
+    point) and within 2 points of the ORACLE (measured: 4.05 against 4.52 blind and the
+    ORACLE's 3.34)."""
     c = cases["iso"]
     print(c["est"].mean(), c["blind"].mean(), c["oracle"].mean())
     assert c["est"].mean() <= c["blind"].mean() + 0.3
