@@ -255,3 +255,34 @@ def test_roadest_estimate_says_what_it_did_with_a_stated_mass(tmp_path, capsys):
     text = out.out + out.err
     assert status == 0, text
     assert "m1 held at the stated 372 kg +-10 %: 372 kg" in text
+
+
+@pytest.mark.parametrize(
+    ("cond", "samples", "measured"),
+    [
+        ("events", [283, 306], ((11.74, 23.14), (9.50, 13.05))),
+        ("tyre_damping", [283], ((14.49,), (7.71,))),
+    ],
+)
+def test_on_the_study_s_own_samples_the_bound_is_the_better_fallback(cond, samples, measured):
+    """The default study's samples (its seeds and :func:`roadest.pipeline.simulate`) of the
+    realism cells whose search ends on a bound (found by running all 500 of each cell,
+    experiments/mass_prior.py fallback): held on the bound, each sample's error is lower than
+    held at the nominal (``measured``: nominal, bound, %)."""
+    from roadest import config, design, pipeline
+
+    cfg = config.load([])
+    sim = pipeline.simulate(cfg, design.Cell("C", "mkc", 60.0, 54.0, 9.5, cond), np.array(samples))
+    obs = {k: v.astype(float) for k, v in sim.observed.items()}
+    true = sim.true_road.astype(float)
+    err = {}
+    for hold in ("nominal", "bound"):
+        est, info = estimators.estimate_with_info(
+            "adaptive", obs, sim.dt, sim.speed, cfg.nominal_car, fallback=hold
+        )
+        assert np.all(info["at_bound"]) and np.all(info["held_at"] == hold)
+        err[hold] = metrics.relative_error(true, est, sim.dt, sim.speed, margin_m=cfg.margin_m)
+    print(cond, err)
+    assert np.all(err["bound"] < err["nominal"])
+    np.testing.assert_allclose(err["nominal"], measured[0], atol=0.05)
+    np.testing.assert_allclose(err["bound"], measured[1], atol=0.05)
