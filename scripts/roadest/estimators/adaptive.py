@@ -240,8 +240,8 @@ class _Identification:
         self.blocks = ident.block_ids(f[self.fit])
         self.lower, self.upper = physical_bounds(car) if bounds is None else bounds
         self.car_prior = _car_prior(car, None) if car_prior is None else car_prior
-        # A mass the user states (car_prior["m1"]) is held within its uncertainty unless the
-        # recording, its likelihood tempered by the road prior's misfit, outweighs it.
+        # A mass the user states (car_prior["m1"]) is held unless the recording, its
+        # likelihood tempered by the road prior's misfit, knows it better and contradicts it.
         self.stated = bool(stated) and len(self.sensors) > 1 and not m1_known
         self.hold = FALLBACK if hold is None else hold
 
@@ -517,7 +517,7 @@ class _Fit:
         self.m1_weight = np.ones(b)  # the likelihood's weight in m1 (a stated mass)
         self.m1_conflict = np.zeros(b)  # the recording's m1 against the stated one, in sd
         self.m1_ratio = np.zeros(b)  # its tempered information over the statement's
-        self.stated = np.zeros(b, bool)  # m1 kept within the stated mass's uncertainty
+        self.stated = np.zeros(b, bool)  # m1 held at the stated mass
 
     _FIELDS = (
         "theta", "beta", "codes", "value", "converged", "weights", "thetas", "betas", "bound",
@@ -712,7 +712,7 @@ def _remove_asymmetry(dt, Z, N, leak, idn, fit, grid, mask, R, D):
             k = code + 1
             # p and q stay those of the road-free fit with the |d'| regressor: the
             # likelihood would trade a softer spring for what is left of the force; a
-            # stated mass kept within its uncertainty stays where it was kept.
+            # stated mass held stays held.
             held = tuple(np.flatnonzero(fit.held[rows[sub]].any(axis=0))) + (
                 (0,) if key % 2 else ()
             )
@@ -881,8 +881,7 @@ def adaptive(
         sensor that recorded a constant); the car's ``body_frequency_hz`` (Hz) and
         ``damping_ratio``; ``at_bound`` (bool: the search ended on a physical bound),
         ``bound`` (str, e.g. ``"m1 high"``; "" if none), ``fallback`` (str: the coordinates
-        held at the nominal car's value, e.g. ``"m1"`` or ``"m1, body_frequency,
-        damping_ratio"`` for the nominal car; "" if none), ``held`` (the same as bits: 1
+        held, e.g. ``"m1"`` or ``"m1, body_frequency, damping_ratio"``; "" if none), ``held`` (the same as bits: 1
         m1, 2 body frequency, 4 damping ratio) and ``held_at`` (``"bound"``, ``"nominal"``
         or ""); ``m1_source`` (``"identified"``, ``"stated"``: held at a stated mass,
         ``"known"``: ``m1_known``, ``"bound"`` or ``"nominal"``: held by the fallback),
