@@ -6,8 +6,8 @@ deflection, k1 and c1 each uniform within +-60 % of the nominal car's, and m1 ei
 the stated uncertainty (``--m1-var``, default 10 %: the user's statement is true) or within
 +-60 % (the statement is wrong). Roads (:data:`ROADS`): ISO 8608 of waviness 2 and 3.5, the
 bent road of docs/adaptive.md (1.3 below 0.3 cycles/m, 5.6 above), a two-slope road that
-flattens (3 below 0.15 cycles/m, 1.3 above) and a road that bends twice (2 to 0.25 cycles/m,
-4 to 0.8, 1.5 above). Per road and car: the ORACLE true-car filter
+flattens (3 below 0.15 cycles/m, 1.3 above), a road that bends twice (2 to 0.25 cycles/m,
+4 to 0.8, 1.5 above) and the bench's SYNTHETIC measured-like road B. Per road and car: the ORACLE true-car filter
 (:func:`roadest.estimators.wiener.oracle_bound`, given the true car and noise PSDs and
 class C's level with the road's own waviness for the one-slope roads, w = 2 for the others),
 ``adaptive`` blind, with ``car_prior={"m1": u}`` as a prior only (:func:`prior_only`) and as
@@ -77,21 +77,26 @@ ROADS = {
     "bent (1.3 / 5.6 at 0.3 c/m)": ((1.3, 5.6), (0.3,)),
     "two slopes (3 / 1.3 at 0.15 c/m)": ((3.0, 1.3), (0.15,)),
     "bends twice (2 / 4 / 1.5 at 0.25, 0.8 c/m)": ((2.0, 4.0, 1.5), (0.25, 0.8)),
+    "measured-like B": None,
 }
-"""Road shapes: (waviness per piece, breaks in cycles/m)."""
+"""Road shapes: (waviness per piece, breaks in cycles/m); None: the bench's SYNTHETIC
+measured-like road B (segments of one and two slopes, joints and patches)."""
 
 
 def recordings(road: str, n: int, seed: int, m1_var: float, kc_var: float = 0.6):
     """The bench's recordings on one road of :data:`ROADS`: truth, observed, dt, true cars,
     clean signals, the oracle's waviness."""
     b = _bench()
-    slopes, breaks = ROADS[road]
+    shape = ROADS[road]
     rr, rc, rn = (np.random.default_rng(s) for s in np.random.SeedSequence([seed, 31]).spawn(3))
     h = b.DT / b.SUB
     dx = b.SIM_SPEED * h / 2
     n_out = int(np.floor(b.LENGTH_M / b.SIM_SPEED / b.DT)) + 1
     x = np.arange(2 * b.SUB * (n_out - 1) + 1) * dx
-    prof = b._spectral(x.size, dx, broken_psd(slopes, breaks), rr, True, n)
+    if shape is None:
+        prof = b._road_measured_like(n, x, dx, rr)
+    else:
+        prof = b._spectral(x.size, dx, broken_psd(*shape), rr, True, n)
     k = int(round(b.TAPER_M / dx))
     prof[:, :k] *= 0.5 * (1 - np.cos(np.pi * np.arange(k) / k))
     profd = np.gradient(prof, h / 2, axis=-1)
@@ -103,7 +108,7 @@ def recordings(road: str, n: int, seed: int, m1_var: float, kc_var: float = 0.6)
     car.update(ratio=np.ones(n), liftoff=False)
     clean, _ = b._simulate(car, prof, profd, h)
     obs = {s: b._noise(clean[s], 9.5, rn) for s in b.ALL}
-    w = slopes[0] if len(slopes) == 1 else 2.0
+    w = shape[0][0] if shape is not None and len(shape[0]) == 1 else 2.0
     return prof[:, :: 2 * b.SUB], obs, b.DT, car, clean, w
 
 
