@@ -265,14 +265,15 @@ def test_roadest_estimate_says_what_it_did_with_a_stated_mass(tmp_path, capsys):
     ],
 )
 def test_on_the_study_s_own_samples_the_bound_is_the_better_fallback(cond, samples, measured):
-    """The default study's samples (its seeds and :func:`roadest.pipeline.simulate`) of the
+    """The default study's samples (its seeds and :func:`roadest.study.chain.simulate`) of the
     realism cells whose search ends on a bound (found by running all 500 of each cell,
     experiments/mass_prior.py fallback): held on the bound, each sample's error is lower than
     held at the nominal (``measured``: nominal, bound, %)."""
-    from roadest import config, design, pipeline
+    from roadest import config
+    from roadest.study import chain, design
 
     cfg = config.load([])
-    sim = pipeline.simulate(cfg, design.Cell("C", "mkc", 60.0, 54.0, 9.5, cond), np.array(samples))
+    sim = chain.simulate(cfg, design.Cell("C", "mkc", 60.0, 54.0, 9.5, cond), np.array(samples))
     obs = {k: v.astype(float) for k, v in sim.observed.items()}
     true = sim.true_road.astype(float)
     err = {}

@@ -1,6 +1,6 @@
 """Spectral helpers shared by the model-based estimators (private).
 
-docs/modules.md (roadest.estimators._spectral) has the model, the reasoning and the measurements.
+docs/modules.md (roadest.spectral) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Realism conditions: named departures from the paper's world, in the road, the car and
 the recorder.
 
-docs/modules.md (roadest.conditions) has the model, the reasoning and the measurements.
+docs/modules.md (roadest.study.conditions) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """The study's random numbers: one generator per (base seed, stage, cell keys, sample), and
 the vehicle variation drawn from them.
 
-docs/modules.md (roadest.seeds) has the model, the reasoning and the measurements.
+docs/modules.md (roadest.study.seeds) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations
