@@ -1,12 +1,8 @@
 """Snakemake adapter of the results target: docs/results.md from results/tables/errors.parquet."""
 
-import os
-import sys
-
-sys.path.insert(0, os.path.dirname(os.path.realpath(__file__)))  # this checkout's library first
-import _adapter  # noqa: E402
-from roadest import io  # noqa: E402
-from roadest.report import results  # noqa: E402
+from roadest import io
+from roadest.report import results
+from roadest.study import adapter as _adapter
 
 
 def main(snakemake):

@@ -3,7 +3,7 @@ rule results_page:
     (the one place the README and docs link to for the study's numbers)."""
     input:
         errors="results/tables/errors.parquet",
-        lib=[*lib_sources("tables"), "scripts/roadest/report/results.py"],
+        lib=lib_sources("results"),
         adapter="scripts/make_results.py",
     output:
         "docs/results.md",

@@ -29,6 +29,7 @@ STAGES = (
     "errors_table",
     "tables",
     "figures",
+    "results",
 )
 """The workflow's stages; stage ``x`` runs the adapter ``scripts/make_x.py``."""
 
