@@ -35,13 +35,18 @@ PLACED = {
     "roadest.metrics": "core",
     "roadest.truth": "core",
     "roadest.io": "core",
+    "roadest.spectral": "core",
+    "roadest.geo": "core",
+    "roadest.conditioning": "core",
+    "roadest.confinement": "core",
+    "roadest.calibration": "estimators",
     "roadest.estimators": "estimators",
     "roadest.loggers": "user",
-    "roadest.geo": "user",
+    "roadest.segments": "user",
+    "roadest.stretches": "user",
     "roadest.sections": "user",
     "roadest.recording": "user",
     "roadest.drive": "user",
-    "roadest.calibration": "user",
     "roadest.survey": "user",
     "roadest.study": "study",
     "roadest.config": "study",
@@ -97,11 +102,9 @@ def imports(mod: str, path: Path, known) -> set[str]:
 
 
 MODULES = modules()
-LEAKS = {
-    "roadest.estimators.calibrated": "imports roadest.calibration (the user side)",
-}
+LEAKS: dict[str, str] = {}
 """Known leaks, each expected to fail (strictly: a mended one fails until it is struck off)."""
-WRITERS = {"roadest.calibration": "writes its cache with os.replace"}
+WRITERS: dict[str, str] = {}
 """Known atomic writers beside roadest.io, as :data:`LEAKS`."""
 
 

@@ -118,3 +118,61 @@ def signal_band(
     if not top or set(sensors) - {"a1"}:
         return low, math.inf
     return low, min(band[1] * band_speed(speed, 1.0 - BAND_SPEED_QUANTILE), TOP_HZ)
+
+
+DX_M = 0.05
+"""Spacing of the distance grid the estimated road is resampled onto, m (the study's dx_m)."""
+MAX_UPSAMPLE = 64
+"""Largest factor by which :func:`to_distance_grid` upsamples a road in time before interpolating."""
+
+
+def grid_range(start_m: float, end_m: float, dx: float, margin_m: float = 0.0) -> tuple[int, int]:
+    """Indices ``[k0, k1)`` of the grid ``x = k dx`` inside ``[start_m + margin, end_m - margin]``."""
+    k0 = int(math.ceil((start_m + margin_m) / dx - 1e-9))
+    k1 = int(math.floor((end_m - margin_m) / dx + 1e-9)) + 1
+    return k0, max(k0, k1)
+
+
+def to_distance_grid(
+    distance: np.ndarray, road: np.ndarray, dx: float = DX_M
+) -> tuple[int, np.ndarray]:
+    """Resample a road estimated in time onto the distance grid ``x = k dx``.
+
+    Linear interpolation from samples ``v dt`` apart attenuates wavelengths of a few times
+    ``v dt`` (its gain is ``sinc^2(n v dt)``: at 100 Hz and 15 m/s, 0.15 m apart, a quarter
+    of the power at 2 cycles/m, where the IRI still looks). So the road is first upsampled in
+    time by the integer factor that brings the samples within ``dx / 3`` of each other
+    (:func:`scipy.signal.resample_poly`, a band-limited polyphase FIR interpolator; at most
+    :data:`MAX_UPSAMPLE`), then interpolated to the grid with :func:`numpy.interp`. Measured
+    on a 100 Hz, a1-only recording at 15 m/s (four class C roads, ``wiener``): IRI per 100 m
+    5.2 % low with linear interpolation alone, 4.0 % with the upsampling (the rest is the road
+    above the recording's Nyquist, 3.3 cycles/m).
+
+    Parameters
+    ----------
+    distance : ndarray
+        Distance of each time sample, m, strictly increasing.
+    road : ndarray
+        Road at each time sample, m.
+    dx : float
+        Grid spacing, m.
+
+    Returns
+    -------
+    k0 : int
+        Grid index of the first value (its distance is ``k0 dx``).
+    values : ndarray
+        The road at ``(k0 + j) dx`` for every grid point within ``distance``, m.
+    """
+    from scipy import signal
+
+    distance = np.asarray(distance, dtype=float)
+    road = np.asarray(road, dtype=float)
+    up = min(MAX_UPSAMPLE, max(1, int(math.ceil(np.max(np.diff(distance)) / (dx / 3) - 1e-9))))
+    if up > 1:
+        n = (distance.size - 1) * up + 1
+        mean = road.mean()
+        road = signal.resample_poly(road - mean, up, 1)[:n] + mean
+        distance = np.interp(np.arange(n) / up, np.arange(distance.size), distance)
+    k0, k1 = grid_range(float(distance[0]), float(distance[-1]), dx)
+    return k0, np.interp(np.arange(k0, k1) * dx, distance, road)

@@ -33,7 +33,15 @@ from .conditioning import (
     speed_from_positions,
     time_grid,
 )
-from .confinement import band_gain, confine, signal_band
+from .confinement import (
+    DX_M,
+    MAX_UPSAMPLE,
+    band_gain,
+    confine,
+    grid_range,
+    signal_band,
+    to_distance_grid,
+)
 from .geo import WGS84_A, WGS84_F, wgs84_distance
 from .segments import (
     MIN_GD_M,
@@ -51,9 +59,7 @@ from .segments import (
     weighted_gd,
 )
 from .stretches import (
-    DX_M,
     MARGIN_M,
-    MAX_UPSAMPLE,
     MIN_CENTRAL_M,
     MIN_STRETCH_M,
     Stretch,
@@ -61,8 +67,6 @@ from .stretches import (
     drive_stretches,
     estimate_drive,
     find_stretches,
-    grid_range,
-    to_distance_grid,
 )
 
 __all__ = [

@@ -7,17 +7,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
-import tempfile
 
 import numpy as np
 import scipy.fft
 import scipy.optimize
 import scipy.signal
 
-from .. import _checks, halfcar, iso8608, recording
+from .. import _checks, confinement, halfcar, iso8608
 from .. import spectral as _spectral
+from ..conditioning import MIN_SPEED as _MIN_SPEED
 from ..halfcar import HalfCar
+from ..io import atomic_path
 
 FIT_FIELDS = (
     "k_front",
@@ -42,7 +42,7 @@ MAX_OFFSET_FIX_M = 0.5
 SCREEN_NFEV = 10
 """Evaluations of the fit from each start (the aligned offsets, and one wheelbase either way)
 before the best start is fitted to convergence."""
-MIN_SPEED = recording.MIN_SPEED
+MIN_SPEED = _MIN_SPEED
 """Default slowest speed :func:`estimate_profile` inverts, m/s (slower samples are stops)."""
 MIN_RUN = 64
 """Fewest successive samples at or above the minimum speed that are inverted."""
@@ -333,19 +333,11 @@ class Calibration:
         return cls(**kw)
 
     def to_yaml(self, path: str) -> None:
-        """Write to ``path`` atomically (a temporary name in the same directory, then
-        :func:`os.replace`)."""
+        """Write to ``path`` atomically (:func:`roadest.io.atomic_path`)."""
         import yaml
 
-        directory = os.path.dirname(os.path.abspath(path))
-        fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", dir=directory)
-        try:
-            with os.fdopen(fd, "w") as fh:
-                yaml.safe_dump(self.to_dict(), fh, sort_keys=False)
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+        with atomic_path(path) as tmp, open(tmp, "w") as fh:
+            yaml.safe_dump(self.to_dict(), fh, sort_keys=False)
 
     @classmethod
     def from_yaml(cls, path: str) -> Calibration:
@@ -675,7 +667,7 @@ def _levels(P, f, u, band_hz, noise_band_hz) -> tuple[float, np.ndarray]:
 
 def _invert_block(calibration, a, dt, v, band_hz, noise_band_hz) -> np.ndarray:
     """Wiener inversion of one block at its mean speed ``v`` (m/s), limited to ``band_hz``
-    by the zero-phase gain of a Butterworth band-pass (:func:`roadest.recording.band_gain`,
+    by the zero-phase gain of a Butterworth band-pass (:func:`roadest.confinement.band_gain`,
     the same at every rate), on the block's mirror extension: road in time, m."""
     xe, nfft = _spectral.extend(a[None, :], "reflect")
     f = _spectral.frequencies(nfft, dt)
@@ -692,7 +684,7 @@ def _invert_block(calibration, a, dt, v, band_hz, noise_band_hz) -> np.ndarray:
     gd, noise = _levels(P[0], f, gain2 * _spectral.road_shape(f, v), band_hz, nb)
     S = gd * _spectral.road_shape(f, v)[None, :]
     noise = np.maximum(noise, _spectral.MIN_NOISE_REL * np.max(gain2 * S))
-    b2 = recording.band_gain(f, band_hz, BAND_ORDER)
+    b2 = confinement.band_gain(f, band_hz, BAND_ORDER)
     w = b2 * np.conj(H) * S / (gain2 * S + noise[:, None])
     w[:, 0] = 0.0
     return scipy.fft.irfft(w * X, n=nfft, axis=-1)[0, : a.size]
@@ -780,10 +772,10 @@ def estimate_profile(
     out = np.full(x.size, np.nan)
     for i0, i1 in runs:
         road_t = _invert_run(calibration, a[i0:i1], v[i0:i1], dt, band_hz, noise_band_hz)
-        k0, vals = recording.to_distance_grid(dist[i0:i1], road_t, dx)
+        k0, vals = confinement.to_distance_grid(dist[i0:i1], road_t, dx)
         nb = _trusted_cycles_m(calibration, band_hz, v[i0:i1])
         if vals.size > 1:
             out[k0 : k0 + vals.size] = (
-                recording.confine({"road": vals}, dx, nb)["road"] * calibration.iri_gain
+                confinement.confine({"road": vals}, dx, nb)["road"] * calibration.iri_gain
             )
     return x, out
