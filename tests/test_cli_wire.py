@@ -288,7 +288,8 @@ def test_compare_refuses_a_report_without_sections(tmp_path, capsys, plain):
 DX = 0.05
 HC_DT = 2e-3
 # a sedan other than halfcar.SEDAN (the calibration's start): stiffer front, softer rear,
-# the phone further back on a stiffer holder (as tests/test_calibration.py's SEDAN_TRUE)
+# the phone further back on a stiffer holder (the springs, dampers, phone and holder of
+# tests/test_calibration.py's SEDAN_TRUE, on halfcar.SEDAN's body, axles, tyres and wheels)
 CAR_TRUE = halfcar.SEDAN.replace(k_front=30e3, c_front=2300.0, k_rear=22e3, c_rear=1500.0,
                                  x_phone=0.7, holder_hz=15.0, holder_zeta=0.15)  # fmt: skip
 

@@ -86,8 +86,8 @@ def test_the_band_in_time_follows_the_speeds_and_the_sensors():
 
 def test_confining_a_road_to_the_band_costs_its_iri_a_little():
     # ISO 8608 class C (waviness 2): the IRI per 100 m of the road confined to wavelengths
-    # 1 to 50 m against the IRI of the whole road. Measured over 20 roads: -1.5 % mean
-    # (sd 0.4 %); the README and docs/estimators.md quote it.
+    # 1 to 50 m against the IRI of the whole road. Measured over the 10 roads here (80
+    # sections): -1.5 % mean (sd 0.4 % per section); the README and docs/estimators.md quote it.
     rng = np.random.default_rng(1)
     dx = 0.05
     ratios = []
@@ -170,7 +170,8 @@ def test_gd_n0_of_a_confined_road_undoes_the_confinement():
     """Confined to the road's band, whose upper edge (1 cycle/m) is the Gd(n0) fit band's, 20
     class C roads (ISO 8608: 256e-6 m^3) read 13 % low; with the confinement's power gain
     undone (``fit_gd_n0(gain=...)``, the report's ``weighted_gd``) they read as unconfined:
-    mean ratio 1.0005, each within 3.0 % (measured) of its unconfined fit."""
+    measured mean ratio 1.0005 (allowed 1 +- 0.01, about three standard errors of the mean of
+    20 ratios of sd 0.017), each within 3.0 % of its unconfined fit (allowed 6 %)."""
     rng = np.random.default_rng(3)
     roads = iso8608.profile("C", 500.0, 0.05, rng, n_profiles=20)
     confined = np.array([recording.confine({"r": r}, 0.05, units.ROAD_BAND)["r"] for r in roads])

@@ -212,16 +212,52 @@ def test_bad_drive_raises():
         halfcar.state_space(CAR.replace(c_tyre_front=100.0))
 
 
-def test_tyre_damping_simulation_matches_lsim_with_road_velocity():
+def _hand_rigid_mount_with_tyre_damping(c):
+    """The equations of motion of a rigidly mounted phone with a damped tyre (its force
+    ``k_t (r - z_w) + c_t (r' - z_w')``), written out term by term.
+
+    State [z, th, zf, zr, z', th', zf', zr'], inputs [rf, rr, rf', rr']; outputs phone
+    (``z'' + xp th''``) and heave accelerations, front travel."""
+    M, I, a, b, xp = c.m_body, c.i_pitch, c.a, c.b, c.x_phone
+    kf, cf, kr, cr = c.k_front, c.c_front, c.k_rear, c.c_rear
+    ktf, ktr, mf, mr = c.k_tyre_front, c.k_tyre_rear, c.m_wheel_front, c.m_wheel_rear
+    ctf, ctr = c.c_tyre_front, c.c_tyre_rear
+    A = np.zeros((8, 8))
+    A[:4, 4:] = np.eye(4)
+    # F_f = kf (zf - z - a th) + cf (zf' - z' - a th'); F_r likewise with -b.
+    Ff = np.zeros(8)
+    Ff[[0, 1, 2, 4, 5, 6]] = [-kf, -kf * a, kf, -cf, -cf * a, cf]
+    Fr = np.zeros(8)
+    Fr[[0, 1, 3, 4, 5, 7]] = [-kr, kr * b, kr, -cr, cr * b, cr]
+    A[4] = (Ff + Fr) / M
+    A[5] = (a * Ff - b * Fr) / I
+    A[6] = -Ff / mf
+    A[6, [2, 6]] -= [ktf / mf, ctf / mf]
+    A[7] = -Fr / mr
+    A[7, [3, 7]] -= [ktr / mr, ctr / mr]
+    B = np.zeros((8, 4))
+    B[6, [0, 2]] = ktf / mf, ctf / mf
+    B[7, [1, 3]] = ktr / mr, ctr / mr
+    C = np.vstack([A[4] + xp * A[5], A[4], np.eye(8)[0] + a * np.eye(8)[1] - np.eye(8)[2]])
+    D = np.vstack([B[4] + xp * B[5], B[4], np.zeros(4)])
+    return A, B, C, D
+
+
+def test_tyre_damping_simulation_matches_lsim_of_hand_written_equations():
     car = CAR.replace(c_tyre_front=150.0, c_tyre_rear=150.0, holder_hz=None)
     dt, v = 1e-3, 15.0
     road = _road()
     t = np.arange(int(80.0 / v / dt)) * dt
-    res = halfcar.simulate(car, road, DX, 10.0 + v * t, dt)
-    u = np.stack([res.road_front, res.road_rear], axis=-1)
+    s = 10.0 + v * t
+    res = halfcar.simulate(car, road, DX, s, dt)
+    x = np.arange(road.size) * DX
+    u = np.stack([np.interp(s, x, road), np.interp(s - car.wheelbase, x, road)], axis=-1)
     u = np.hstack([u, np.gradient(u, dt, axis=0)])
-    A, B, C, D = halfcar.state_space(car, road_velocity=True)
+    A, B, C, D = _hand_rigid_mount_with_tyre_damping(car)
     x0 = -np.linalg.solve(A, B @ np.r_[u[0, :2], 0.0, 0.0])
     _, y, _ = scipy.signal.lsim((A, B, C, D), u, t, X0=x0)
-    err = np.max(np.abs(res.heave - y[:, 1])) / np.max(np.abs(y[:, 1]))
-    assert err < 5e-3, err  # measured 1e-3
+    # measured 7.0e-4, 1.0e-3, 3.2e-4; the same equations without the tyre's damping differ
+    # from the simulation by 5.3e-2, 6.6e-2, 2.1e-2
+    for k, (name, tol) in enumerate([("phone", 2e-3), ("heave", 3e-3), ("deflection_front", 1e-3)]):
+        err = np.max(np.abs(getattr(res, name) - y[:, k])) / np.max(np.abs(y[:, k]))
+        assert err < tol, (name, err)

@@ -10,8 +10,9 @@ the physical ranges of a car (``roadest.vehicle.PHYSICAL_RANGES``, from vehicle 
 texts). The helpers (finding the passes, cutting the sections and the exports, averaging
 the rows) are experiments/real_drives.py's, which measures the same on the whole exports.
 
-Targets the drives do not reach are ``xfail(strict=True)`` with the measured value: they
-fail the suite when they start to hold, so the README's numbers get updated.
+Targets the drives do not reach are ``xfail(strict=True, raises=AssertionError)`` with the
+measured value (any other exception is an error, not the expected miss): they fail the suite
+when they start to hold, so the README's numbers get updated.
 """
 
 from pathlib import Path
@@ -75,7 +76,9 @@ def test_same_street_iri_per_section_within_what_was_measured(street, run):
     assert street[run]["mad_pct"] <= 30.0
 
 
-@pytest.mark.xfail(strict=True, reason="measured 24.1 % (q1_00), 24.0 % (q2_01) per section")
+@pytest.mark.xfail(
+    strict=True, raises=AssertionError, reason="measured 24.1 % (q1_00), 24.0 % (q2_01) per section"
+)
 @pytest.mark.parametrize("run", ["q1_00", "q2_01"])
 def test_same_street_iri_per_section_target(street, run):
     assert street[run]["mad_pct"] <= 7.0
@@ -126,7 +129,11 @@ def test_rate_halved_iri_per_100_m(halved, run):
     assert h["mean_pct"] <= tolerance, f"measured {measured} % when written"
 
 
-@pytest.mark.xfail(strict=True, reason="measured 5.2 %: the pair means alone differ by 5.4 %")
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason="measured 5.2 %: the pair means alone differ by 5.4 %",
+)
 def test_rate_halved_q1_00_target(halved):
     assert halved["q1_00"]["mean_pct"] <= 5.0
 
@@ -174,7 +181,9 @@ def test_adaptive_car_within_physics_or_fallback(adaptive_stretches):
 
 
 @pytest.mark.xfail(
-    strict=True, reason="measured spread 34 % (m1), 38 % (body frequency), 93 % (damping ratio)"
+    strict=True,
+    raises=AssertionError,
+    reason="measured spread 34 % (m1), 38 % (body frequency), 93 % (damping ratio)",
 )
 def test_adaptive_same_car_across_runs(adaptive_stretches):
     every = [s for v in adaptive_stretches.values() for s in v]
