@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 JOBS ?= 2
 SNAKEMAKE := $(BIN)/snakemake --profile profiles/default
 
-.PHONY: tables figures report test bench lint unlock clean
+.PHONY: tables figures report test check bench lint unlock clean
 
 # Run Snakemake targets under a flock held for the run: a lock Snakemake left behind after a
 # killed run (SIGKILL) is cleared first, which is safe because no other `make` run holds the
@@ -34,8 +34,13 @@ report: $(STAMP)
 unlock: $(STAMP)
 	$(SNAKEMAKE) --unlock
 
+# Every test, on two pytest-xdist workers (the session's tiny run is made once, tests/conftest.py).
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(JOBS) --dist loadgroup
+
+# The edit loop: lint, and the tests that run no workflow and no long simulation.
+check: lint
+	$(BIN)/python -m pytest -n $(JOBS) -m "not slow and not heavy" -q
 
 lint: $(STAMP)
 	$(BIN)/ruff check scripts tests benchmarks docs experiments

@@ -1,17 +1,23 @@
 """Fixtures shared by the workflow tests: a fresh copy of the project, and one clean tiny
 run (tests/config/tiny.yaml, target ``all``) per test session that several test files
-compare against (tests/test_workflow.py, tests/test_reliability.py); and the experiment
-scripts as modules, for the tests that pin what they measure."""
+compare against (tests/test_workflow.py, tests/test_reliability.py, tests/test_artifacts.py);
+and the experiment scripts as modules, for the tests that pin what they measure.
+
+Under pytest-xdist (``make test`` runs two workers) :func:`once_per_session` makes the first
+worker that asks build a shared result while the others wait on a file lock, then read it."""
 
 import functools
 import importlib.util
+import json
 import os
 import shutil
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+from filelock import FileLock
 
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = str(Path(sys.executable).parent / "snakemake")
@@ -73,20 +79,100 @@ def shared_condition(cfg, cond: str, stage: str) -> str:
     return cond if changes else "paper"
 
 
-@pytest.fixture(scope="session")
-def tiny_run(tmp_path_factory):
-    """One uninterrupted tiny run from clean: ``(workdir, CompletedProcess)``."""
-    wd = copy_project(tmp_path_factory.mktemp("tiny_clean"))
+def once_per_session(tmp_path_factory, name: str, build: Callable[[Path], dict]) -> tuple:
+    """``build(folder)`` run once per test session, across pytest-xdist workers.
+
+    The first worker to ask builds in ``<session base>/<name>`` under a file lock and writes
+    the JSON of the result beside it; the others wait for the lock and read it (the xdist
+    documentation's pattern). Without xdist it builds in a fresh temporary folder. An
+    exception in ``build`` is written too and raised again in every worker that asks.
+
+    Returns ``(folder, result)``."""
+    if os.environ.get("PYTEST_XDIST_WORKER") is None:
+        folder = tmp_path_factory.mktemp(name)
+        return folder, build(folder)
+    root = tmp_path_factory.getbasetemp().parent  # one per session, shared by its workers
+    folder, done = root / name, root / f"{name}.json"
+    with FileLock(str(root / f"{name}.lock")):
+        if not done.is_file():
+            folder.mkdir()
+            try:
+                out = {"result": build(folder)}
+            except Exception as exc:  # noqa: BLE001 (reported in every worker below)
+                out = {"error": f"{type(exc).__name__}: {exc}"}
+            done.write_text(json.dumps(out))
+    out = json.loads(done.read_text())
+    if "error" in out:
+        raise AssertionError(f"{name}, built once for the session, failed: {out['error']}")
+    return folder, out["result"]
+
+
+def _run_tiny(wd: Path) -> dict:
+    copy_project(wd)
+    args = [SNAKEMAKE, "--profile", "profiles/default", "--configfile", TINY, "-j2", "all"]
     proc = subprocess.run(
-        [SNAKEMAKE, "--profile", "profiles/default", "--configfile", TINY, "-j2", "all"],
+        args,
         cwd=wd,
         capture_output=True,
         text=True,
         timeout=900,
         env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"},
     )
+    return {
+        "args": args,
+        "returncode": proc.returncode,
+        "stdout": proc.stdout,
+        "stderr": proc.stderr,
+    }
+
+
+@pytest.fixture(scope="session")
+def tiny_run(tmp_path_factory):
+    """One uninterrupted tiny run from clean: ``(workdir, CompletedProcess)``, run once per
+    test session (whichever worker asks first). Read it, never write in it: a test that
+    changes a run works on a copy (:func:`copy_run`)."""
+    wd, out = once_per_session(tmp_path_factory, "tiny_clean", _run_tiny)
+    proc = subprocess.CompletedProcess(**out)
     if proc.returncode != 0:
         raise AssertionError(
             f"the clean tiny run failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
         )
     return wd, proc
+
+
+def copy_run(src: Path, dest: Path) -> Path:
+    """A copy of a finished run's folder (sources, results and Snakemake's records, times
+    kept) that a test may change."""
+    shutil.copytree(src, dest, symlinks=True)
+    return dest
+
+
+def pytest_collection_modifyitems(config, items):
+    """Keep the tests that share a module- or session-scoped fixture of a test module on one
+    pytest-xdist worker (``--dist loadgroup``), so the fixture is built once: tests joined by
+    any such fixture, directly or through another test, form one ``xdist_group``. The
+    fixtures of conftest.py are built once across the workers by :func:`once_per_session`."""
+    parent: dict = {}
+
+    def root(key):
+        while parent[key] != key:
+            parent[key] = parent[parent[key]]
+            key = parent[key]
+        return key
+
+    shared_keys = {}
+    for item in items:
+        info = getattr(item, "_fixtureinfo", None)
+        keys = []
+        for name in info.names_closure if info else ():
+            for fixturedef in info.name2fixturedefs.get(name, ())[-1:]:
+                if fixturedef.scope in ("module", "session") and fixturedef.baseid.endswith(".py"):
+                    keys.append((fixturedef.baseid, name))
+        for key in keys:
+            parent.setdefault(key, key)
+            parent[root(key)] = root(keys[0])
+        shared_keys[item] = keys
+    for item, keys in shared_keys.items():
+        if keys:
+            baseid, name = root(keys[0])
+            item.add_marker(pytest.mark.xdist_group(f"{Path(baseid).stem}.{name}"))

@@ -271,7 +271,7 @@ def test_a_finished_bench_run_parses():
     """The last ``make bench`` study (benchmarks/work/study), if there is one."""
     res = bench_settings.WORK / "study" / "results"
     if not (res / "benchmarks").is_dir():
-        pytest.skip("no make bench run in benchmarks/work/study")
+        pytest.skip("needs an optional input: a finished `make bench` run in benchmarks/work/study")
     b = results.read_benchmarks(res)
     jobs = analysis.estimates_jobs(b, results.read_estimate_artifacts(res))
     assert len(jobs) == (b["rule"] == "estimates").sum() > 0

@@ -61,7 +61,8 @@ def check_phyphox(df, report, acc, loc):
 
 @pytest.mark.skipif(
     not SHARED.is_dir(),
-    reason="set ROADEST_PHYPHOX_GYOR to a folder of the whole phyphox-gyor drives",
+    reason="needs an input outside the repository: the environment variable "
+    "ROADEST_PHYPHOX_GYOR set to a folder of the whole phyphox-gyor drives (not shipped)",
 )
 @pytest.mark.parametrize("run", RUNS)
 def test_shared_exports_read_as_written(run):

@@ -357,7 +357,11 @@ def _paper_block(text: str, title: str) -> dict[str, list[float]]:
     raise AssertionError(f"could not read {title!r} from the paper's text")
 
 
-@pytest.mark.skipif(not PAPER_TEXT.exists(), reason="the paper's text is not next to this checkout")
+@pytest.mark.skipif(
+    not PAPER_TEXT.exists(),
+    reason="needs an input outside the repository: the paper's text, ../shared/paper/"
+    f"{PAPER_TEXT.name} beside this checkout (not shipped)",
+)
 def test_paper_transcription_against_text():
     text = PAPER_TEXT.read_text(encoding="utf-8")
     t3 = _paper_block(text, "Table 3. Maximum")

@@ -20,7 +20,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from conftest import copy_project, shared_condition, study_cells
+from conftest import copy_project, copy_run, shared_condition, study_cells
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
@@ -168,11 +168,10 @@ def test_dag_follows_the_config_lists(workdir, tmp_path):
 
 
 @pytest.fixture(scope="module")
-def tiny_run(workdir):
-    proc = smk(
-        workdir, "--profile", "profiles/default", "--configfile", TINY, "-j2", "all", timeout=900
-    )
-    return workdir, proc
+def tiny_run(tiny_run, tmp_path_factory):
+    """A copy of the session's clean tiny run (conftest.py), which these tests change."""
+    clean, proc = tiny_run
+    return copy_run(clean, tmp_path_factory.mktemp("wf_run") / "wd"), proc
 
 
 @pytest.mark.slow
