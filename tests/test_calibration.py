@@ -17,6 +17,8 @@ from roadest import calibration as cal
 from roadest import estimators, halfcar, iso8608, recorder, vehicle
 from roadest.estimators import _spectral
 
+pytestmark = pytest.mark.heavy  # the module's fixtures simulate and fit the drives
+
 DX = 0.05
 DT_SIM = 2e-3
 RATE_HZ = 100.0

@@ -607,6 +607,7 @@ def test_error_geojson_needs_positions(tmp_path, capsys, recording):
     assert not list(tmp_path.glob("s.*"))
 
 
+@pytest.mark.heavy
 def test_console_script_error_is_one_line_and_exit_1(tmp_path, recording):
     df = recording.assign(speed=SPEED)
     path = write(tmp_path, df)

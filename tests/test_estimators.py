@@ -223,6 +223,7 @@ def short_batch():
     return road, obs
 
 
+@pytest.mark.heavy
 @pytest.mark.parametrize("name", ["ica", "ica_oracle"])
 def test_ica_runs_on_500_samples(short_batch, name):
     road, obs = short_batch

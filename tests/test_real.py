@@ -24,6 +24,7 @@ from roadest import vehicle
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data" / "phyphox-gyor"
+pytestmark = pytest.mark.heavy  # the module's fixtures read and estimate whole drives
 
 
 rd = experiment("real_drives")

@@ -442,6 +442,7 @@ def samples():
     return {"observed": observed, "profiles": profiles, "roads": roads}
 
 
+@pytest.mark.heavy
 def test_write_figures(synthetic, samples, tmp_path):
     errors, _ = synthetic
     paths = report.write_figures(errors, samples, STUDIES, str(tmp_path))
@@ -700,6 +701,7 @@ def test_realism_bad_input(realism, tmp_path):
         )
 
 
+@pytest.mark.heavy
 def test_realism_figure(realism, samples, tables9, tmp_path):
     out, _ = tables9
     studies = {**STUDIES, "realism": REALISM}
