@@ -400,6 +400,7 @@ def test_cli_section_with_and_without_calibrate():
     ]  # fmt: skip
 
 
+@pytest.mark.heavy
 def test_has_command_asks_this_checkouts_roadest():
     assert cli_timings.has_command("iri") and not cli_timings.has_command("no_such_command")
 

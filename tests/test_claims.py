@@ -312,6 +312,7 @@ def test_the_worked_example_prints_what_the_readme_shows(tmp_path, monkeypatch, 
         assert quoted.group(0) in text, (quoted.group(0), text)
 
 
+@pytest.mark.heavy
 @pytest.mark.parametrize(("cond", "readme_col"), [("phone_dashboard", 8), ("phone_floor", 9)])
 def test_table9_calibrated_row(cond, readme_col):
     """Pins README Table 9's ``calibrated`` row on the half-car conditions: the mean band

@@ -157,6 +157,7 @@ def test_car_file_is_used(tmp_path, capsys, recording):
 # --------------------------------------------------------------------------- acceptance
 
 
+@pytest.mark.heavy
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_class_c_wiener_gives_class_and_iri_within_10_percent(tmp_path, seed):
     rec = tmp_path / "recording.csv"
@@ -255,6 +256,7 @@ def test_missing_file(tmp_path, capsys):
     )
 
 
+@pytest.mark.heavy
 def test_missing_file_console_script_has_no_traceback(tmp_path):
     res = run("estimate", tmp_path / "nope.csv", "--speed", SPEED)
     assert res.returncode == 1
@@ -792,6 +794,7 @@ def test_simulate_measured_profile(tmp_path, capsys):
     assert not (tmp_path / "x.csv").exists()
 
 
+@pytest.mark.heavy
 def test_module_entry_point_runs_the_command(tmp_path):
     """``python -m roadest.cli`` is the command too (the package's __main__)."""
     proc = subprocess.run(

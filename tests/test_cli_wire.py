@@ -319,6 +319,7 @@ def calibrated(tmp_path_factory):
     return tmp, recs
 
 
+@pytest.mark.heavy
 def test_calibrate_then_estimate_calibrated(calibrated, capsys):
     tmp, recs = calibrated
     out = tmp / "car.cal.yaml"
@@ -358,6 +359,7 @@ def test_calibrate_then_estimate_calibrated(calibrated, capsys):
     assert status == 0 and "calibrated (" in text and "trusted band" in text
 
 
+@pytest.mark.heavy
 def test_calibrate_on_a_bound_is_a_failure(calibrated, capsys, monkeypatch):
     """The command's handling of a fit that ended on a bound (the fit itself is stubbed to
     report one: what is tested here is that the command says so and writes nothing)."""

@@ -320,6 +320,7 @@ def test_stage_settings_do_not_depend_on_key_order():
     assert json.dumps(settings.estimates_settings(a, *keys))  # plain JSON: lists, dicts
 
 
+@pytest.mark.heavy
 def test_stage_sources_follow_the_imports():
     """The files a stage runs, found from the sources' syntax trees, checked here against
     what Python itself imports: for every stage, the modules its adapter names

@@ -194,6 +194,7 @@ def test_irregular_converges_to_the_uniform_method_on_finer_grids():
     assert errors[0] < 1e-3 and errors[1] < 1e-4 and errors[2] < 1e-4
 
 
+@pytest.mark.heavy
 def test_irregular_equals_solve_ivp_on_the_piecewise_linear_input():
     from scipy.integrate import solve_ivp
 

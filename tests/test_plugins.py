@@ -95,6 +95,7 @@ def python(code: str, site: Path) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
 
 
+@pytest.mark.heavy
 def test_the_plugin_registers_with_the_contract(site):
     code = """
 import json
@@ -124,6 +125,7 @@ print(json.dumps({"plugin": e.plugin, "sensors": e.sensors, "oracle": e.oracle,
     assert max(out["err"]) < 2.0, out["err"]
 
 
+@pytest.mark.heavy
 def test_a_broken_plugin_is_reported_not_fatal(tmp_path):
     site = install(
         tmp_path / "site",

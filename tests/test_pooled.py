@@ -85,6 +85,7 @@ def test_pooled_speeds_recover_the_car(factors):
     assert abs(got["zeta"] / zeta - 1) < 0.2
 
 
+@pytest.mark.heavy
 @pytest.mark.parametrize("factors", [(1.0, 1.0, 1.0), (1.4, 1.4, 1.4)])
 def test_speeds_tell_the_car_from_the_road_where_one_speed_does_not(factors):
     """The same likelihood over six windows at one speed (15 m/s) against two at each of 10,

@@ -219,6 +219,7 @@ NONLINEAR_CASES = [
 ]
 
 
+@pytest.mark.heavy
 @pytest.mark.parametrize(
     "car, road_class, dt, tol",
     [c[1:] for c in NONLINEAR_CASES],

@@ -132,12 +132,14 @@ def test_python_is_ruff_clean(args):
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
+@pytest.mark.heavy
 def test_lint_is_clean(workdir):
     proc = smk(workdir, "--lint", "--configfile", TINY, check=False)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "Congratulations, your workflow is in a good condition" in proc.stdout + proc.stderr
 
 
+@pytest.mark.heavy
 def test_default_config_plans_the_expected_jobs(workdir, tmp_path):
     cfg = load(ROOT / "config/config.yaml")
     from roadest import estimators
@@ -153,6 +155,7 @@ def test_default_config_plans_the_expected_jobs(workdir, tmp_path):
     assert expected_jobs(cfg)["estimates"] == (45 + n_realism) * shards
 
 
+@pytest.mark.heavy
 def test_dag_follows_the_config_lists(workdir, tmp_path):
     """Shard count, estimator list and a shared cell change the plan as the lists say."""
     cfg = load(ROOT / TINY)
