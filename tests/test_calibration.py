@@ -24,6 +24,8 @@ from roadest import estimators, halfcar, iso8608, recorder, vehicle
 from roadest import spectral as _spectral
 from roadest.calibration import fit as cal_fit
 
+pytestmark = pytest.mark.heavy  # the module's fixtures simulate and fit the drives
+
 DX = 0.05
 DT_SIM = 2e-3
 RATE_HZ = 100.0

@@ -324,6 +324,7 @@ def test_the_worked_example_prints_what_the_guide_shows(tmp_path, monkeypatch, c
         assert quoted.group(0) in text, (quoted.group(0), text)
 
 
+@pytest.mark.heavy
 @pytest.mark.parametrize("cond", ["phone_dashboard", "phone_floor"])
 def test_table9_calibrated_row(cond):
     """Pins Table 9's ``calibrated`` row (docs/results.md) on the half-car conditions: the mean band

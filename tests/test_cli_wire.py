@@ -288,7 +288,8 @@ def test_compare_refuses_a_report_without_sections(tmp_path, capsys, plain):
 DX = 0.05
 HC_DT = 2e-3
 # a sedan other than halfcar.SEDAN (the calibration's start): stiffer front, softer rear,
-# the phone further back on a stiffer holder (as tests/test_calibration.py's SEDAN_TRUE)
+# the phone further back on a stiffer holder (the springs, dampers, phone and holder of
+# tests/test_calibration.py's SEDAN_TRUE, on halfcar.SEDAN's body, axles, tyres and wheels)
 CAR_TRUE = halfcar.SEDAN.replace(k_front=30e3, c_front=2300.0, k_rear=22e3, c_rear=1500.0,
                                  x_phone=0.7, holder_hz=15.0, holder_zeta=0.15)  # fmt: skip
 
@@ -318,6 +319,7 @@ def calibrated(tmp_path_factory):
     return tmp, recs
 
 
+@pytest.mark.heavy
 def test_calibrate_then_estimate_calibrated(calibrated, capsys):
     tmp, recs = calibrated
     out = tmp / "car.cal.yaml"
@@ -357,6 +359,7 @@ def test_calibrate_then_estimate_calibrated(calibrated, capsys):
     assert status == 0 and "calibrated (" in text and "trusted band" in text
 
 
+@pytest.mark.heavy
 def test_calibrate_on_a_bound_is_a_failure(calibrated, capsys, monkeypatch):
     """The command's handling of a fit that ended on a bound (the fit itself is stubbed to
     report one: what is tested here is that the command says so and writes nothing)."""

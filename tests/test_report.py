@@ -357,7 +357,11 @@ def _paper_block(text: str, title: str) -> dict[str, list[float]]:
     raise AssertionError(f"could not read {title!r} from the paper's text")
 
 
-@pytest.mark.skipif(not PAPER_TEXT.exists(), reason="the paper's text is not next to this checkout")
+@pytest.mark.skipif(
+    not PAPER_TEXT.exists(),
+    reason="needs an input outside the repository: the paper's text, ../shared/paper/"
+    f"{PAPER_TEXT.name} beside this checkout (not shipped)",
+)
 def test_paper_transcription_against_text():
     text = PAPER_TEXT.read_text(encoding="utf-8")
     t3 = _paper_block(text, "Table 3. Maximum")
@@ -438,6 +442,7 @@ def samples():
     return {"observed": observed, "profiles": profiles, "roads": roads}
 
 
+@pytest.mark.heavy
 def test_write_figures(synthetic, samples, tmp_path):
     errors, _ = synthetic
     paths = report.write_figures(errors, samples, STUDIES, str(tmp_path))
@@ -696,6 +701,7 @@ def test_realism_bad_input(realism, tmp_path):
         )
 
 
+@pytest.mark.heavy
 def test_realism_figure(realism, samples, tables9, tmp_path):
     out, _ = tables9
     studies = {**STUDIES, "realism": REALISM}

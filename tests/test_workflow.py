@@ -20,7 +20,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from conftest import copy_project, project_env, shared_condition, study_cells
+from conftest import copy_project, copy_run, project_env, shared_condition, study_cells
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
@@ -133,12 +133,14 @@ def test_python_is_ruff_clean(args):
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
+@pytest.mark.heavy
 def test_lint_is_clean(workdir):
     proc = smk(workdir, "--lint", "--configfile", TINY, check=False)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "Congratulations, your workflow is in a good condition" in proc.stdout + proc.stderr
 
 
+@pytest.mark.heavy
 def test_default_config_plans_the_expected_jobs(workdir, tmp_path):
     cfg = load(ROOT / "config/config.yaml")
     from roadest import estimators
@@ -154,6 +156,7 @@ def test_default_config_plans_the_expected_jobs(workdir, tmp_path):
     assert expected_jobs(cfg)["estimates"] == (45 + n_realism) * shards
 
 
+@pytest.mark.heavy
 def test_dag_follows_the_config_lists(workdir, tmp_path):
     """Shard count, estimator list and a shared cell change the plan as the lists say."""
     cfg = load(ROOT / TINY)
@@ -169,11 +172,10 @@ def test_dag_follows_the_config_lists(workdir, tmp_path):
 
 
 @pytest.fixture(scope="module")
-def tiny_run(workdir):
-    proc = smk(
-        workdir, "--profile", "profiles/default", "--configfile", TINY, "-j2", "all", timeout=900
-    )
-    return workdir, proc
+def tiny_run(tiny_run, tmp_path_factory):
+    """A copy of the session's clean tiny run (conftest.py), which these tests change."""
+    clean, proc = tiny_run
+    return copy_run(clean, tmp_path_factory.mktemp("wf_run") / "wd"), proc
 
 
 @pytest.mark.slow
