@@ -339,7 +339,7 @@ def test_stage_sources_follow_the_imports():
     scoring = {
         s for s in sources.STAGES if "scripts/roadest/metrics.py" in sources.stage_sources(root, s)
     }
-    assert scoring == {"errors", "tables", "figures"}  # the estimators never score
+    assert scoring == {"errors", "tables", "figures", "results"}  # the estimators never score
     config = {
         s for s in sources.STAGES if "scripts/roadest/config.py" in sources.stage_sources(root, s)
     }

@@ -35,7 +35,7 @@ def read_calibration(path: str | None):
     if not isinstance(data, dict):
         raise ValueError(f"{path} must be a mapping written by roadest calibrate")
     if data.get("kind") == "iri_gain":
-        return drive.IriGain.from_dict(data)
+        return calibration.IriGain.from_dict(data)
     return calibration.Calibration.from_dict(data)
 
 
