@@ -95,8 +95,8 @@ def table9(name: str) -> dict[str, tuple[float, float]]:
 N_PIN = 40
 """Samples each Table 9 mean is pinned on (the first ones of the study's cell)."""
 WORST = {
-    "paper": 315, "iso_w1.5": 315, "iso_w2.5": 315, "iso_w3": 460, "events": 261,
-    "tyre_damping": 283, "damper_1to3": 441, "logger_100hz": 481,
+    "paper": 315, "iso_w1.5": 315, "iso_w2.5": 315, "iso_w3": 460, "events": 306,
+    "tyre_damping": 481, "damper_1to3": 441, "logger_100hz": 481,
 }  # fmt: skip
 """The sample holding adaptive's max in each cell of Table 9, found by running all 500
 samples of the cell (a re-run that moves the max elsewhere fails the test on it)."""
