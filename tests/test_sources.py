@@ -79,6 +79,10 @@ NOTHING = [
     f"{LIB}/loggers/_table.py",
     f"{LIB}/sections.py",
     f"{LIB}/drive.py",
+    f"{LIB}/recording.py",
+    f"{LIB}/stretches.py",
+    f"{LIB}/segments.py",
+    f"{LIB}/survey/__init__.py",
     "workflow/report/table3.rst",
     "workflow/report/fig4_observed.rst",
 ]
@@ -120,10 +124,10 @@ def test_an_estimator_reruns_its_estimates_only(run):
     assert rules(jobs) == {"estimates", "errors"} | AFTER
 
 
-def test_an_edit_of_the_recording_reruns_only_what_calibrates_from_it(run):
-    """The calibration runs the recording's band functions: its estimator's jobs re-run, no
-    simulation and no other estimator."""
-    jobs = after_edit(run, f"{LIB}/recording.py")
+def test_an_edit_of_the_band_confinement_reruns_only_what_calibrates_from_it(run):
+    """The calibration runs the band and grid functions of :mod:`roadest.confinement`: its
+    estimator's jobs re-run, no simulation and no other estimator."""
+    jobs = after_edit(run, f"{LIB}/confinement.py")
     assert rules(jobs) == {"estimates_extra", "errors_extra"} | AFTER
     assert {w["estimator"] for r, w in jobs if r in {"estimates_extra", "errors_extra"}} == {
         "calibrated"
