@@ -11,9 +11,9 @@ rule aggregate:
         "logs/aggregate.log",
     benchmark:
         "benchmarks/aggregate.tsv"
-    params:
-        min_coverage=SURVEY.min_coverage,
     conda:
         "../../envs/roadest.yaml"
+    params:
+        min_coverage=SURVEY.min_coverage,
     script:
         "../scripts/aggregate.py"
