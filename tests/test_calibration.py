@@ -542,8 +542,8 @@ def test_calibration_imports_no_estimator():
 def test_reference_drives_together_are_the_drives_one_by_one(cond):
     # reference.drives_many (the quarter-cars simulated in one call) gives each sample the
     # numbers reference.drives gives it alone, bit for bit.
-    from roadest import config, reference
-    from roadest.study import conditions, halfcars, jobs, settings, simulation
+    from roadest import config
+    from roadest.study import conditions, halfcars, jobs, reference, settings, simulation
 
     cfg = config.load([])
     rjob = jobs.ResponsesJob.of(settings.responses_settings(cfg, "C", cond, "mkc", 60, 54, 0))

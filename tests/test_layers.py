@@ -50,14 +50,12 @@ PLACED = {
     "roadest.survey": "user",
     "roadest.study": "study",
     "roadest.config": "study",
-    "roadest.reference": "study",
     "roadest.report": "report",
     "roadest.paper": "report",
     "roadest.cli": "cli",
 }
 """Module or package -> layer; a package's modules share its layer unless placed on their
-own. ``config`` checks the study's config file and ``reference`` makes the study's
-calibration drives, so both sit with the study; ``paper`` re-exports ``report.paper``."""
+own. ``config`` checks the study's config file, so it sits with the study; ``paper`` re-exports ``report.paper``."""
 
 
 def modules() -> dict[str, Path]:

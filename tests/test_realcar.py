@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from roadest import config, estimators, halfcar, reference
-from roadest.study import chain, design, jobs, references, seeds, settings
+from roadest import config, estimators, halfcar
+from roadest.study import chain, design, jobs, reference, references, seeds, settings
 
 TINY = "tests/config/tiny.yaml"
 

@@ -1,22 +1,21 @@
 """The study's calibration drives: each sample's own true car over its own reference road
-(:mod:`roadest.reference`), for the estimators that take them (``Estimator.reference``).
+(:mod:`roadest.study.reference`), for the estimators that take them (``Estimator.reference``).
 Loaded only by the estimates of those estimators."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from .. import reference
-from . import conditions, halfcars
+from . import conditions, halfcars, reference
 from .jobs import ResponsesJob
 from .simulation import true_cars
 
 
 def references(job: ResponsesJob, recorder, snr_db: float, samples) -> dict[str, np.ndarray]:
-    """The calibration drives of some samples (:mod:`roadest.reference`): each sample's own
+    """The calibration drives of some samples (:mod:`roadest.study.reference`): each sample's own
     true car (as :func:`roadest.study.simulation.true_cars`, or
     :func:`roadest.study.halfcars.sample_half_cars`) over its own reference road at
-    the cell's speed times :data:`roadest.reference.SPEED_FACTORS`, recorded by the
+    the cell's speed times :data:`roadest.study.reference.SPEED_FACTORS`, recorded by the
     condition's logger (``recorder``) with noise at ``snr_db``, as the option ``reference``
     of an estimator that takes it (:mod:`roadest.estimators.calibrated`: the arrays it reads).
     The half-car fields handed on (``half_<field>``) are the condition's NOMINAL half-car, the

@@ -1,6 +1,6 @@
 """A calibration drive for each sample: the sample's own true car over a known reference road.
 
-docs/modules.md (roadest.reference) has the model, the reasoning and the measurements.
+docs/modules.md (roadest.study.reference) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations
@@ -8,8 +8,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.signal
 
-from . import halfcar, iso8608, noise, vehicle
-from .study import conditions, seeds
+from .. import halfcar, iso8608, noise, vehicle
+from . import conditions, seeds
 
 ROAD_CLASS = "C"
 """ISO 8608 class of the reference road."""
