@@ -359,8 +359,8 @@ def _paper_block(text: str, title: str) -> dict[str, list[float]]:
 
 @pytest.mark.skipif(
     not PAPER_TEXT.exists(),
-    reason="needs an input outside the repository: the paper's text, ../shared/paper/"
-    f"{PAPER_TEXT.name} beside this checkout (not shipped)",
+    reason=f"needs an input outside the repository: the paper's text ({PAPER_TEXT.name}, "
+    "not shipped: the repository cites the paper by title)",
 )
 def test_paper_transcription_against_text():
     text = PAPER_TEXT.read_text(encoding="utf-8")
