@@ -39,9 +39,10 @@ default estimator (a phone's a1 alone: ``wiener``, confined to the road's band) 
 
 Usage::
 
-    PYTHONPATH=scripts .venv/bin/python experiments/real_drives.py [PATH/phyphox-gyor]
+    PYTHONPATH=scripts .venv/bin/python experiments/real_drives.py [FOLDER]
 
-(default: ``$ROADEST_PHYPHOX_GYOR``; folders or zips of the runs). tests/test_real.py runs the
+(default: the whole drives shipped in tests/data/phyphox-gyor-whole; folders or zips of the
+runs). tests/test_real.py runs the
 same functions on the repository's cut copies.
 """
 
@@ -51,7 +52,6 @@ import argparse
 import contextlib
 import io
 import json
-import os
 import sys
 import tempfile
 import zipfile
@@ -62,6 +62,8 @@ import pandas as pd
 
 from roadest import cli, loggers, sections, vehicle
 
+WHOLE_DRIVES = Path(__file__).resolve().parents[1] / "tests" / "data" / "phyphox-gyor-whole"
+"""The five whole phyphox drives, as zips of their export folders."""
 NEAR_M = 15.0
 """A fix within this of a later fix is on the same street, m (the matcher's tolerance)."""
 APART_S = 60.0
@@ -358,12 +360,10 @@ def runs_in(folder: Path) -> dict[str, Path]:
 
 
 def runs_from_args(argv: list[str] | None, description: str) -> dict[str, Path]:
-    """The runs of the folder named on the command line (or by ``$ROADEST_PHYPHOX_GYOR``)."""
+    """The runs of the folder named on the command line (default: the shipped whole drives)."""
     p = argparse.ArgumentParser(description=description)
-    p.add_argument("folder", nargs="?", default=os.environ.get("ROADEST_PHYPHOX_GYOR"))
+    p.add_argument("folder", nargs="?", default=str(WHOLE_DRIVES))
     args = p.parse_args(argv)
-    if not args.folder:
-        p.error("give the phyphox-gyor folder (or set ROADEST_PHYPHOX_GYOR)")
     return runs_in(Path(args.folder))
 
 

@@ -1,14 +1,13 @@
 """Tests of roadest.loggers: phone loggers' exports read as written.
 
-References: the real phyphox exports (tests/data/phyphox-gyor, and the whole drives when
-ROADEST_PHYPHOX_GYOR names a folder of them) counted independently with pandas (rows repeating a time,
+References: the real phyphox exports (tests/data/phyphox-gyor, cut, and
+tests/data/phyphox-gyor-whole, the whole drives) counted independently with pandas (rows repeating a time,
 fixes with a stated accuracy above the threshold); gravity's direction against the rotation
 that made a synthetic tilted phone; Sensor Logger exports written here in the documented
 format (github.com/tszheichoi/awesome-sensor-logger, UNITS.md: ``time`` epoch ns, x/y/z
 m/s^2, iOS signs opposite to Android's), labelled as written by this test.
 """
 
-import os
 import shutil
 import zipfile
 from pathlib import Path
@@ -23,8 +22,8 @@ from roadest import loggers, recording
 from roadest.loggers import RecordingError
 
 DATA = Path(__file__).parent / "data" / "phyphox-gyor"
-# the whole drives (the source of tests/data/phyphox-gyor), when a copy is named here
-SHARED = Path(os.environ.get("ROADEST_PHYPHOX_GYOR", "/nonexistent"))
+WHOLE = Path(__file__).parent / "data" / "phyphox-gyor-whole"
+"""The five whole drives, each a zip of its export folder as the app wrote it."""
 RUNS = ("q1_00", "q2_00", "q2_01", "q3_01", "test_00")
 
 
@@ -59,16 +58,13 @@ def check_phyphox(df, report, acc, loc):
     assert rec.speed_source == "column speed" and rec.distance[-1] > 100
 
 
-@pytest.mark.skipif(
-    not SHARED.is_dir(),
-    reason="needs an input outside the repository: the environment variable "
-    "ROADEST_PHYPHOX_GYOR set to a folder of the whole phyphox-gyor drives (not shipped)",
-)
 @pytest.mark.parametrize("run", RUNS)
-def test_shared_exports_read_as_written(run):
-    df, report = loggers.read_recording(SHARED / run)
-    acc = pd.read_csv(SHARED / run / "Accelerometer.csv")
-    loc = pd.read_csv(SHARED / run / "Location.csv")
+def test_whole_exports_read_as_written(run, tmp_path):
+    df, report = loggers.read_recording(WHOLE / f"{run}.zip")
+    with zipfile.ZipFile(WHOLE / f"{run}.zip") as z:
+        z.extractall(tmp_path)
+    acc = pd.read_csv(tmp_path / run / "Accelerometer.csv")
+    loc = pd.read_csv(tmp_path / run / "Location.csv")
     check_phyphox(df, report, acc, loc)
 
 

@@ -192,3 +192,26 @@ def test_adaptive_same_car_across_runs(adaptive_stretches):
     every = [s for v in adaptive_stretches.values() for s in v]
     for key in ("m1", "body_frequency_hz", "damping_ratio"):
         assert rd.spread_pct([s[key] for s in every]) <= 20.0, key
+
+
+WHOLE = ROOT / "tests" / "data" / "phyphox-gyor-whole"
+# docs/real-car.md, "The same drive at two rates", on the whole drives: mean / max % of
+# |IRI(49.8 Hz) - IRI(99.6 Hz)| / IRI per 100 m segment, as measured (the quoted figures are
+# these rounded; a re-run that moves one by more than its rounding fails here)
+WHOLE_HALVED = {
+    "q1_00": (3.2, 10.6),
+    "q2_00": (0.7, 1.3),
+    "q2_01": (0.9, 1.4),
+    "q3_01": (0.6, 0.8),
+    "test_00": (0.6, 1.5),
+}
+
+
+@pytest.mark.parametrize("run", sorted(WHOLE_HALVED))
+def test_whole_drives_rate_halved_as_docs_quote(tmp_path, run):
+    h = rd.rate_halved(WHOLE / f"{run}.zip", tmp_path)
+    assert h["rates"][0] == pytest.approx(99.6, abs=0.1)
+    assert h["rates"][1] == pytest.approx(49.8, abs=0.1)
+    mean, worst = WHOLE_HALVED[run]
+    assert h["mean_pct"] == pytest.approx(mean, abs=0.051), h
+    assert h["max_pct"] == pytest.approx(worst, abs=0.051), h
