@@ -57,6 +57,24 @@ def project_env(wd: Path, **extra: str) -> dict:
     return {**os.environ, "PYTHONDONTWRITEBYTECODE": "1", "PYTHONPATH": path, **extra}
 
 
+def smk(workdir, *args, check: bool = False, timeout: float = 900) -> subprocess.CompletedProcess:
+    """``snakemake *args`` in a copy of the project (its own library first, :func:`project_env`),
+    output captured; with ``check``, an AssertionError carrying the output's tail on failure."""
+    proc = subprocess.run(
+        [SNAKEMAKE, *args],
+        cwd=workdir,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=project_env(Path(workdir)),
+    )
+    if check and proc.returncode != 0:
+        raise AssertionError(
+            f"snakemake {' '.join(args)} failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
+        )
+    return proc
+
+
 def study_cells(cfg) -> set:
     """Every (road, param, var_pct, speed_kmh, snr_db, condition) cell of a config: the union
     of the products of each study's lists (``conditions`` ["paper"] when a study lists
@@ -117,17 +135,10 @@ def once_per_session(tmp_path_factory, name: str, build: Callable[[Path], dict])
 
 def _run_tiny(wd: Path) -> dict:
     copy_project(wd)
-    args = [SNAKEMAKE, "--profile", "profiles/default", "--configfile", TINY, "-j2", "all"]
-    proc = subprocess.run(
-        args,
-        cwd=wd,
-        capture_output=True,
-        text=True,
-        timeout=900,
-        env=project_env(wd),
-    )
+    args = ["--profile", "profiles/default", "--configfile", TINY, "-j2", "all"]
+    proc = smk(wd, *args)
     return {
-        "args": args,
+        "args": [SNAKEMAKE, *args],
         "returncode": proc.returncode,
         "stdout": proc.stdout,
         "stderr": proc.stderr,

@@ -38,7 +38,7 @@ import yaml
 
 import roadest.config
 from bad_configs import BAD
-from conftest import ROOT, SNAKEMAKE, TINY, copy_project, project_env, study_cells
+from conftest import ROOT, SNAKEMAKE, TINY, copy_project, project_env, smk, study_cells
 
 PROFILE = ("--profile", "profiles/default")
 TABLE_CSVS = [f"results/tables/table{n}.csv" for n in range(3, 9)]
@@ -46,17 +46,6 @@ TABLE_CSVS = [f"results/tables/table{n}.csv" for n in range(3, 9)]
 
 def load(path):
     return yaml.safe_load(Path(path).read_text())
-
-
-def smk(workdir, *args, timeout=900):
-    return subprocess.run(
-        [SNAKEMAKE, *args],
-        cwd=workdir,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        env=project_env(Path(workdir)),
-    )
 
 
 def with_makefile(wd: Path) -> Path:

@@ -20,7 +20,8 @@ import pandas as pd
 import pytest
 import yaml
 
-from conftest import copy_project, copy_run, project_env, shared_condition, study_cells
+from conftest import copy_project, copy_run, shared_condition, study_cells
+from conftest import smk as run_snakemake
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
@@ -29,19 +30,8 @@ TINY = "tests/config/tiny.yaml"
 
 
 def smk(workdir, *args, check=True, timeout=600):
-    proc = subprocess.run(
-        [SNAKEMAKE, *args],
-        cwd=workdir,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        env=project_env(Path(workdir)),
-    )
-    if check and proc.returncode != 0:
-        raise AssertionError(
-            f"snakemake {' '.join(args)} failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
-        )
-    return proc
+    """:func:`conftest.smk`, failing on an error by default."""
+    return run_snakemake(workdir, *args, check=check, timeout=timeout)
 
 
 def planned(workdir, configfile, target="tables"):

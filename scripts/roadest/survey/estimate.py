@@ -13,9 +13,6 @@ from .. import io as rio
 from ..segments import Piece, segment_records
 from ..stretches import DX_M
 
-UNCALIBRATED = "uncalibrated: the nominal car (" + drive.UNCALIBRATED_NOTE.split("(", 1)[1]
-"""The flag a figure from an uncalibrated car carries."""
-
 
 def read_drive_table(path: str) -> pd.DataFrame:
     """The table a logger export holds (:func:`roadest.loggers.read_recording`)."""
