@@ -13,7 +13,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from . import vehicle
-from .study import design, jobs
+from .study import design
 from .study.design import to_float
 from .study.seeds import FACTOR_BOUNDS
 from .units import KMH, SENSORS
@@ -539,7 +539,7 @@ def frozen(value):
     return value
 
 
-thawed = jobs.thawed
+thawed = design.thawed
 """A plain, mutable deep copy of a :func:`frozen` value (dicts and lists)."""
 
 

@@ -13,6 +13,16 @@ import math
 import os
 from collections.abc import Mapping
 
+
+def thawed(value):
+    """A plain, mutable deep copy of nested mappings and sequences (dicts and lists)."""
+    if isinstance(value, Mapping):
+        return {k: thawed(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [thawed(v) for v in value]
+    return value
+
+
 PARAMS = ("m", "k", "c", "mkc")
 """Parameter sets a cell can vary: ``m`` varies m1, ``k`` k1, ``c`` c1, ``mkc`` all three."""
 JOB_ENVIRONMENT = {

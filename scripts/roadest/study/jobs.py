@@ -1,33 +1,61 @@
-"""Typed, read-only settings of each stage's job, made from the stage's settings mapping
+"""Typed, read-only settings of each stage's job, read from the stage's settings mapping
 (:mod:`roadest.study.settings`, the form that is hashed, passed by the workflow and stored in an
-artifact's metadata) in one place, so no caller rebuilds cars or cells from strings."""
+artifact's metadata). The settings functions write each stage's fields; a job declares their
+types, and :func:`from_settings` reads them by name, so no caller rebuilds cars or cells from
+strings and no field is listed a second time."""
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import types
+import typing
 from collections.abc import Mapping
 
 import numpy as np
 
 from ..units import BAND, KMH
 from ..vehicle import QuarterCar
-from .design import Cell
-
-
-def thawed(value):
-    """A plain, mutable deep copy of nested mappings and sequences (dicts and lists)."""
-    if isinstance(value, Mapping):
-        return {k: thawed(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [thawed(v) for v in value]
-    return value
+from .design import Cell, thawed
 
 
 def _part(settings: Mapping, part: str) -> Mapping:
     """One part (road, car, recorder) of a settings' condition spec, read-only."""
     spec = settings.get("condition_spec", {}).get(part, {})
     return types.MappingProxyType(thawed(spec))
+
+
+def _typed(hint, value):
+    """``value`` as the field type ``hint`` declares it (numbers, tuples, a car)."""
+    if hint in (float, int, str):
+        return hint(value)
+    if hint is QuarterCar:
+        return QuarterCar(**value)
+    if typing.get_origin(hint) is tuple:
+        return tuple(_typed(typing.get_args(hint)[0], v) for v in value)
+    return value
+
+
+@functools.cache
+def _hints(cls) -> dict:
+    return typing.get_type_hints(cls)
+
+
+def from_settings(cls, settings: Mapping, **given):
+    """A job of dataclass ``cls`` from a stage's settings mapping: each field read from the
+    settings key of its name and converted to its declared type, except those ``given``
+    (the fields a job derives: its condition's parts, its cell); a field of type
+    :class:`Samples` is the shard the settings name."""
+    hints = _hints(cls)
+    out = {}
+    for f in dataclasses.fields(cls):
+        if f.name in given:
+            out[f.name] = given[f.name]
+        elif hints[f.name] is Samples:
+            out[f.name] = Samples.of(settings)
+        else:
+            out[f.name] = _typed(hints[f.name], settings[f.name])
+    return cls(**out)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -74,10 +102,7 @@ class RoadsJob:
     def of(cls, s: Mapping) -> RoadsJob:
         """The job of :func:`roadest.study.settings.roads_settings`."""
         band = tuple(float(b) for b in s.get("band_cycles_per_m", BAND))
-        return cls(
-            s["road_class"], s["condition"], _part(s, "road"), int(s["seed"]), s["method"],
-            float(s["dx_m"]), float(s["length_m"]), float(s["taper_m"]), band, Samples.of(s),
-        )  # fmt: skip
+        return from_settings(cls, s, road=_part(s, "road"), band=band)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -101,12 +126,7 @@ class ResponsesJob:
     @classmethod
     def of(cls, s: Mapping) -> ResponsesJob:
         """The job of :func:`roadest.study.settings.responses_settings`."""
-        return cls(
-            s["road_class"], s["condition"], s["param"], float(s["var_pct"]),
-            float(s["speed_kmh"]), int(s["seed"]), s["distribution"],
-            QuarterCar(**s["nominal_car"]), _part(s, "car"), float(s["dt"]), float(s["dx_m"]),
-            tuple(s["sensors"]), Samples.of(s),
-        )  # fmt: skip
+        return from_settings(cls, s, car=_part(s, "car"))
 
     @property
     def speed(self) -> float:
@@ -129,10 +149,8 @@ class TruthJob:
     @classmethod
     def of(cls, s: Mapping) -> TruthJob:
         """The job of :func:`roadest.study.settings.truth_settings`."""
-        return cls(
-            float(s["speed_kmh"]), float(s["dt"]), float(s["dt_simulation"]), float(s["dx_m"]),
-            tuple(float(b) for b in s["band_cycles_per_m"]), float(s["margin_m"]), Samples.of(s),
-        )  # fmt: skip
+        band = tuple(float(b) for b in s["band_cycles_per_m"])
+        return from_settings(cls, s, band=band)
 
     @property
     def speed(self) -> float:
@@ -157,10 +175,7 @@ class NoisyJob:
         """The job of :func:`roadest.study.settings.noisy_settings` (the noise of sample ``i`` is
         the same in every condition: the cell's condition is not in its seed key)."""
         cell = Cell(s["road_class"], s["param"], s["var_pct"], s["speed_kmh"], s["snr_db"])
-        return cls(
-            cell, int(s["seed"]), _part(s, "recorder"), float(s["dt"]),
-            float(s["dt_simulation"]), tuple(s["sensors"]), Samples.of(s),
-        )  # fmt: skip
+        return from_settings(cls, s, cell=cell, recorder=_part(s, "recorder"))
 
 
 def _cell(s: Mapping) -> Cell:
@@ -188,10 +203,7 @@ class EstimatesJob:
         :func:`roadest.study.settings.estimates_settings`)."""
         names = tuple(estimates)
         s = estimates[names[0]]
-        return cls(
-            _cell(s), names, QuarterCar(**s["nominal_car"]), tuple(s["sensors"]),
-            float(s["dt"]), Samples.of(s),
-        )  # fmt: skip
+        return from_settings(cls, s, cell=_cell(s), estimators=names)
 
     @property
     def speed(self) -> float:
@@ -217,7 +229,7 @@ class ErrorsJob:
         names = tuple(errors)
         s = errors[names[0]]
         band = tuple(float(b) for b in s["band_cycles_per_m"])
-        return cls(_cell(s), names, float(s["dt"]), band, float(s["margin_m"]), Samples.of(s))
+        return from_settings(cls, s, cell=_cell(s), estimators=names, band=band)
 
     @property
     def speed(self) -> float:
