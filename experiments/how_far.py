@@ -3,7 +3,7 @@
 Simulated class C roads (600 m at 15 m/s), recorded at 1 kHz or by a 100 Hz logger (its
 anti-alias filter), with a1 alone (a phone) or a1, a2 and the deflection, 9.5 dB on every
 sensor and gravity in a1; each recording read and estimated as the command does
-(:func:`roadest.recording.condition`, :func:`roadest.drive.drive_report` with the default
+(the study's chain, :mod:`roadest.study.simulation`; :func:`roadest.recording.condition`, :func:`roadest.drive.drive_report` with the default
 estimator's options). Error: mean / worst |IRI error| per full 100 m segment against the
 true profile's IRI over the same segments (flagged segments counted, and said). "Car off": the true car has m1 40 % heavier, k1
 40 % softer and c1 40 % stiffer than the nominal the estimators are given.
@@ -18,8 +18,8 @@ import argparse
 import numpy as np
 import pandas as pd
 
-from roadest import drive, iri, iso8608, noise, recording, vehicle
-from roadest.study import conditions
+from roadest import drive, iri, iso8608, recording, vehicle
+from roadest.study import simulation
 
 DX, DT, SPEED, LENGTH = 0.05, 1e-3, 15.0, 600.0
 OFF = vehicle.PAPER_CAR.replace(
@@ -37,14 +37,11 @@ def recording_of(seed: int, car, rate_hz, sensors) -> tuple[pd.DataFrame, np.nda
     """A recording's table and the true profile (the same road for every car and logger)."""
     rng = np.random.default_rng(seed)
     profile = iso8608.taper(iso8608.profile("C", LENGTH, DX, rng), DX, 5.0)
-    road_t = vehicle.road_to_time(profile, DX, SPEED, DT)
-    clean = vehicle.simulate(car, road_t, DT).sensors()
+    clean = simulation.drive(car, profile, DX, SPEED, DT, sensors)
     spec = {} if rate_hz is None else {"rate_hz": rate_hz}
-    rec, dt = conditions.record({s: clean[s] for s in sensors}, DT, spec)
     noise_rng = np.random.default_rng(1000 + seed)
-    df = pd.DataFrame({"time": np.arange(next(iter(rec.values())).size) * dt})
-    for s in sensors:
-        df[s] = noise.add_noise(rec[s], 9.5, noise_rng)
+    rec, dt = simulation.record(clean, DT, spec, 9.5, lambda *_: noise_rng)
+    df = pd.DataFrame({"time": np.arange(next(iter(rec.values())).size) * dt, **rec})
     df["a1"] += vehicle.G
     return df, profile
 

@@ -1,7 +1,10 @@
 """Reliability of the workflow, shown on the tiny config.
 
 1. Validation: bad configs stop before any job runs, with one line naming the key and the
-   allowed range, and no traceback.
+   allowed range, and no traceback. The workflow prints the library's message
+   (common.smk calls ``roadest.config.validate``), whose line tests/test_config.py checks for
+   every bad config; here a dry run checks the workflow's side for one config of each kind of
+   check (:data:`WORKFLOW_BAD`).
 2. Faults: a tiny run interrupted by SIGINT, and one killed by SIGKILL (the whole process
    group) in the middle of the estimates stage, both resume with the Makefile's ``tables``
    recipe and end with table CSVs byte-identical to an uninterrupted run.
@@ -124,9 +127,31 @@ def wheel_hop_dt_bound(cfg) -> float:
     return 0.1 / f_max
 
 
+WORKFLOW_BAD = [
+    b
+    for b in BAD
+    if b[0]
+    in {
+        "unknown key",  # the schema's keys
+        "road class",  # an item of a list, its allowed values
+        "snr text",  # a string where a number goes, as Snakemake's YAML loader reads it
+        "snr -inf",  # YAML's special floats through Snakemake's loader
+        "n_samples fractional",  # an integer setting
+        "dt above wheel hop, uniform",  # a bound computed from the cars
+        "estimator",  # the estimator registry
+        "waviness below 1",  # a realism condition's spec
+        "profile too short, CSV",  # a profile file read relative to the working directory
+        "profile missing",
+        "undefined condition",  # a study naming a condition
+    }
+]
+"""The bad configs dry-run through the workflow: one of each kind of check."""
+
+
 @pytest.fixture(scope="module")
 def bad_config_runs(tmp_path_factory):
-    """Dry-run every bad config (two at a time) in one fresh copy; id -> (config, proc)."""
+    """Dry-run the bad configs of :data:`WORKFLOW_BAD` (two at a time) in one fresh copy;
+    id -> (config, proc)."""
     wd = copy_project(tmp_path_factory.mktemp("bad_configs"))
     base = load(ROOT / TINY)
 
@@ -142,12 +167,12 @@ def bad_config_runs(tmp_path_factory):
         )
 
     with concurrent.futures.ThreadPoolExecutor(2) as pool:
-        out = dict(pool.map(run, BAD))
+        out = dict(pool.map(run, WORKFLOW_BAD))
     return wd, out
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name, change, words", BAD, ids=[b[0] for b in BAD])
+@pytest.mark.parametrize("name, change, words", WORKFLOW_BAD, ids=[b[0] for b in WORKFLOW_BAD])
 def test_bad_config_fails_early_with_one_clear_line(bad_config_runs, name, change, words):
     wd, runs = bad_config_runs
     cfg, proc = runs[name]
@@ -173,6 +198,7 @@ def test_bad_config_fails_early_with_one_clear_line(bad_config_runs, name, chang
 
 def test_there_are_at_least_15_bad_configs():
     assert len(BAD) >= 15
+    assert len(WORKFLOW_BAD) == 11  # every name above is one of BAD's
 
 
 @pytest.mark.slow

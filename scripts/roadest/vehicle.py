@@ -723,6 +723,12 @@ def frequency_response(car: QuarterCar, f: np.ndarray) -> dict[str, np.ndarray]:
     return {"x1": x1, "x2": x2, "deflection": x1 - x2, "a1": s**2 * x1, "a2": s**2 * x2}
 
 
+def time_steps(duration: float, dt: float) -> int:
+    """Points of the time grid ``t = i dt`` over ``duration`` s (both ends in; a duration
+    within rounding of a whole number of steps counts that step)."""
+    return int(math.floor(duration / dt * (1 + 1e-12))) + 1
+
+
 def road_to_time(
     profile: np.ndarray, dx: float, speed: float, dt: float, duration: float | None = None
 ) -> np.ndarray:
@@ -754,7 +760,7 @@ def road_to_time(
         raise ValueError(
             f"duration {duration} s at {speed} m/s needs {speed * duration:.2f} m of profile, have {span:.2f} m"
         )
-    nt = int(math.floor(duration / dt * (1 + 1e-12))) + 1
+    nt = time_steps(duration, dt)
     pos = np.arange(nt) * (speed * dt / dx)
     j = np.minimum(pos.astype(np.int64), profile.shape[-1] - 2)
     w = pos - j

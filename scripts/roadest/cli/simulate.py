@@ -1,9 +1,9 @@
 """``roadest simulate``: a recording of the paper's quarter-car (or ``--car``) over a random
 ISO 8608 road, or a measured profile, at a constant speed, with the true road beside it.
 
-The simulation itself (the car's response, the logger, the noise) is
-:func:`simulate_recording`; this module checks the options, builds the road, writes the
-file and prints what the estimate should find.
+The simulation itself (the car's response, the logger, the noise) is the study's chain
+(:mod:`roadest.study.simulation`, through :func:`simulate_recording`); this module checks
+the options, builds the road, writes the file and prints what the estimate should find.
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import config, iso8608, noise, recording, vehicle
-from ..study import conditions
+from .. import config, iso8608, recording, vehicle
+from ..study import conditions, simulation
 from ..units import BAND, KMH, SENSOR_UNITS
 from . import _common as c
 from ._common import CLIError
@@ -201,16 +201,16 @@ def _describe_road(args, road_spec: dict) -> tuple[np.ndarray | None, str, str]:
 
 
 def simulate_recording(
-    profile: np.ndarray, road_t: np.ndarray, s: Settings, rng: np.random.Generator
+    profile: np.ndarray, s: Settings, rng: np.random.Generator
 ) -> tuple[dict[str, np.ndarray], float]:
-    """The simulation chain: the car driven over the road, the logger, the sensors' noise.
+    """The study's simulation chain (:mod:`roadest.study.simulation`) for one run: the car
+    driven over the road, the logger, the sensors' noise (every sensor's from ``rng``, in
+    ``s.sensors``' order), and the true road on the recorded grid.
 
     Parameters
     ----------
     profile : ndarray
         The road on the grid ``x = i SIM_DX``, m.
-    road_t : ndarray
-        The road under the tyre at each step ``dt`` (:func:`roadest.vehicle.road_to_time`), m.
     s : Settings
         Car, speed (m/s), step (s), sensors, SNR (dB), recorder.
     rng : numpy.random.Generator
@@ -223,16 +223,12 @@ def simulate_recording(
     dt : float
         The recording's time step, s.
     """
-    response = vehicle.simulate(s.car, road_t, s.dt).sensors()
-    signals, dt_rec = conditions.record({k: response[k] for k in s.sensors}, s.dt, s.recorder_spec)
+    clean = simulation.drive(s.car, profile, SIM_DX, s.speed, s.dt, s.sensors)
+    signals, dt_rec = simulation.record(clean, s.dt, s.recorder_spec, s.snr, lambda *_: rng)
     n = next(iter(signals.values())).size
-    columns = {"time": np.arange(n) * dt_rec}
-    for k in s.sensors:
-        columns[k] = noise.add_noise(signals[k], s.snr, rng)
-    if dt_rec != s.dt:
-        duration = (road_t.size - 1) * s.dt
-        road_t = vehicle.road_to_time(profile, SIM_DX, s.speed, dt_rec, duration=duration)
-    columns["true_elevation_m"] = road_t
+    columns = {"time": np.arange(n) * dt_rec, **signals}
+    road = conditions.recorded_road(profile, SIM_DX, s.speed, s.dt, dt_rec)
+    columns["true_elevation_m"] = road
     return columns, dt_rec
 
 
@@ -275,12 +271,12 @@ def run(args) -> int:
         )
     except ValueError as exc:
         raise CLIError(str(exc)) from None
-    road_t = vehicle.road_to_time(profile, SIM_DX, s.speed, s.dt)
+    steps = vehicle.time_steps((profile.size - 1) * SIM_DX / s.speed, s.dt)
     c.say(
         False,
-        f"driving {s.car_label} over it at {s.speed:.4g} m/s ({s.speed / KMH:.4g} km/h), dt = {s.dt * 1e3:g} ms: {road_t.size} samples ...",
+        f"driving {s.car_label} over it at {s.speed:.4g} m/s ({s.speed / KMH:.4g} km/h), dt = {s.dt * 1e3:g} ms: {steps} samples ...",
     )
-    columns, dt_rec = simulate_recording(profile, road_t, s, rng)
+    columns, dt_rec = simulate_recording(profile, s, rng)
     if s.recorder_spec:
         c.say(
             False,

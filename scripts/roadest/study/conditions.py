@@ -262,6 +262,5 @@ def recorded_road(profile: np.ndarray, dx: float, speed: float, dt: float, dt_re
     simulation covers at ``dt`` (the grid :func:`record` returns)."""
     if dt_rec == dt:
         return vehicle.road_to_time(profile, dx, speed, dt)
-    span = (np.shape(profile)[-1] - 1) * dx
-    n_sim = int(math.floor(span / speed / dt * (1 + 1e-12))) + 1
+    n_sim = vehicle.time_steps((np.shape(profile)[-1] - 1) * dx / speed, dt)
     return vehicle.road_to_time(profile, dx, speed, dt_rec, duration=(n_sim - 1) * dt)

@@ -81,13 +81,29 @@ def responses(
     block = block_rows(run_steps(profiles.shape[-1], job.dx_m, job.speed, job.dt))
     for i in range(0, n, block):
         rows = slice(i, min(i + block, n))
-        road_t = vehicle.road_to_time(
-            np.asarray(profiles[rows], np.float64), job.dx_m, job.speed, job.dt
-        )
-        sensors = vehicle.simulate(car.take(rows), road_t, job.dt).sensors()
-        for k in job.sensors:
-            series.setdefault(k, np.empty((n, road_t.shape[-1]), np.float32))[rows] = sensors[k]
+        got = drive(car.take(rows), profiles[rows], job.dx_m, job.speed, job.dt, job.sensors)
+        for k, x in got.items():
+            series.setdefault(k, np.empty((n, x.shape[-1]), np.float32))[rows] = x
     return series
+
+
+def drive(
+    car: vehicle.QuarterCar, profiles, dx: float, speed: float, dt: float, sensors
+) -> dict[str, np.ndarray]:
+    """The quarter-car ``car`` driven over spatial ``profiles`` (``x = j dx``, m) at a constant
+    ``speed`` (m/s), simulated at step ``dt`` (s): the clean signals of ``sensors``.
+
+    The chain's vehicle step, for one run or a block of them (``profiles`` of shape
+    ``(points,)`` or ``(samples, points)``, a car with per-sample fields for a block).
+
+    Returns
+    -------
+    dict
+        Sensor -> float64 signal on ``t = k dt`` (m/s^2, or m for ``deflection``).
+    """
+    road_t = vehicle.road_to_time(np.asarray(profiles, np.float64), dx, speed, dt)
+    out = vehicle.simulate(car, road_t, dt).sensors()
+    return {k: out[k] for k in sensors}
 
 
 def true_roads(job: TruthJob, profiles) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -133,17 +149,57 @@ def recorded(job: NoisyJob, clean: dict[str, np.ndarray], samples) -> dict[str, 
     block = block_rows(next(iter(clean.values())).shape[-1])
     for i in range(0, n, block):
         rows = slice(i, min(i + block, n))
-        got, dt = conditions.record(
+
+        def rng(sensor, row, first=i):
+            key = seeds.noise_key(job.cell, sensor)
+            return seeds.sample_rng(job.seed, "noise", key, int(samples[first + row]))
+
+        got, dt = record(
             {k: v[rows].astype(np.float64) if rec else v[rows] for k, v in clean.items()},
-            job.dt_simulation,
-            rec,
-        )
+            job.dt_simulation, rec, job.cell.snr_db, rng,
+        )  # fmt: skip
         if abs(dt - job.dt) > 1e-12 * job.dt:
             raise ValueError(f"the recorder gave dt = {dt} s, the settings say {job.dt} s")
         for sensor, x in got.items():
-            out = series.setdefault(sensor, np.empty((n, x.shape[-1]), np.float32))
-            key = seeds.noise_key(job.cell, sensor)
-            for row, k in enumerate(samples[rows]):
-                rng = seeds.sample_rng(job.seed, "noise", key, int(k))
-                out[i + row] = noise.add_noise(x[row], job.cell.snr_db, rng)
+            series.setdefault(sensor, np.empty((n, x.shape[-1]), np.float32))[rows] = x
     return series
+
+
+def record(
+    clean: dict[str, np.ndarray], dt: float, recorder: dict, snr_db: float, rng
+) -> tuple[dict[str, np.ndarray], float]:
+    """What a logger records of clean signals: the ``recorder`` part of a condition
+    (:func:`roadest.study.conditions.record`; ``{}`` the ideal one), then white noise at
+    ``snr_db`` (dB, against each signal's own power; ``inf`` for none).
+
+    The chain's logger step, for one run or a block of them (signals of shape ``(steps,)``
+    or ``(samples, steps)``).
+
+    Parameters
+    ----------
+    clean : dict
+        Sensor -> clean signal on ``t = k dt``.
+    dt : float
+        Their time step, s.
+    recorder : dict
+        The logger (``rate_hz`` and the keywords of :func:`roadest.recorder.record`).
+    snr_db : float
+        Signal-to-noise ratio, dB.
+    rng : callable
+        ``rng(sensor, row)`` -> the :class:`numpy.random.Generator` of that signal's noise
+        (``row`` 0 for a single run); called once per signal, sensor by sensor in ``clean``'s
+        order.
+
+    Returns
+    -------
+    signals : dict
+        Sensor -> recorded noisy signal, float64.
+    dt : float
+        The recorded time step, s.
+    """
+    got, dt_rec = conditions.record(clean, dt, recorder)
+    out = {}
+    for sensor, x in got.items():
+        rows = [noise.add_noise(r, snr_db, rng(sensor, j)) for j, r in enumerate(np.atleast_2d(x))]
+        out[sensor] = np.array(rows).reshape(np.shape(x))
+    return out, dt_rec
