@@ -4,7 +4,7 @@
 condition (default the study's cells of ``calibrated``: class C, m1, k1 and c1
 +-60 %, 54 km/h, 9.5 dB), the samples as the workflow's artifacts hold them
 (:func:`roadest.study.chain.simulate`), their reference drives
-(:func:`roadest.study.references.references`, counted in the estimator's CPU by the
+(:func:`roadest.study.reference_inputs.references`, counted in the estimator's CPU by the
 estimates job) and the estimator, each timed by ``time.process_time``; then the band error
 and the IRI error per sample (:func:`roadest.metrics.sample_errors`), so two versions of the
 code can be compared sample by sample.
@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from roadest import config, estimators, metrics
-from roadest.study import chain, design, jobs, references, settings
+from roadest.study import chain, design, jobs, reference_inputs, settings
 
 CELL = {"road_class": "C", "param": "mkc", "var_pct": 60.0, "speed_kmh": 54.0, "snr_db": 9.5}
 """The realism study's cell (config/config.yaml, ``studies: realism``)."""
@@ -36,7 +36,7 @@ def run(cfg, cond: str, n: int) -> dict:
     noisy = settings.noisy_settings(cfg, *key, c["snr_db"], 0)
     recorder = dict(jobs.NoisyJob.of(noisy).recorder)
     c0 = time.process_time()
-    ref = references.references(rjob, recorder, c["snr_db"], samples)
+    ref = reference_inputs.references(rjob, recorder, c["snr_db"], samples)
     c1 = time.process_time()
     obs = {"a1": sim.observed["a1"].astype(float)}
     road, _ = estimators.estimate_with_info(

@@ -39,7 +39,7 @@ import time
 
 import numpy as np
 
-from roadest import config, estimators, iso8608, metrics, noise, recorder, vehicle
+from roadest import config, estimators, iso8608, logger_model, metrics, noise, vehicle
 from roadest.estimators import wiener
 from roadest.study import chain, conditions, design
 
@@ -544,7 +544,7 @@ def study_bound(n: int) -> list[dict]:
     oracle) and whose car is linear (the paper's, or with tyre damping) or has an
     asymmetric damper (whose true force, from the true deflection's rate, is removed: the
     filter is then given everything but the road); a logger's anti-alias filter is given as
-    :func:`roadest.recorder.antialias_response`.
+    :func:`roadest.logger_model.antialias_response`.
     """
     cfg = config.load([])
     rows = []
@@ -564,7 +564,7 @@ def study_bound(n: int) -> list[dict]:
         gain = force = None
         if "rate_hz" in rec:
             gain = functools.partial(
-                recorder.antialias_response, dt=cfg.dt, rate_hz=float(rec["rate_hz"])
+                logger_model.antialias_response, dt=cfg.dt, rate_hz=float(rec["rate_hz"])
             )
         if "damper_ratio" in car_keys:  # delta |d'|, delta = (c_r - c_c) / (2 m1), true d'
             r = float(car_keys["damper_ratio"])

@@ -25,7 +25,7 @@ import time
 import numpy as np
 
 from roadest import calibration as cal
-from roadest import halfcar, iso8608, recorder
+from roadest import halfcar, iso8608, logger_model
 
 DX, DT_SIM, RATE_HZ, NOISE, OFFSET = 0.05, 2e-3, 100.0, 0.02, 37.3
 CAL_SPEEDS, SURVEY_SPEEDS = (12.0, 18.0), (10.0, 15.0, 20.0)
@@ -57,7 +57,7 @@ def random_car(rng) -> halfcar.HalfCar:
 def record(car, prof, x0, speed, length, rng):
     t = np.arange(int(length / speed / DT_SIM)) * DT_SIM
     res = halfcar.simulate(car, prof, DX, x0 + speed * t, DT_SIM)
-    rec, dt = recorder.record({"a1": res.phone}, DT_SIM, rate_hz=RATE_HZ)
+    rec, dt = logger_model.record({"a1": res.phone}, DT_SIM, rate_hz=RATE_HZ)
     return rec["a1"] + NOISE * rng.standard_normal(rec["a1"].size), dt
 
 

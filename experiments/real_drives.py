@@ -60,7 +60,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from roadest import cli, loggers, sections, vehicle
+from roadest import cli, logger_files, sections, vehicle
 
 WHOLE_DRIVES = Path(__file__).resolve().parents[1] / "tests" / "data" / "phyphox-gyor-whole"
 """The five whole phyphox drives, as zips of their export folders."""
@@ -70,7 +70,7 @@ APART_S = 60.0
 """...when the later fix is at least this much later, s (not the next few fixes)."""
 RUN_GAP_S = 10.0
 """The first pass is the longest run of such fixes with none missing for longer than this, s."""
-MAX_ACCURACY_M = loggers.MAX_ACCURACY_M
+MAX_ACCURACY_M = logger_files.MAX_ACCURACY_M
 """Fixes with a worse horizontal accuracy are left out, as the reader does, m."""
 TRIM_M = 30.0
 """Track left off each end of the first pass before cutting sections, m (beyond the 20 m an
@@ -184,12 +184,12 @@ def cut_export(lines: dict, dest: Path, lo: float, hi: float) -> Path:
 def halved_csv(export: Path, dest: Path) -> Path:
     """The export averaged in pairs of acceleration rows, as a plain CSV ``time, ax, ay, az,
     lat, lon, speed`` (s, m/s^2, degrees, m/s): the positions and speed as roadest reads the
-    original (:func:`roadest.loggers.read_recording`), put on the averaged times."""
+    original (:func:`roadest.logger_files.read_recording`), put on the averaged times."""
     acc = table(export_lines(export)[ACC], ["t", "ax", "ay", "az"])
     n = acc.shape[0] // 2 * 2
     pairs = acc.iloc[:n].to_numpy().reshape(-1, 2, 4).mean(axis=1)
     out = pd.DataFrame(pairs, columns=["time", "ax", "ay", "az"])
-    read, _ = loggers.read_recording(export)
+    read, _ = logger_files.read_recording(export)
     t_read = read["time"].to_numpy() + acc["t"].iloc[0]  # the reader starts its clock at 0
     for col in ("lat", "lon", "speed"):
         out[col] = np.interp(out["time"], t_read, read[col].to_numpy())
@@ -288,7 +288,7 @@ def pair_mean_csv(export: Path, dest: Path) -> Path:
     original rate, as a plain CSV like :func:`halved_csv` (the first row dropped)."""
     acc = table(export_lines(export)[ACC], ["t", "ax", "ay", "az"]).to_numpy()
     out = pd.DataFrame(0.5 * (acc[1:] + acc[:-1]), columns=["time", "ax", "ay", "az"])
-    read, _ = loggers.read_recording(export)
+    read, _ = logger_files.read_recording(export)
     t_read = read["time"].to_numpy() + acc[0, 0]  # the reader starts its clock at 0
     for col in ("lat", "lon", "speed"):
         out[col] = np.interp(out["time"], t_read, read[col].to_numpy())

@@ -2,7 +2,7 @@
 
 import pyarrow as pa
 
-from roadest import io
+from roadest import artifact_files
 from roadest.study import adapter as _adapter
 from roadest.study import settings
 
@@ -15,7 +15,7 @@ def main(snakemake):
         tables, hashes = [], []
         for path, keys in zip(snakemake.input.shards, snakemake.params.expect, strict=True):
             # a complete shard of another cell or estimator, copied or misplaced, is refused
-            art = io.read_artifact(path, expect_meta=keys, stage="errors")
+            art = artifact_files.read_artifact(path, expect_meta=keys, stage="errors")
             rows = art.meta["sample_stop"] - art.meta["sample_start"]
             if art.n_rows != rows:
                 raise ValueError(f"{path}: holds {art.n_rows} rows, its sample range {rows}")
@@ -25,7 +25,7 @@ def main(snakemake):
         meta = {"stage": "errors", "aggregate": True, "shards": len(tables)}
         meta["config_hash"] = settings.digest(sorted(hashes))
         meta |= {k: art.meta[k] for k in ("band_cycles_per_m", "margin_m")}
-        io.write_artifact(table, snakemake.output[0], meta)
+        artifact_files.write_artifact(table, snakemake.output[0], meta)
         log.info("%d rows from %d shards", table.num_rows, len(tables))
 
 

@@ -9,7 +9,7 @@ artifacts already carry the digest it would write now is not run again. The job'
 file holds the CPU of reading, estimating and writing.
 """
 
-from roadest import io
+from roadest import artifact_files
 from roadest.study import adapter as _adapter
 from roadest.study import estimation, jobs
 
@@ -39,7 +39,7 @@ def main(snakemake):
                 for kind, (columns, meta, series) in estimation.artifacts(
                     e, r, p.settings[e]
                 ).items():
-                    io.write_artifact(columns, paths[e][kind], meta, series=series)
+                    artifact_files.write_artifact(columns, paths[e][kind], meta, series=series)
                 log.info("%s on %d samples: %d flagged; %.2f CPU s", e, job.samples.n, r.columns["flag"].sum(), r.compute_cpu_s)  # fmt: skip
         c = log.parts
         log.info("CPU s: reading %.3f, estimating %.3f, writing %.3f", c["reading"], c["estimating"], c["writing"])  # fmt: skip

@@ -4,14 +4,14 @@ for every road class (:func:`roadest.report.figures.figure_samples`) drawn by
 
 import os
 
-from roadest import io, report
+from roadest import artifact_files, report
 from roadest.study import adapter as _adapter
 
 
 def main(snakemake):
     p = snakemake.params
     with _adapter.logged(snakemake, "figures") as log:
-        errors = io.read_artifact(snakemake.input.errors, stage="errors").frame()
+        errors = artifact_files.read_artifact(snakemake.input.errors, stage="errors").frame()
         samples = report.figure_samples(
             snakemake.input, p.classes, p.estimators, p.band, p.margin_m
         )

@@ -4,7 +4,7 @@ sensor noise at the cell's SNR (:func:`roadest.study.simulation.recorded`)."""
 
 import numpy as np
 
-from roadest import io, units
+from roadest import artifact_files, units
 from roadest.study import adapter as _adapter
 from roadest.study import jobs, simulation
 
@@ -22,7 +22,7 @@ def main(snakemake):
         series = simulation.recorded(job, clean, cols["sample"])
         frame = {"sample": cols["sample"], "shard": cols["shard"]}
         meta = {**s, "stage": "noisy", "config_hash": s["hash"], "units": units.SENSOR_UNITS}
-        io.write_artifact(frame, snakemake.output[0], meta, series=series)
+        artifact_files.write_artifact(frame, snakemake.output[0], meta, series=series)
         log.info("%d samples, sensors %s at %s dB", job.samples.n, list(job.sensors), s["snr_db"])
 
 

@@ -4,7 +4,7 @@ copy per class and speed), :func:`roadest.study.simulation.responses`."""
 
 import numpy as np
 
-from roadest import io, units
+from roadest import artifact_files, units
 from roadest.study import adapter as _adapter
 from roadest.study import jobs, simulation
 
@@ -23,7 +23,7 @@ def main(snakemake):
         units_ = {**units.SENSOR_UNITS, "m1": "kg", "k1": "N/m", "c1": "N s/m"}
         meta = {**s, "stage": "responses", "config_hash": s["hash"], "speed_ms": job.speed}
         meta |= {"dx_time_m": job.speed * job.dt, "units": units_}
-        io.write_artifact(frame, snakemake.output[0], meta, series=series)
+        artifact_files.write_artifact(frame, snakemake.output[0], meta, series=series)
         steps = next(iter(series.values())).shape[-1]
         log.info("%d responses of %d steps; %d bounded draws", len(samples), steps, bounded.sum())
 

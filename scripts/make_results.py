@@ -1,13 +1,13 @@
 """Snakemake adapter of the results target: docs/results.md from results/tables/errors.parquet."""
 
-from roadest import io
+from roadest import artifact_files
 from roadest.report import results
 from roadest.study import adapter as _adapter
 
 
 def main(snakemake):
     with _adapter.logged(snakemake, "results") as log:
-        errors = io.read_artifact(snakemake.input.errors, stage="errors").frame()
+        errors = artifact_files.read_artifact(snakemake.input.errors, stage="errors").frame()
         text = results.results_markdown(
             errors,
             snakemake.params.studies,

@@ -3,7 +3,7 @@ condition (:func:`roadest.study.simulation.roads`)."""
 
 import numpy as np
 
-from roadest import io
+from roadest import artifact_files
 from roadest.study import adapter as _adapter
 from roadest.study import jobs, simulation
 
@@ -21,7 +21,7 @@ def main(snakemake):
             "config_hash": s["hash"],
             "units": {"road": "m", "dx_m": "m"},
         }
-        io.write_artifact(frame, snakemake.output[0], meta, series={"road": road})
+        artifact_files.write_artifact(frame, snakemake.output[0], meta, series={"road": road})
         log.info("%d profiles of %d points (%s)", *road.shape, job.condition)
 
 

@@ -2,13 +2,13 @@
 
 import os
 
-from roadest import io, report
+from roadest import artifact_files, report
 from roadest.study import adapter as _adapter
 
 
 def main(snakemake):
     with _adapter.logged(snakemake, "tables") as log:
-        art = io.read_artifact(snakemake.input.errors, stage="errors")
+        art = artifact_files.read_artifact(snakemake.input.errors, stage="errors")
         errors = art.frame()
         errors.attrs["band_cycles_per_m"] = tuple(snakemake.params.band)
         outdir = os.path.dirname(snakemake.output[0])

@@ -4,7 +4,7 @@ class), computed once (:func:`roadest.study.simulation.true_roads`)."""
 
 import numpy as np
 
-from roadest import io
+from roadest import artifact_files
 from roadest.study import adapter as _adapter
 from roadest.study import jobs, simulation
 
@@ -22,7 +22,7 @@ def main(snakemake):
         }
         units = {"road": "m", "iri_true": "m/km", "gd_true": "m^3"}
         meta = {**s, "stage": "truth", "config_hash": s["hash"], "units": units}
-        io.write_artifact(frame, snakemake.output[0], meta, series={"road": road_t})
+        artifact_files.write_artifact(frame, snakemake.output[0], meta, series={"road": road_t})
         mean_iri = float(np.mean(summary["iri_true"]))
         log.info("%d true roads of %d steps; mean IRI %.2f m/km", *road_t.shape, mean_iri)
 

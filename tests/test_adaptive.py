@@ -614,7 +614,7 @@ def test_a_100_hz_logger_at_9_5_db_is_beyond_the_realism_target():
     power) and the logger's anti-alias filter. The study's cell: 140 m runs at 15 m/s, m1,
     k1, c1 uniform within +-60 %.
     """
-    from roadest import recorder
+    from roadest import logger_model
     from roadest.estimators import wiener
     from roadest.study import conditions
 
@@ -627,13 +627,13 @@ def test_a_100_hz_logger_at_9_5_db_is_beyond_the_realism_target():
         m2=np.full(n, NOMINAL.m2), k2=np.full(n, NOMINAL.k2),
     )  # fmt: skip
     clean = vehicle.simulate(car, vehicle.road_to_time(prof, DX, SPEED, DT), DT).sensors()
-    recorded, dt = recorder.record(clean, DT, rate_hz=100.0)
+    recorded, dt = logger_model.record(clean, DT, rate_hz=100.0)
     obs = {k: noise.add_noise(v, snr, rng) for k, v in recorded.items()}
     true = conditions.recorded_road(prof, DX, SPEED, DT, dt)
     N = {k: 2 * dt * noise.noise_std(v, snr) ** 2 for k, v in recorded.items()}
     road = wiener.oracle_bound(
         obs, dt, SPEED, car, iso8608.GD_N0["C"], N,
-        gain=lambda f: recorder.antialias_response(f, DT, 100.0),
+        gain=lambda f: logger_model.antialias_response(f, DT, 100.0),
     )  # fmt: skip
     bound = metrics.relative_error(true, road, dt, SPEED, margin_m=MARGIN)
     est = estimators.estimate("adaptive", obs, dt, SPEED, NOMINAL)

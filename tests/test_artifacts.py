@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from roadest import estimators, io, vehicle
+from roadest import artifact_files, estimators, vehicle
 from roadest.study import conditions
 
 pytestmark = pytest.mark.slow
@@ -29,7 +29,9 @@ def art(wd, stage, cond, rest=""):
         "noisy": f"road~C/cond~{cond}/{CELL}/snr~9.5",
         "estimates": f"road~C/cond~{cond}/{CELL}/snr~9.5",
     }[stage]
-    return io.read_artifact(str(wd / "results/data" / stage / parts / rest / "shard~0.parquet"))
+    return artifact_files.read_artifact(
+        str(wd / "results/data" / stage / parts / rest / "shard~0.parquet")
+    )
 
 
 def test_estimates_store_the_diagnostics_of_adaptive_and_kalman(tiny_run):
@@ -37,13 +39,13 @@ def test_estimates_store_the_diagnostics_of_adaptive_and_kalman(tiny_run):
     ``info_*`` columns (the identified car, the fitted road level)."""
     wd, _ = tiny_run
     for path in (wd / "results/data/estimates").rglob("estimator~adaptive/*.parquet"):
-        cols = io.read_artifact(str(path)).columns()
+        cols = artifact_files.read_artifact(str(path)).columns()
         for k in ("m1", "k1", "c1", "gd_n0", "waviness", "damper_ratio", "prior", "events"):
             assert np.all(np.isfinite(cols[f"info_{k}"])), (path, k)
     kalman = list((wd / "results/data/estimates").rglob("estimator~kalman/*.parquet"))
     assert kalman
     for path in kalman:
-        cols = io.read_artifact(str(path)).columns()
+        cols = artifact_files.read_artifact(str(path)).columns()
         assert np.all(cols["info_gd_n0"] > 0) and np.all(cols["info_noise_std"] >= 0)
 
 

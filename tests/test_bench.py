@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from roadest import config, io
+from roadest import artifact_files, config
 from roadest.study import design
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -50,8 +50,8 @@ def _estimator(results_: Path, cell: str, name: str, cpu: float, rows: int, step
             "speed_kmh": 54.0, "dt": 1e-3}  # fmt: skip
     frame = {"sample": np.arange(rows), "shard": np.zeros(rows, int)}
     path = results_ / "data" / "estimates" / rel
-    io.write_artifact(frame, str(path), meta)
-    io.write_artifact(
+    artifact_files.write_artifact(frame, str(path), meta)
+    artifact_files.write_artifact(
         {"sample": np.arange(1)},
         str(results_ / "data" / "examples" / rel),
         {**meta, "stage": "examples"},

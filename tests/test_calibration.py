@@ -1,7 +1,7 @@
 """Calibration of a car with a phone on a reference road, and surveys with it.
 
 The recordings are made by the half-car (simulated at 500 Hz, through the 100 Hz logger of
-roadest.recorder with its anti-alias filter, plus 0.02 m/s^2 white noise) with parameters
+roadest.logger_model with its anti-alias filter, plus 0.02 m/s^2 white noise) with parameters
 that differ from the nominal car the calibration starts from (masses, tyres and wheel masses
 too, which the calibration keeps nominal), so the fit never sees its own model's data. The
 truth the surveys are scored against is roadest.iri on the true profile."""
@@ -20,7 +20,7 @@ import scipy.optimize
 import scipy.signal
 
 from roadest import calibration as cal
-from roadest import estimators, halfcar, iso8608, recorder, vehicle
+from roadest import estimators, halfcar, iso8608, logger_model, vehicle
 from roadest import spectral as _spectral
 from roadest.calibration import fit as cal_fit
 
@@ -65,7 +65,7 @@ ESTATE_TRUE = halfcar.HalfCar(
 def _record(car, prof, x0, speed, length, rng):
     t = np.arange(int(length / speed / DT_SIM)) * DT_SIM
     res = halfcar.simulate(car, prof, DX, x0 + speed * t, DT_SIM)
-    rec, dt = recorder.record({"a1": res.phone}, DT_SIM, rate_hz=RATE_HZ)
+    rec, dt = logger_model.record({"a1": res.phone}, DT_SIM, rate_hz=RATE_HZ)
     return rec["a1"] + NOISE * rng.standard_normal(rec["a1"].size), dt
 
 
@@ -318,7 +318,7 @@ def _record_along(car, prof, x0, distance_fn, length, rng):
     d = distance_fn(t)
     d = d[: np.searchsorted(d, length)]
     res = halfcar.simulate(car, prof, DX, x0 + d, DT_SIM)
-    rec, dt = recorder.record({"a1": res.phone}, DT_SIM, rate_hz=RATE_HZ)
+    rec, dt = logger_model.record({"a1": res.phone}, DT_SIM, rate_hz=RATE_HZ)
     acc = rec["a1"] + NOISE * rng.standard_normal(rec["a1"].size)
     return acc, dt, d[:: int(round(dt / DT_SIM))][: acc.size]
 
@@ -540,10 +540,10 @@ def test_calibration_imports_no_estimator():
 
 @pytest.mark.parametrize("cond", ["paper", "phone_floor"])
 def test_reference_drives_together_are_the_drives_one_by_one(cond):
-    # reference.drives_many (the quarter-cars simulated in one call) gives each sample the
-    # numbers reference.drives gives it alone, bit for bit.
+    # reference_drives.drives_many (the quarter-cars simulated in one call) gives each sample the
+    # numbers reference_drives.drives gives it alone, bit for bit.
     from roadest import config
-    from roadest.study import conditions, halfcars, jobs, reference, settings, simulation
+    from roadest.study import conditions, halfcars, jobs, reference_drives, settings, simulation
 
     cfg = config.load([])
     rjob = jobs.ResponsesJob.of(settings.responses_settings(cfg, "C", cond, "mkc", 60, 54, 0))
@@ -552,12 +552,12 @@ def test_reference_drives_together_are_the_drives_one_by_one(cond):
     half = conditions.is_half_car(rjob.car)
     cars = (halfcars.sample_half_cars(rjob, samples) if half
             else simulation.true_cars(rjob, samples)[0])  # fmt: skip
-    profs = [reference.road(rjob.seed, int(i), rjob.dx_m) for i in samples]
+    profs = [reference_drives.road(rjob.seed, int(i), rjob.dx_m) for i in samples]
     args = (rjob.dx_m, rjob.speed, rjob.dt, rec, 9.5, rjob.seed)
-    many = reference.drives_many(cars, profs, *args, samples)
+    many = reference_drives.drives_many(cars, profs, *args, samples)
     for j, i in enumerate(samples):
         car = cars[j] if half else cars.take(slice(j, j + 1))
-        one = reference.drives(car, profs[j], *args, int(i))
-        assert len(one) == len(many[j]) == len(reference.SPEED_FACTORS)
+        one = reference_drives.drives(car, profs[j], *args, int(i))
+        assert len(one) == len(many[j]) == len(reference_drives.SPEED_FACTORS)
         for (a, dt, v), (b, dt2, v2) in zip(one, many[j]):
             assert np.array_equal(a, b) and dt == dt2 and v == v2

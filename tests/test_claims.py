@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 from conftest import experiment
-from roadest import config, estimators, iso8608, metrics, noise, recorder
+from roadest import config, estimators, iso8608, logger_model, metrics, noise
 from roadest.estimators import wiener
 from roadest.report import results as report_results
 from roadest.study import chain, conditions, design
@@ -162,7 +162,7 @@ def _oracle(cond, samples):
     gain = force = None
     if "rate_hz" in spec.get("recorder", {}):
         rate = float(spec["recorder"]["rate_hz"])
-        gain = lambda f: recorder.antialias_response(f, CFG.dt, rate)  # noqa: E731
+        gain = lambda f: logger_model.antialias_response(f, CFG.dt, rate)  # noqa: E731
     if "damper_ratio" in spec.get("car", {}):
         r = float(spec["car"]["damper_ratio"])
         rate_d = np.abs(np.gradient(rec["deflection"], dt, axis=-1))
@@ -329,16 +329,18 @@ def test_the_worked_example_prints_what_the_guide_shows(tmp_path, monkeypatch, c
 def test_table9_calibrated_row(cond):
     """Pins Table 9's ``calibrated`` row (docs/results.md) on the half-car conditions: the mean band
     error of the cell's first 12 samples, each calibrated on its own reference drives (the
-    study's: :func:`roadest.study.references.references`), within 3 standard errors of
+    study's: :func:`roadest.study.reference_inputs.references`), within 3 standard errors of
     the generated mean of all 500 (measured here 14.1 and 21.7 %, standard errors 1.4 and 5.2)."""
-    from roadest.study import jobs, references, settings
+    from roadest.study import jobs, reference_inputs, settings
 
     quoted_mean, _ = table9("calibrated")[cond]
     n = 12
     obs, true, _, dt, speed, _ = study_samples(cond, n)
     rjob = jobs.ResponsesJob.of(settings.responses_settings(CFG, "C", cond, "mkc", 60, 54, 0))
     noisy = settings.noisy_settings(CFG, "C", cond, "mkc", 60, 54, 9.5, 0)
-    ref = references.references(rjob, dict(jobs.NoisyJob.of(noisy).recorder), 9.5, np.arange(n))
+    ref = reference_inputs.references(
+        rjob, dict(jobs.NoisyJob.of(noisy).recorder), 9.5, np.arange(n)
+    )
     road = estimators.estimate(
         "calibrated", {"a1": obs["a1"]}, dt, speed, CFG.nominal_car, reference=ref
     )

@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from roadest import cli, drive, halfcar, iri, iso8608, noise, recorder, vehicle
+from roadest import cli, drive, halfcar, iri, iso8608, logger_model, noise, vehicle
 
 DATA = Path(__file__).parent / "data" / "phyphox-gyor"
 LAT0, LON0 = 47.68, 17.63  # Gyor
@@ -31,7 +31,7 @@ def quarter_car_drive(road, dx, speed, rate_hz, rng, snr_db=20.0):
     """a1 at ``rate_hz`` of the paper's car over ``road`` at a constant speed, with noise."""
     dt = 1e-3
     resp = vehicle.simulate(vehicle.PAPER_CAR, vehicle.road_to_time(road, dx, speed, dt), dt)
-    rec, dt_rec = recorder.record({"a1": resp.sensors()["a1"]}, dt, rate_hz=rate_hz)
+    rec, dt_rec = logger_model.record({"a1": resp.sensors()["a1"]}, dt, rate_hz=rate_hz)
     a1 = noise.add_noise(rec["a1"], snr_db, rng)
     return np.arange(a1.size) * dt_rec, a1
 
@@ -297,7 +297,7 @@ CAR_TRUE = halfcar.SEDAN.replace(k_front=30e3, c_front=2300.0, k_rear=22e3, c_re
 def _halfcar_file(path, car, prof, x0, speed, length, rng):
     t = np.arange(int(length / speed / HC_DT)) * HC_DT
     res = halfcar.simulate(car, prof, DX, x0 + speed * t, HC_DT)
-    rec, dt = recorder.record({"a1": res.phone}, HC_DT, rate_hz=100.0)
+    rec, dt = logger_model.record({"a1": res.phone}, HC_DT, rate_hz=100.0)
     a1 = rec["a1"] + 0.02 * rng.standard_normal(rec["a1"].size)
     pd.DataFrame({"time": np.arange(a1.size) * dt, "a1": a1, "speed": speed}).to_csv(
         path, index=False

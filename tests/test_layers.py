@@ -29,19 +29,19 @@ PLACED = {
     "roadest.vehicle": "core",
     "roadest.halfcar": "core",
     "roadest.noise": "core",
-    "roadest.recorder": "core",
-    "roadest.profiles": "core",
+    "roadest.logger_model": "core",
+    "roadest.profile_files": "core",
     "roadest.features": "core",
     "roadest.metrics": "core",
     "roadest.truth": "core",
-    "roadest.io": "core",
+    "roadest.artifact_files": "core",
     "roadest.spectral": "core",
     "roadest.geo": "core",
     "roadest.conditioning": "core",
     "roadest.confinement": "core",
     "roadest.calibration": "estimators",
     "roadest.estimators": "estimators",
-    "roadest.loggers": "user",
+    "roadest.logger_files": "user",
     "roadest.segments": "user",
     "roadest.stretches": "user",
     "roadest.sections": "user",
@@ -103,7 +103,7 @@ MODULES = modules()
 LEAKS: dict[str, str] = {}
 """Known leaks, each expected to fail (strictly: a mended one fails until it is struck off)."""
 WRITERS: dict[str, str] = {}
-"""Known atomic writers beside roadest.io, as :data:`LEAKS`."""
+"""Known atomic writers beside roadest.artifact_files, as :data:`LEAKS`."""
 
 
 def test_every_module_is_placed_in_a_layer():
@@ -142,7 +142,7 @@ def test_no_module_imports_a_higher_layer(mod):
 
 def test_one_atomic_writer():
     """Files are written under a temporary name and renamed into place by one function
-    (``roadest.io.atomic_path``): no other module calls ``os.replace`` or ``os.rename``."""
+    (``roadest.artifact_files.atomic_path``): no other module calls ``os.replace`` or ``os.rename``."""
     callers = set()
     for mod, path in MODULES.items():
         for node in ast.walk(ast.parse(path.read_text(), str(path))):
@@ -154,7 +154,7 @@ def test_one_atomic_writer():
                 and f.value.id == "os"
             ):
                 callers.add(mod)
-    assert callers - set(WRITERS) <= {"roadest.io"}, (
-        f"atomic writes outside roadest.io: {sorted(callers)}"
+    assert callers - set(WRITERS) <= {"roadest.artifact_files"}, (
+        f"atomic writes outside roadest.artifact_files: {sorted(callers)}"
     )
     assert set(WRITERS) <= callers, f"struck off WRITERS: {sorted(set(WRITERS) - callers)}"

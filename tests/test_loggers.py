@@ -1,4 +1,4 @@
-"""Tests of roadest.loggers: phone loggers' exports read as written.
+"""Tests of roadest.logger_files: phone loggers' exports read as written.
 
 References: the real phyphox exports (tests/data/phyphox-gyor, cut, and
 tests/data/phyphox-gyor-whole, the whole drives) counted independently with pandas (rows repeating a time,
@@ -18,8 +18,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from roadest import loggers, recording
-from roadest.loggers import RecordingError
+from roadest import logger_files, recording
+from roadest.logger_files import RecordingError
 
 DATA = Path(__file__).parent / "data" / "phyphox-gyor"
 WHOLE = Path(__file__).parent / "data" / "phyphox-gyor-whole"
@@ -60,7 +60,7 @@ def check_phyphox(df, report, acc, loc):
 
 @pytest.mark.parametrize("run", RUNS)
 def test_whole_exports_read_as_written(run, tmp_path):
-    df, report = loggers.read_recording(WHOLE / f"{run}.zip")
+    df, report = logger_files.read_recording(WHOLE / f"{run}.zip")
     with zipfile.ZipFile(WHOLE / f"{run}.zip") as z:
         z.extractall(tmp_path)
     acc = pd.read_csv(tmp_path / run / "Accelerometer.csv")
@@ -70,13 +70,13 @@ def test_whole_exports_read_as_written(run, tmp_path):
 
 @pytest.mark.parametrize("run", ("q1_00", "q2_01", "test_00"))
 def test_repository_copies_read_and_zip_equals_folder(run, tmp_path):
-    df, report = loggers.read_recording(DATA / f"{run}.zip")
+    df, report = logger_files.read_recording(DATA / f"{run}.zip")
     with zipfile.ZipFile(DATA / f"{run}.zip") as z:
         z.extractall(tmp_path)
         acc = pd.read_csv(tmp_path / run / "Accelerometer.csv")
         loc = pd.read_csv(tmp_path / run / "Location.csv")
     check_phyphox(df, report, acc, loc)
-    folder_df, folder_report = loggers.read_recording(tmp_path / run)
+    folder_df, folder_report = logger_files.read_recording(tmp_path / run)
     pd.testing.assert_frame_equal(df, folder_df)
     same = {"path": "", "files": ""}
     assert folder_report.as_dict() | same == report.as_dict() | same
@@ -84,7 +84,7 @@ def test_repository_copies_read_and_zip_equals_folder(run, tmp_path):
 
 
 def test_q2_01_counts_the_repeats_it_holds():
-    _, report = loggers.read_recording(DATA / "q2_01.zip")
+    _, report = logger_files.read_recording(DATA / "q2_01.zip")
     # two accelerometer rows repeat a time, and one good fix (pandas count in the helper)
     assert report.repeated_times_merged == 2 and report.fixes.repeated_times_merged == 1
     text = "\n".join(report.lines())
@@ -128,7 +128,7 @@ def test_tilted_phone_vertical_is_gravity_direction(tmp_path):
     pd.DataFrame(
         {"time": t, "ax": xyz[:, 0], "ay": xyz[:, 1], "az": xyz[:, 2], "speed": 15.0}
     ).to_csv(tmp_path / "d.csv", index=False)
-    df, report = loggers.read_recording(tmp_path / "d.csv")
+    df, report = logger_files.read_recording(tmp_path / "d.csv")
     assert report.format == "plain 3-axis" and not report.vertical.followed
     assert abs(report.vertical.tilt_deg - 30.0) < 0.2  # measured 0.01 deg off
     # a1 is g + the vertical acceleration; horizontal motion does not leak beyond 1 %
@@ -147,8 +147,8 @@ def test_phone_that_turns_in_its_holder_is_followed(tmp_path):
     pd.DataFrame(
         {"time": t, "ax": xyz[:, 0], "ay": xyz[:, 1], "az": xyz[:, 2], "speed": 15.0}
     ).to_csv(tmp_path / "d.csv", index=False)
-    df, report = loggers.read_recording(tmp_path / "d.csv")
-    fixed, fixed_report = loggers.read_recording(tmp_path / "d.csv", follow_tilt=False)
+    df, report = logger_files.read_recording(tmp_path / "d.csv")
+    fixed, fixed_report = logger_files.read_recording(tmp_path / "d.csv", follow_tilt=False)
     assert report.vertical.followed and report.vertical.drift_deg > 20
     e_follow = np.std(df["a1"] - recording_g() - vert)
     e_fixed = np.std(fixed["a1"] - recording_g() - vert)
@@ -172,7 +172,7 @@ def test_semicolon_decimal_comma_and_upper_case_headers(tmp_path):
     text = ref.rename(columns={"time": "TIME (s)", "a1": "A1", "speed": "SPEED (km/h)"})
     text["SPEED (km/h)"] = 43.2
     text.to_csv(tmp_path / "d.csv", sep=";", decimal=",", index=False)
-    df, report = loggers.read_recording(tmp_path / "d.csv")
+    df, report = logger_files.read_recording(tmp_path / "d.csv")
     assert (report.delimiter, report.decimal, report.dialect_how) == (";", ",", "detected")
     assert report.format == "roadest" and report.time_unit_how == "header"
     assert np.allclose(df["time"], ref["time"]) and np.allclose(df["a1"], ref["a1"])
@@ -185,7 +185,7 @@ def test_tab_separated_axes_in_g(tmp_path):
     pd.DataFrame({"t": t, "gFx": xyz[:, 0], "gFy": xyz[:, 1], "gFz": xyz[:, 2]}).to_csv(
         tmp_path / "d.txt", sep="\t", index=False
     )
-    df, report = loggers.read_recording(tmp_path / "d.txt")
+    df, report = logger_files.read_recording(tmp_path / "d.txt")
     assert report.delimiter == "\t" and report.accel_unit == "g"
     # the mean horizontal acceleration (0.1 m/s^2) tilts the mean vertical by 0.6 degrees
     assert np.std(df["a1"] - recording_g() - vert) < 0.01 * np.std(vert)
@@ -196,10 +196,10 @@ def test_time_units_from_the_median_step(tmp_path, unit, factor):
     ref = small_drive()
     raw = ref.assign(time=np.round(ref["time"] * factor).astype(np.int64))
     raw.to_csv(tmp_path / "d.csv", index=False)
-    df, report = loggers.read_recording(tmp_path / "d.csv")
+    df, report = logger_files.read_recording(tmp_path / "d.csv")
     assert (report.time_unit, report.time_unit_how, report.epoch) == (unit, "median step", False)
     assert np.allclose(df["time"], ref["time"], atol=1e-9)
-    stated, r2 = loggers.read_recording(tmp_path / "d.csv", time_unit="s")
+    stated, r2 = logger_files.read_recording(tmp_path / "d.csv", time_unit="s")
     assert r2.time_unit_how == "stated" and stated["time"].iloc[-1] == pytest.approx(
         ref["time"].iloc[-1] * factor
     )
@@ -210,7 +210,7 @@ def test_epoch_nanoseconds_made_relative(tmp_path):
     start = 1_700_000_000_123_456_789  # 2023-11-14, epoch ns
     raw = ref.assign(time=start + np.round(ref["time"] * 1e9).astype(np.int64))
     raw.to_csv(tmp_path / "d.csv", index=False)
-    df, report = loggers.read_recording(tmp_path / "d.csv")
+    df, report = logger_files.read_recording(tmp_path / "d.csv")
     assert report.time_unit == "ns" and report.epoch
     assert np.max(np.abs(df["time"] - ref["time"])) < 1e-9  # integers subtracted: exact
 
@@ -221,7 +221,7 @@ def test_repeated_times_merged_to_their_mean(tmp_path):
         "time", kind="stable"
     )
     dup.to_csv(tmp_path / "d.csv", index=False)
-    df, report = loggers.read_recording(tmp_path / "d.csv")
+    df, report = logger_files.read_recording(tmp_path / "d.csv")
     assert report.repeated_times_merged == 3 and len(df) == 400
     assert df["a1"].iloc[10] == pytest.approx((ref["a1"].iloc[10] + 1.0) / 2)
     assert df["a1"].iloc[50] == pytest.approx((ref["a1"].iloc[50] + 5.0) / 3)
@@ -244,7 +244,7 @@ def test_bad_files_give_one_clear_line(tmp_path, content, expected):
     path = tmp_path / "d.csv"
     path.write_text(content)
     with pytest.raises(RecordingError) as err:
-        loggers.read_recording(path)
+        logger_files.read_recording(path)
     message = str(err.value)
     assert expected in message and "\n" not in message
 
@@ -253,12 +253,12 @@ def test_binary_and_missing_files(tmp_path):
     path = tmp_path / "d.csv"
     path.write_bytes(b"PK\x03\x04\x00\x00binary\x00junk")
     with pytest.raises(RecordingError, match="not a CSV text file"):
-        loggers.read_recording(path)
+        logger_files.read_recording(path)
     with pytest.raises(RecordingError, match="does not exist"):
-        loggers.read_recording(tmp_path / "nope.csv")
+        logger_files.read_recording(tmp_path / "nope.csv")
     (tmp_path / "empty").mkdir()
     with pytest.raises(RecordingError, match="holds no accelerometer export"):
-        loggers.read_recording(tmp_path / "empty")
+        logger_files.read_recording(tmp_path / "empty")
     assert issubclass(RecordingError, ValueError)
 
 
@@ -277,8 +277,8 @@ def test_phyphox_linear_acceleration_needs_a_stated_vertical(tmp_path):
     )
     lin.to_csv(folder / "Linear Acceleration.csv", index=False)
     with pytest.raises(RecordingError, match="vertical='z'"):
-        loggers.read_recording(folder)
-    df, report = loggers.read_recording(folder, vertical="z")
+        logger_files.read_recording(folder)
+    df, report = logger_files.read_recording(folder, vertical="z")
     assert report.acceleration == "without gravity" and report.vertical.method == "stated axis z"
     assert np.allclose(df["a1"], vert) and report.speed_source.startswith("none")
 
@@ -339,7 +339,7 @@ def write_sensor_logger(folder: Path, *, ios: bool, with_total: bool, seed=3):
 def test_sensor_logger_export(tmp_path, ios, with_total):
     t, vert = write_sensor_logger(tmp_path / "sl", ios=ios, with_total=with_total)
     shutil.make_archive(str(tmp_path / "sl"), "zip", tmp_path / "sl")
-    df, report = loggers.read_recording(tmp_path / "sl.zip")
+    df, report = logger_files.read_recording(tmp_path / "sl.zip")
     assert report.format == "sensor logger" and report.epoch and report.time_unit == "ns"
     assert np.allclose(df["time"], t, atol=1e-9)
     # upward acceleration positive on both platforms; gravity included only in TotalAcceleration
@@ -376,7 +376,7 @@ def test_parser_reads_back_what_was_written(tmp_path_factory, rate, unit, delimi
     )
     path = tmp_path_factory.mktemp("p") / "d.csv"
     frame.to_csv(path, sep=delimiter, decimal=decimal, index=False, float_format="%.12g")
-    df, report = loggers.read_recording(path)
+    df, report = logger_files.read_recording(path)
     assert (report.delimiter, report.decimal, report.time_unit) == (delimiter, decimal, unit)
     assert np.allclose(df["time"], t, rtol=1e-9, atol=1e-6 / factor + 1e-12)
     assert np.allclose(df["a1"], a1, rtol=1e-11)
@@ -386,7 +386,7 @@ def test_a_position_jump_is_found_against_the_meridian_arc():
     """Fixes 1 s apart driving north at 10 m/s, with the track shifted 200 m north after
     the fourth: one jump, its distance the meridian arc (a (1 - e^2) / (1 - e^2 sin^2)^1.5
     per radian, WGS84) and 10 m covered; a car at that speed with 8 m of scatter, none."""
-    from roadest.loggers import _fixes
+    from roadest.logger_files import _fixes
 
     a, f = 6378137.0, 1 / 298.257223563
     e2 = f * (2 - f)
@@ -410,7 +410,7 @@ def test_a_position_jump_is_found_against_the_meridian_arc():
 def test_q2_01s_position_jump_is_reported():
     """q2_01 loses and finds its lock once (a 65 m fix, then 16 to 48 m ones): its kept fixes
     jump 211 m in 2.5 s where the GPS speed covers 27 m; said in the text and the JSON."""
-    _, report = loggers.read_recording(DATA / "q2_01.zip")
+    _, report = logger_files.read_recording(DATA / "q2_01.zip")
     ((t0, apart, covered),) = report.fixes.jumps
     assert t0 == pytest.approx(95.38, abs=0.01)
     assert apart == pytest.approx(211.2, abs=0.5) and covered == pytest.approx(26.8, abs=0.5)

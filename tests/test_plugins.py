@@ -230,7 +230,7 @@ def check_the_seam(wd: Path, cfg: dict, probe_dir: Path) -> None:
     artifacts' m1, k1, c1); the oracle the true road of the truth artifacts."""
     import numpy as np
 
-    from roadest import io
+    from roadest import artifact_files
 
     calls = [json.loads(p.read_text()) for p in probe_dir.glob("*.json")]
     blind = [c for c in calls if c["name"] == "probe"]
@@ -240,7 +240,7 @@ def check_the_seam(wd: Path, cfg: dict, probe_dir: Path) -> None:
     nominal = cfg["nominal_car"]
     true_cars = set()
     for path in (wd / "results/data/responses").rglob("*.parquet"):
-        cols = io.read_artifact(str(path)).columns()
+        cols = artifact_files.read_artifact(str(path)).columns()
         true_cars |= set(zip(cols["m1"], cols["k1"], cols["c1"]))
     varied = {c for c in true_cars if c != (nominal["m1"], nominal["k1"], nominal["c1"])}
     assert varied  # the study varies the car
@@ -252,7 +252,7 @@ def check_the_seam(wd: Path, cfg: dict, probe_dir: Path) -> None:
         assert c["car"]["c2"] == 0.0 and c["car"]["damper_ratio"] == 1.0  # not the real car's
     sums = []
     for path in (wd / "results/data/truth").rglob("*.parquet"):
-        road = io.read_artifact(str(path)).series("road", np.float32).astype(np.float64)
+        road = artifact_files.read_artifact(str(path)).series("road", np.float32).astype(np.float64)
         sums += list(road.sum(-1))
     for c in oracle:
         assert not c["truth_is_none"] and c["sensors"] == ["a1"], c

@@ -1,4 +1,4 @@
-"""Tests of roadest.profiles (measured profile files) and of ``roadest iri``.
+"""Tests of roadest.profile_files (measured profile files) and of ``roadest iri``.
 
 References: unit conversions by their definitions (1 ft = 0.3048 m, 1 in = 25.4 mm); the
 segment IRI against roadest.iri.iri_segments (ASTM E1926, tested against its own references
@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from roadest import cli, iri, iso8608, profiles
+from roadest import cli, iri, iso8608, profile_files
 
 DX = 0.05
 
@@ -50,7 +50,7 @@ def test_csv_profile_in_metres(tmp_path, road):
     path = tmp_path / "p.csv"
     x = np.arange(road.size) * DX
     pd.DataFrame({"distance_m": x, "elevation_m": road, "other": 1}).to_csv(path, index=False)
-    d, e, meta = profiles.read_profile(path)
+    d, e, meta = profile_files.read_profile(path)
     np.testing.assert_allclose(d, x)
     np.testing.assert_allclose(e, road)
     assert meta["format"] == "table" and meta["distance_unit"] == "m"
@@ -60,7 +60,7 @@ def test_table_units_are_converted(tmp_path):
     path = tmp_path / "p.parquet"
     x_ft = np.arange(200) * 0.5
     pd.DataFrame({"Distance_ft": x_ft, "elevation_in": np.cos(x_ft)}).to_parquet(path)
-    d, e, meta = profiles.read_profile(path)
+    d, e, meta = profile_files.read_profile(path)
     np.testing.assert_allclose(d, x_ft * 0.3048)
     np.testing.assert_allclose(e, np.cos(x_ft) * 0.0254)
     assert (meta["distance_unit"], meta["elevation_unit"]) == ("ft", "in")
@@ -71,13 +71,13 @@ def test_erd_profile_channels_and_units(tmp_path):
     data = rng.normal(size=(800, 2))
     path = tmp_path / "run1.erd"
     path.write_text(erd_text(data, dx=0.1, units=("mm", "in"), xunits="ft"))
-    d, e, meta = profiles.read_profile(path)
+    d, e, meta = profile_files.read_profile(path)
     np.testing.assert_allclose(d, np.arange(800) * 0.1 * 0.3048)
     np.testing.assert_allclose(e, data[:, 0] * 1e-3, atol=1e-8)  # written to 1e-6 mm
     assert meta["channel"] == "Left" and meta["channels"] == ["Left", "Right"]
     assert meta["title"] == "Test section: Run 1"
     for channel in (2, "2", "right"):
-        _, e2, meta2 = profiles.read_profile(path, channel)
+        _, e2, meta2 = profile_files.read_profile(path, channel)
         np.testing.assert_allclose(e2, data[:, 1] * 0.0254, atol=1e-7)  # to 1e-6 in
         assert meta2["channel"] == "Right"
 
@@ -86,7 +86,7 @@ def test_erd_is_recognised_by_its_first_line(tmp_path):
     data = np.random.default_rng(2).normal(size=(600, 1))
     path = tmp_path / "profile.dat"
     path.write_text(erd_text(data, units=("m",), names=("Center",)))
-    _, e, meta = profiles.read_profile(path)
+    _, e, meta = profile_files.read_profile(path)
     assert meta["format"] == "erd"
     np.testing.assert_allclose(e, data[:, 0], atol=1e-6)
 
@@ -105,7 +105,7 @@ def test_erd_errors(tmp_path, kwargs, words):
     path = tmp_path / "bad.erd"
     path.write_text(erd_text(data, **kwargs))
     with pytest.raises(ValueError) as exc:
-        profiles.read_profile(path)
+        profile_files.read_profile(path)
     for w in words:
         assert w in str(exc.value)
 
@@ -115,12 +115,12 @@ def test_erd_too_few_numbers_and_bad_channel(tmp_path):
     text = erd_text(np.zeros((600, 2)))
     path.write_text(text.replace("    600,", "    900,"))
     with pytest.raises(ValueError, match="900 scans of 2 channel"):
-        profiles.read_profile(path)
+        profile_files.read_profile(path)
     path.write_text(text)
     with pytest.raises(ValueError, match="channel must be 1 to 2"):
-        profiles.read_profile(path, 3)
+        profile_files.read_profile(path, 3)
     with pytest.raises(ValueError, match="no channel 'Centre'"):
-        profiles.read_profile(path, "Centre")
+        profile_files.read_profile(path, "Centre")
 
 
 def test_binary_erd_is_refused_clearly(tmp_path):
@@ -129,7 +129,7 @@ def test_binary_erd_is_refused_clearly(tmp_path):
     path.write_text(text.split("END")[0] + "END\n")
     (tmp_path / "run.bin").write_bytes(b"\0" * 40)
     with pytest.raises(ValueError, match="binary ERD"):
-        profiles.read_profile(path)
+        profile_files.read_profile(path)
 
 
 @pytest.mark.parametrize(
@@ -150,7 +150,7 @@ def test_profile_errors(tmp_path, distance, elevation, words):
     elevation = np.zeros(distance.size) if elevation is None else elevation
     pd.DataFrame({"distance_m": distance, "elevation_m": elevation}).to_csv(path, index=False)
     with pytest.raises(ValueError) as exc:
-        profiles.read_profile(path)
+        profile_files.read_profile(path)
     for w in words:
         assert w in str(exc.value)
 
@@ -159,35 +159,35 @@ def test_table_errors(tmp_path):
     path = tmp_path / "p.csv"
     pd.DataFrame({"distance_yd": np.arange(400.0), "elevation_m": 0.0}).to_csv(path, index=False)
     with pytest.raises(ValueError, match="unknown distance unit 'yd'"):
-        profiles.read_profile(path)
+        profile_files.read_profile(path)
     pd.DataFrame({"x": np.arange(400.0), "elevation_m": 0.0}).to_csv(path, index=False)
     with pytest.raises(ValueError, match="distance_<unit>"):
-        profiles.read_profile(path)
+        profile_files.read_profile(path)
     with pytest.raises(ValueError, match="does not exist"):
-        profiles.read_profile(tmp_path / "none.csv")
+        profile_files.read_profile(tmp_path / "none.csv")
     (tmp_path / "p.xlsx").write_text("x")
     with pytest.raises(ValueError, match=r"\.csv, \.parquet or \.erd"):
-        profiles.read_profile(tmp_path / "p.xlsx")
+        profile_files.read_profile(tmp_path / "p.xlsx")
 
 
 # --------------------------------------------------------------------------- conditioning
 
 
 def test_spacing_within_the_iri_limit():
-    assert profiles.spacing(np.arange(100) * 0.025) == pytest.approx(0.025)
-    assert profiles.spacing(np.arange(100) * 0.3048) == pytest.approx(0.1524)  # 1 ft -> 6 in
-    assert profiles.spacing(np.arange(100) * 0.3) == pytest.approx(0.3)
+    assert profile_files.spacing(np.arange(100) * 0.025) == pytest.approx(0.025)
+    assert profile_files.spacing(np.arange(100) * 0.3048) == pytest.approx(0.1524)  # 1 ft -> 6 in
+    assert profile_files.spacing(np.arange(100) * 0.3) == pytest.approx(0.3)
 
 
 def test_resample_is_exact_on_a_line_and_keeps_a_uniform_grid():
     rng = np.random.default_rng(4)
     x = np.sort(rng.uniform(0, 50, 800))
     x[0], x[-1] = 0.0, 50.0
-    gx, gy = profiles.resample(x, 3.0 * x - 1.0, 0.1)
+    gx, gy = profile_files.resample(x, 3.0 * x - 1.0, 0.1)
     np.testing.assert_allclose(np.diff(gx), 0.1)
     np.testing.assert_allclose(gy, 3.0 * gx - 1.0, atol=1e-12)
     u = np.arange(300) * 0.05
-    hx, hy = profiles.resample(u, np.sin(u), 0.05)
+    hx, hy = profile_files.resample(u, np.sin(u), 0.05)
     np.testing.assert_array_equal(hy, np.sin(u))
 
 
@@ -199,7 +199,7 @@ def test_remove_grade_gain_is_the_zero_phase_butterworth(ratio):
     n = ratio * fc
     x = np.arange(int(4000 / dx)) * dx
     y = np.sin(2 * np.pi * n * x + 0.3)
-    z = profiles.remove_grade(y, dx, fc)
+    z = profile_files.remove_grade(y, dx, fc)
     mid = slice(x.size // 4, 3 * x.size // 4)
     basis = np.column_stack(
         [np.sin(2 * np.pi * n * x[mid] + 0.3), np.cos(2 * np.pi * n * x[mid] + 0.3)]
@@ -211,17 +211,17 @@ def test_remove_grade_gain_is_the_zero_phase_butterworth(ratio):
 
 def test_remove_grade_removes_a_constant_grade_and_keeps_the_roughness(road):
     x = np.arange(road.size) * DX
-    graded = profiles.remove_grade(road + 0.03 * x - 4.0, DX)  # a 3 % grade, 4 m below
-    np.testing.assert_allclose(graded, profiles.remove_grade(road, DX), atol=1e-9)
-    assert np.max(np.abs(profiles.remove_grade(0.03 * x, DX))) < 1e-9
+    graded = profile_files.remove_grade(road + 0.03 * x - 4.0, DX)  # a 3 % grade, 4 m below
+    np.testing.assert_allclose(graded, profile_files.remove_grade(road, DX), atol=1e-9)
+    assert np.max(np.abs(profile_files.remove_grade(0.03 * x, DX))) < 1e-9
     assert iri.iri(graded, DX) == pytest.approx(iri.iri(road, DX), rel=0.02)
 
 
 def test_remove_grade_arguments():
     with pytest.raises(ValueError, match="cutoff_cycles_per_m"):
-        profiles.remove_grade(np.zeros(100), 0.05, 20.0)
+        profile_files.remove_grade(np.zeros(100), 0.05, 20.0)
     with pytest.raises(ValueError, match="order"):
-        profiles.remove_grade(np.zeros(100), 0.05, order=0)
+        profile_files.remove_grade(np.zeros(100), 0.05, order=0)
 
 
 # --------------------------------------------------------------------------- roadest iri
@@ -303,16 +303,18 @@ def test_segment_iri_keeps_uniform_profiles_and_takes_irregular_ones_exactly():
     rng = np.random.default_rng(21)
     x = np.arange(0.0, 150.0 + 1e-9, 0.05)
     y = np.cumsum(rng.normal(0.0, 2e-5, x.size))
-    edges, values, method = profiles.segment_iri(x, y, 50.0)
+    edges, values, method = profile_files.segment_iri(x, y, 50.0)
     ref_edges, ref = iri.iri_segments(y, 0.05, 50.0)
     # the same function on the same points (the median step of the grid is 0.05 to 6e-14)
     assert method == "uniform" and np.allclose(values, ref, rtol=1e-12)
     assert np.allclose(edges, ref_edges, rtol=1e-12)
     keep = np.sort(rng.choice(x.size, 1200, replace=False))
     keep = np.unique(np.r_[0, keep, x.size - 1])
-    edges, values, method = profiles.segment_iri(x[keep], y[keep], 50.0)
+    edges, values, method = profile_files.segment_iri(x[keep], y[keep], 50.0)
     assert (
-        method.startswith("exact") and profiles.is_uniform(x) and not profiles.is_uniform(x[keep])
+        method.startswith("exact")
+        and profile_files.is_uniform(x)
+        and not profile_files.is_uniform(x[keep])
     )
     # the exact method on the irregular points against the uniform method on a 0.01 m grid of
     # the same (linearly interpolated) points

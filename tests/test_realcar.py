@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from roadest import config, estimators, halfcar
-from roadest.study import chain, design, jobs, reference, references, seeds, settings
+from roadest.study import chain, design, jobs, reference_drives, reference_inputs, seeds, settings
 
 TINY = "tests/config/tiny.yaml"
 
@@ -62,7 +62,7 @@ def test_calibrated_never_sees_the_scored_road_and_its_reference_differs(monkeyp
     rjob = jobs.ResponsesJob.of(
         settings.responses_settings(cfg, "C", cell.condition, "mkc", 60, 54, 0)
     )
-    ref = references.references(rjob, {}, 9.5, np.array([0]))
+    ref = reference_inputs.references(rjob, {}, 9.5, np.array([0]))
     seen = {}
     real = estimators.get("calibrated").func
 
@@ -86,7 +86,7 @@ def test_calibrated_never_sees_the_scored_road_and_its_reference_differs(monkeyp
     gap = np.max(np.abs(scored[200 : other.size] - other[200:]))  # past the shared taper
     assert gap > 0.5 * np.std(scored)  # another road: its own seed stream
     assert not np.allclose(
-        reference.road(cfg.seed, 0, cfg.dx_m)[: scored.size], scored[: other.size]
+        reference_drives.road(cfg.seed, 0, cfg.dx_m)[: scored.size], scored[: other.size]
     )
     with pytest.raises(ValueError, match="blind"):
         estimators.estimate("calibrated", {"a1": sim.observed["a1"]}, sim.dt, sim.speed,

@@ -88,11 +88,11 @@ def stage_of(path: Path, wd: Path) -> str:
 
 def read_all_artifacts(wd: Path) -> int:
     """Read back every final-named artifact under results/data with its stage's checks."""
-    from roadest import io
+    from roadest import artifact_files
 
     files = sorted((wd / "results/data").rglob("*.parquet"))
     for f in files:
-        io.read_artifact(str(f), stage=stage_of(f, wd))
+        artifact_files.read_artifact(str(f), stage=stage_of(f, wd))
     return len(files)
 
 
@@ -283,10 +283,14 @@ def check_resumed(wd, state, tiny_run):
     res = state["resume"]
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     assert csv_bytes(wd) == csv_bytes(clean_wd)
-    from roadest import io
+    from roadest import artifact_files
 
-    a = io.read_artifact(str(wd / "results/tables/errors.parquet"), stage="errors").frame()
-    b = io.read_artifact(str(clean_wd / "results/tables/errors.parquet"), stage="errors").frame()
+    a = artifact_files.read_artifact(
+        str(wd / "results/tables/errors.parquet"), stage="errors"
+    ).frame()
+    b = artifact_files.read_artifact(
+        str(clean_wd / "results/tables/errors.parquet"), stage="errors"
+    ).frame()
     pd.testing.assert_frame_equal(a, b, check_exact=True)
     assert read_all_artifacts(wd) == len(list((clean_wd / "results/data").rglob("*.parquet")))
     assert not list((wd / ".snakemake/incomplete").glob("*"))
@@ -437,9 +441,11 @@ def one_cell_run(tmp_path_factory, shard_size, jobs, block=None):
         env=env,
     )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    from roadest import io
+    from roadest import artifact_files
 
-    errors = io.read_artifact(str(wd / "results/tables/errors.parquet"), stage="errors").frame()
+    errors = artifact_files.read_artifact(
+        str(wd / "results/tables/errors.parquet"), stage="errors"
+    ).frame()
     return (
         wd,
         cfg,

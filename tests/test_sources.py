@@ -76,7 +76,7 @@ NOTHING = [
     f"{LIB}/config.py",  # the settings passed as params carry the values
     f"{LIB}/cli/__init__.py",
     f"{LIB}/cli/estimate.py",
-    f"{LIB}/loggers/_table.py",
+    f"{LIB}/logger_files/_table.py",
     f"{LIB}/sections.py",
     f"{LIB}/drive.py",
     f"{LIB}/recording.py",

@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from roadest import geo, io, sections
+from roadest import artifact_files, geo, sections
 from roadest.survey import aggregate, config, network, stages
 from roadest.survey import estimate as sv_estimate
 
@@ -226,7 +226,7 @@ def test_a_drive_touching_no_section_is_reported_not_fatal(tmp_path):
                           "chainage_to_m", "coverage", "iri_m_per_km", "gd_n0")})  # fmt: skip
     empty.insert(0, "id", pd.Series(dtype=str))
     empty.insert(1, "direction", pd.Series(dtype=int))
-    io.write_artifact(empty, str(tmp_path / "m.parquet"),
+    artifact_files.write_artifact(empty, str(tmp_path / "m.parquet"),
                       {"stage": stages.MATCHES, "drive": "far", "car": "x", "calibrated": False})  # fmt: skip
     summary = stages.network_table(
         str(tmp_path / "net.gpkg"), [str(tmp_path / "m.parquet")], str(tmp_path / "sections")

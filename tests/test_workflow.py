@@ -172,16 +172,18 @@ def tiny_run(tiny_run, tmp_path_factory):
 def test_tiny_run_writes_the_tables(tiny_run):
     wd, _ = tiny_run
     cfg = load(wd / TINY)
-    from roadest import io
+    from roadest import artifact_files
 
-    errors = io.read_artifact(str(wd / "results/tables/errors.parquet"), stage="errors").frame()
+    errors = artifact_files.read_artifact(
+        str(wd / "results/tables/errors.parquet"), stage="errors"
+    ).frame()
     keys = ["road_class", "condition", "param", "var_pct", "speed_kmh", "snr_db"]
     n_cells = len({tuple(r) for r in errors[keys].to_numpy()})
     assert n_cells == len(study_cells(cfg))
     extra = extra_cells(cfg, study_cells(cfg))
     assert len(errors) == (n_cells * len(cfg["estimators"]) + len(extra)) * cfg["n_samples"]
     assert set(errors["estimator"]) == set(cfg["estimators"]) | {e for _, e in extra}
-    assert list(errors.columns) == list(io.ERRORS_COLUMNS)
+    assert list(errors.columns) == list(artifact_files.ERRORS_COLUMNS)
     assert (errors["sensors"] == "+".join(cfg["sensors"])).all()
     assert (
         errors.groupby([*keys, "estimator"])["sample"]
@@ -339,8 +341,8 @@ def test_simulate_gives_the_numbers_the_artifacts_hold(tiny_run):
     """roadest.study.simulate, outside Snakemake, for sample indices in any order, gives
     exactly (bit for bit) the roads, responses, true cars, true roads and observed signals the
     workflow stored for those samples."""
+    from roadest import artifact_files as rio
     from roadest import config
-    from roadest import io as rio
     from roadest.study import design, settings, simulate
 
     wd, _ = tiny_run

@@ -104,7 +104,7 @@ def make_calibration_drives(work: Path) -> tuple[list[Path], Path]:
     removed, a ``speed`` column), simulated with :func:`roadest.halfcar.simulate` at
     :data:`CAL_SPEEDS` and recorded at :data:`CAL_RATE_HZ`, over a class C reference profile
     written as CSV (``distance_m``, ``elevation_m``) long enough to hold them."""
-    from roadest import halfcar, iso8608, recorder
+    from roadest import halfcar, iso8608, logger_model
 
     work.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(DRIVE_SEEDS[0])
@@ -117,7 +117,7 @@ def make_calibration_drives(work: Path) -> tuple[list[Path], Path]:
     for v in CAL_SPEEDS:
         t = np.arange(int(DRIVE_M / v / CAL_DT)) * CAL_DT
         res = halfcar.simulate(halfcar.SEDAN, prof, DX, CAL_START_M + v * t, CAL_DT)
-        rec, dt = recorder.record({"a1": res.phone}, CAL_DT, rate_hz=CAL_RATE_HZ)
+        rec, dt = logger_model.record({"a1": res.phone}, CAL_DT, rate_hz=CAL_RATE_HZ)
         a1 = rec["a1"] + 0.02 * rng.standard_normal(rec["a1"].size)
         out = work / f"cal{v:g}.csv"
         pd.DataFrame({"time": np.arange(a1.size) * dt, "a1": a1, "speed": v}).to_csv(

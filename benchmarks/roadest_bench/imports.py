@@ -13,8 +13,8 @@ from .settings import ROOT
 
 STARTUP_IMPORTS = {
     "interpreter": "pass",
-    "every job (roadest.io: numpy, pyarrow)": "from roadest import io",
-    "an estimates job": "from roadest.study import adapter; from roadest import estimators, io;"
+    "every job (roadest.artifact_files: numpy, pyarrow)": "from roadest import artifact_files",
+    "an estimates job": "from roadest.study import adapter; from roadest import estimators, artifact_files;"
     " from roadest.study import estimation, jobs; import scipy.signal, sklearn.decomposition",
     "scipy.signal": "import scipy.signal",
     "scikit-learn": "import sklearn.decomposition",

@@ -133,10 +133,10 @@ def _artifact_row(p: Path, data: Path) -> dict:
     """:func:`read_estimate_artifacts`' row of the artifact ``p`` under ``data``."""
     import pyarrow.parquet as pq
 
-    from roadest import io
+    from roadest import artifact_files
 
     rel = p.relative_to(data)
-    meta = io.read_meta(str(p))
+    meta = artifact_files.read_meta(str(p))
     keys = path_keys(rel.parts)
     job = [x for x in rel.with_suffix("").parts if not x.startswith("estimator~")]
     example = data / "examples" / rel.relative_to("estimates")

@@ -428,7 +428,7 @@ def check_recorder_condition(rec: Mapping, raw: Mapping, top_kmh: float | None, 
     """A condition's ``recorder`` part: a logger rate of at least twice the band's upper
     frequency at ``top_kmh`` (the top speed of the studies that use the condition; None if
     none does) and at most ``1/dt``, the recorder's other settings valid."""
-    from . import recorder
+    from . import logger_model
 
     rate, hi, dt = rec.get("rate_hz"), raw["band_cycles_per_m"][1], raw["dt"]
     if rate is not None and top_kmh is not None:
@@ -445,7 +445,7 @@ def check_recorder_condition(rec: Mapping, raw: Mapping, top_kmh: float | None, 
         )
     if rec:
         try:
-            recorder.check_settings(dt, raw["sensors"], **rec)
+            logger_model.check_settings(dt, raw["sensors"], **rec)
         except ValueError as exc:
             raise ConfigError(f"{key}: {exc}") from None
 

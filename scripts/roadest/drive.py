@@ -14,7 +14,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from . import calibration as calib
-from . import estimators, profiles, recording
+from . import estimators, profile_files, recording
 from . import sections as sections_mod
 from .recording import DX_M, SEGMENT_M, Piece, Recording, Stretch, StretchEstimate
 
@@ -339,7 +339,7 @@ class DriveReport:
     dx : float
         Spacing of the distance grid, m.
     read : dict or None
-        What the file reader said (:meth:`roadest.loggers.ReadReport.as_dict`).
+        What the file reader said (:meth:`roadest.logger_files.ReadReport.as_dict`).
     sections : tuple of dict or None
         With a road network: one record per section driven (:func:`drive_sections`); None
         without one.
@@ -496,7 +496,7 @@ def drive_report(
     label : str
         How error messages name the recording (e.g. its path).
     read : dict, optional
-        What the file reader said (:meth:`roadest.loggers.ReadReport.as_dict`), kept in the
+        What the file reader said (:meth:`roadest.logger_files.ReadReport.as_dict`), kept in the
         report's ``recording``.
     sections : list of roadest.sections.Section, optional
         A road network (:func:`roadest.sections.read_sections`): the drive is matched to it
@@ -730,7 +730,7 @@ class ProfileReport:
     source : str
         Where the profile came from (its path).
     meta : dict
-        What :func:`roadest.profiles.read_profile` says of it: ``format``, ``channel``,
+        What :func:`roadest.profile_files.read_profile` says of it: ``format``, ``channel``,
         ``channels``, ``distance_unit``, ``elevation_unit``.
     points : int
         Points read.
@@ -739,7 +739,7 @@ class ProfileReport:
     x, y : ndarray
         The profile on its uniform grid: distance and elevation, m.
     dx : float
-        Grid spacing, m (:func:`roadest.profiles.spacing`).
+        Grid spacing, m (:func:`roadest.profile_files.spacing`).
     summary : dict
         ``gd_n0`` (m^3 or None), ``iso_class``, ``iri_m_per_km``, ``length_m`` (m).
     segments : tuple of dict
@@ -749,7 +749,7 @@ class ProfileReport:
     segment_unit : str
         ``"m"`` or ``"mi"``.
     iri_method : str
-        How the IRI was computed (:func:`roadest.profiles.segment_iri`): ``"uniform"`` on
+        How the IRI was computed (:func:`roadest.profile_files.segment_iri`): ``"uniform"`` on
         the points, resampled, or ``"exact piecewise-linear (irregular spacing)"``.
     """
 
@@ -812,13 +812,13 @@ def profile_report(
     Parameters
     ----------
     distance, elevation : ndarray
-        The profile as read, m (:func:`roadest.profiles.read_profile`).
+        The profile as read, m (:func:`roadest.profile_files.read_profile`).
     segment, segment_unit
         As :func:`drive_report`.
     source : str
         Where it came from.
     meta : mapping, optional
-        :func:`roadest.profiles.read_profile`'s description (default: a table in m).
+        :func:`roadest.profile_files.read_profile`'s description (default: a table in m).
 
     Returns
     -------
@@ -835,13 +835,13 @@ def profile_report(
             "channels": [],
         }
     )
-    dx = profiles.spacing(distance)
-    x, y = profiles.resample(distance, elevation, dx)
+    dx = profile_files.spacing(distance)
+    x, y = profile_files.resample(distance, elevation, dx)
     piece = Piece(float(x[0]), y)
     summary = recording.summarise([piece], dx)
     records = recording.segment_records([piece], dx, segment_m)
     method = "uniform"
-    if not profiles.is_uniform(distance):
+    if not profile_files.is_uniform(distance):
         method = exact_iri(distance, elevation, segment_m, records, summary)
     return ProfileReport(
         source=str(source),
@@ -861,14 +861,14 @@ def profile_report(
 
 def exact_iri(distance, elevation, segment_m: float, records: list[dict], summary: dict) -> str:
     """Put the exact piecewise-linear IRI of an irregularly spaced profile
-    (:func:`roadest.profiles.segment_iri`) into its segment records and summary, in place.
+    (:func:`roadest.profile_files.segment_iri`) into its segment records and summary, in place.
 
     The records (laid from the first point, as the exact method's segments) keep their
     Gd(n0) and class from the resampled grid; each record's ``iri_m_per_km`` becomes the
     exact one of the segment starting where it starts, and the summary's the length-weighted
     mean of them. Returns the method's name.
     """
-    edges, values, method = profiles.segment_iri(distance, elevation, segment_m)
+    edges, values, method = profile_files.segment_iri(distance, elevation, segment_m)
     x0 = float(np.asarray(distance, dtype=float)[0])
     starts = x0 + edges[:-1]
     for r in records:

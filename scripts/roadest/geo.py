@@ -198,7 +198,7 @@ def write_network(df, path, layer: str | None = None) -> None:
     import re
     import warnings
 
-    from .io import atomic_path
+    from .artifact_files import atomic_path
 
     suffix = Path(path).suffix.lower()
     if suffix not in NETWORK_SUFFIXES:

@@ -326,7 +326,7 @@ def iri_irregular(distance, elevation) -> float:
     differs from it by its holding of the smoothed slope over each step (measured on a
     random profile: 1.3e-3 to 1.4e-3 relative at 0.05 m, 1.4e-4 to 1.7e-4 at 0.01 m, 2 % at
     0.25 m, where the slope of each 0.25 m piece is held; see tests/test_iri.py), which is
-    why uniform profiles keep :func:`iri` (:func:`roadest.profiles.segment_iri`).
+    why uniform profiles keep :func:`iri` (:func:`roadest.profile_files.segment_iri`).
 
     Parameters
     ----------

@@ -34,8 +34,8 @@ def _imports_lines(imports: dict) -> list[str]:
     return [
         "For scale, fresh processes importing one thing each (median of 3, CPU s, at"
         " another moment of the run): the interpreter alone"
-        f" {imports['interpreter']:.2f}, numpy with pyarrow (`from roadest import io`,"
-        f" every stage's job) {imports['every job (roadest.io: numpy, pyarrow)']:.2f},"
+        f" {imports['interpreter']:.2f}, numpy with pyarrow (`from roadest import artifact_files`,"
+        f" every stage's job) {imports['every job (roadest.artifact_files: numpy, pyarrow)']:.2f},"
         f" `import scipy.signal` {imports['scipy.signal']:.2f},"
         " `import sklearn.decomposition` (pandas and scipy.stats with it)"
         f" {imports['scikit-learn']:.2f}, all that an estimates job imports"

@@ -15,9 +15,9 @@ import scipy.signal
 
 from .. import _checks, confinement, halfcar, iso8608
 from .. import spectral as _spectral
+from ..artifact_files import atomic_path
 from ..conditioning import MIN_SPEED as _MIN_SPEED
 from ..halfcar import HalfCar
-from ..io import atomic_path
 
 FIT_FIELDS = (
     "k_front",
@@ -333,7 +333,7 @@ class Calibration:
         return cls(**kw)
 
     def to_yaml(self, path: str) -> None:
-        """Write to ``path`` atomically (:func:`roadest.io.atomic_path`)."""
+        """Write to ``path`` atomically (:func:`roadest.artifact_files.atomic_path`)."""
         import yaml
 
         with atomic_path(path) as tmp, open(tmp, "w") as fh:

@@ -11,8 +11,8 @@ import sys
 from collections.abc import Iterator
 from pathlib import Path
 
+from .. import artifact_files as rio
 from .. import config, drive, iso8608, recording, vehicle
-from .. import io as rio
 from ..units import BAND, KMH
 
 PROFILE_SUFFIXES = (".csv", ".parquet")
@@ -206,7 +206,7 @@ def load_car(path: str | None) -> tuple[vehicle.QuarterCar, str]:
 
 @contextlib.contextmanager
 def writing(path: str) -> Iterator[str]:
-    """:func:`roadest.io.atomic_path`, its OSError as ``cannot write PATH: reason``."""
+    """:func:`roadest.artifact_files.atomic_path`, its OSError as ``cannot write PATH: reason``."""
     try:
         with rio.atomic_path(path) as tmp:
             yield tmp
@@ -215,7 +215,7 @@ def writing(path: str) -> Iterator[str]:
 
 
 def write_table(path: str, columns: dict, metadata: dict[str, str] | None = None) -> None:
-    """Write columns to CSV or Parquet (by extension), atomically (:func:`roadest.io.write_columns`)."""
+    """Write columns to CSV or Parquet (by extension), atomically (:func:`roadest.artifact_files.write_columns`)."""
     p = Path(path)
     if p.suffix.lower() not in (".csv", ".parquet"):
         raise CLIError(f"output {path} must end in .csv or .parquet")

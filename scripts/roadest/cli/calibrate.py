@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import calibration, drive, halfcar, profiles
+from .. import calibration, drive, halfcar, profile_files
 from . import _common as c
 from . import estimate
 from ._common import CLIError
@@ -110,11 +110,11 @@ def _recordings(args, quiet: bool):
 def _profile_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
     nominal, label = read_halfcar(args.car)
     try:
-        x, y, _ = profiles.read_profile(args.reference, args.channel)
+        x, y, _ = profile_files.read_profile(args.reference, args.channel)
     except ValueError as exc:
         raise CLIError(str(exc)) from None
-    dx = profiles.spacing(x)
-    gx, gy = profiles.resample(x, y, dx)
+    dx = profile_files.spacing(x)
+    gx, gy = profile_files.resample(x, y, dx)
     recs = _recordings(args, quiet)
     drives, corrs = [], []
     for path, rec in zip(args.recordings, recs):

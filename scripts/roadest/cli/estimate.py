@@ -23,7 +23,7 @@ DEFAULT_ESTIMATOR = drive.DEFAULT_ESTIMATORS["wheel"]
 
 
 RECORDING_SUFFIXES = (".csv", ".txt", ".parquet", ".pq", ".zip")
-"""Suffixes of a recording file :func:`roadest.loggers.read_recording` reads (a folder too:
+"""Suffixes of a recording file :func:`roadest.logger_files.read_recording` reads (a folder too:
 a phyphox or Sensor Logger export)."""
 TIME_UNITS = ("s", "ms", "us", "ns")
 
@@ -104,7 +104,7 @@ def add_reader_args(p: argparse.ArgumentParser) -> None:
 
 
 def reader_options(args) -> dict:
-    """The :func:`roadest.loggers.read_recording` options of ``--time-unit`` etc."""
+    """The :func:`roadest.logger_files.read_recording` options of ``--time-unit`` etc."""
     delimiter = getattr(args, "delimiter", None)
     if delimiter is not None:
         delimiter = {"tab": "\t", "\\t": "\t"}.get(delimiter, delimiter)
@@ -118,16 +118,16 @@ def reader_options(args) -> dict:
 
 
 def read_logged(path: str, **options):
-    """Read a recording as its logger wrote it (:func:`roadest.loggers.read_recording`).
+    """Read a recording as its logger wrote it (:func:`roadest.logger_files.read_recording`).
 
     Returns
     -------
     table : pandas.DataFrame
         ``time`` (s), ``a1`` and what else the export holds, in roadest's units.
-    read : roadest.loggers.ReadReport
+    read : roadest.logger_files.ReadReport
         What was read and how.
     """
-    from .. import loggers
+    from .. import logger_files
 
     p = Path(path)
     if not p.exists():
@@ -138,8 +138,8 @@ def read_logged(path: str, **options):
             f"export, got {p.suffix.lower() or 'no extension'}"
         )
     try:
-        return loggers.read_recording(p, **options)
-    except ValueError as exc:  # loggers.RecordingError: one line
+        return logger_files.read_recording(p, **options)
+    except ValueError as exc:  # logger_files.RecordingError: one line
         line = str(exc).strip().splitlines()[0]
         line = line.replace("(time_unit='s', 'ms', 'us' or 'ns')", "(--time-unit s, ms, us or ns)")
         raise CLIError(line) from None
@@ -156,7 +156,7 @@ def read_recording(
     ----------
     path : str
         A phone logger's export (phyphox, Sensor Logger: folder or zip), or a CSV/Parquet
-        table (:func:`roadest.loggers.read_recording`).
+        table (:func:`roadest.logger_files.read_recording`).
     speed : float, optional
         A constant speed, m/s, given on the command line as ``flag``.
     flag : str
@@ -167,7 +167,7 @@ def read_recording(
     Returns
     -------
     roadest.recording.Recording
-    roadest.loggers.ReadReport
+    roadest.logger_files.ReadReport
     """
     df, read = read_logged(path, **options)
     speed_cols = [col for col in recording.SPEED_COLUMNS if col in [str(n) for n in df.columns]]

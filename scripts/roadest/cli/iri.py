@@ -1,6 +1,6 @@
 """``roadest iri``: the IRI per segment, Gd(n0) and ISO 8608 class of a measured profile.
 
-The profile is read by :func:`roadest.profiles.read_profile` and reported by
+The profile is read by :func:`roadest.profile_files.read_profile` and reported by
 :func:`roadest.drive.profile_report`; this module prints the report and writes its files.
 """
 
@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .. import drive, profiles
+from .. import drive, profile_files
 from . import _common as c
 from ._common import CLIError
 
@@ -39,7 +39,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
 def read_report(args) -> drive.ProfileReport:
     """Read ``args.profile`` and report it (CLIError if it cannot be read or used)."""
     try:
-        distance, elevation, meta = profiles.read_profile(args.profile, args.channel)
+        distance, elevation, meta = profile_files.read_profile(args.profile, args.channel)
         return drive.profile_report(
             distance,
             elevation,

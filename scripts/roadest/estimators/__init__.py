@@ -52,7 +52,7 @@ class Estimator:
     reference : bool
         True if it takes the option ``reference``: per sample, a calibration drive of the
         sample's own car over a known reference road that is not the scored one
-        (:mod:`roadest.study.reference`), which the study makes and passes (it is no oracle).
+        (:mod:`roadest.study.reference_drives`), which the study makes and passes (it is no oracle).
     """
 
     name: str

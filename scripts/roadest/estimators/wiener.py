@@ -134,7 +134,7 @@ def oracle_bound(
     gain : callable, optional
         ``gain(f)`` (f in Hz) -> complex response common to every channel between the
         vehicle and the recording (a logger's anti-alias filter,
-        :func:`roadest.recorder.antialias_response`); None: 1.
+        :func:`roadest.logger_model.antialias_response`); None: 1.
     force : ndarray, optional
         True suspension force beyond the linear spring and mean damping, per unit sprung
         mass, m/s^2, shape of the recordings, on the wheel (minus it on the body): for an

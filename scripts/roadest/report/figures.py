@@ -21,7 +21,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from .. import iso8608, metrics
-from ..io import atomic_path
+from ..artifact_files import atomic_path
 from .captions import (
     ORACLE_LABEL,
     PARAM_LABELS,
@@ -710,24 +710,28 @@ def figure_samples(paths, classes, estimators, band, margin_m: float) -> dict:
         ``observed`` (time, sample 0's a1), ``profiles`` (distance, band-limited true and
         estimated road of sample 0, central window) and ``profiles_note``.
     """
-    from .. import io
+    from .. import artifact_files
     from ..units import KMH
 
     band = tuple(band)
     out = {"observed": {}, "profiles": {}, "roads": {}}
     for road in classes:
-        roads = io.read_artifact(paths[f"roads_{road}"], stage="roads", series=("road",))
+        roads = artifact_files.read_artifact(
+            paths[f"roads_{road}"], stage="roads", series=("road",)
+        )
         out["roads"][road] = (roads.meta["dx_m"], roads.series("road"))
-        obs = io.read_artifact(paths[f"observed_{road}"], series=("a1",), only=True)
+        obs = artifact_files.read_artifact(paths[f"observed_{road}"], series=("a1",), only=True)
         dt, a1 = obs.meta["dt"], obs.series("a1")[0]
         out["observed"][road] = (np.arange(a1.size) * dt, a1)
-        truth = io.read_artifact(paths[f"truth_{road}"], stage="truth", series=("road",), only=True)
+        truth = artifact_files.read_artifact(
+            paths[f"truth_{road}"], stage="truth", series=("road",), only=True
+        )
         true, speed = truth.series("road")[0], truth.meta["speed_kmh"] * KMH
         x = np.arange(true.size) * speed * dt
         keep = (x >= margin_m) & (x <= x[-1] - margin_m)
         band_true = metrics.bandpass(true, dt, speed, band)  # what the metric compares
         for e in estimators:
-            est = io.read_artifact(
+            est = artifact_files.read_artifact(
                 paths[f"examples_{road}_{e}"], stage="examples", series=("road",), only=True
             )
             band_est = metrics.bandpass(est.series("road")[0], dt, speed, band)

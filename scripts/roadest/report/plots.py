@@ -3,7 +3,7 @@ ISO 8608 class bands shared with the study's figures (:mod:`roadest.report.figur
 
 Every function builds a :class:`matplotlib.figure.Figure` directly (no pyplot, no global
 state), so it renders with the Agg canvas on any machine and never opens a window;
-:func:`save_plot` writes it atomically (:func:`roadest.io.atomic_path`).
+:func:`save_plot` writes it atomically (:func:`roadest.artifact_files.atomic_path`).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from .. import iso8608
-from ..io import atomic_path
+from ..artifact_files import atomic_path
 from ..units import BAND
 
 CLASS_COLOURS = dict(

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..io import atomic_path
+from ..artifact_files import atomic_path
 from .captions import condition_specs, estimator_label
 from .summary import (
     CONDITION,

@@ -14,7 +14,7 @@ from collections.abc import Mapping, Sequence
 
 import pandas as pd
 
-from ..io import atomic_path
+from ..artifact_files import atomic_path
 from . import paper
 from .captions import (
     PARAM_LABELS,

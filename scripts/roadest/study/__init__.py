@@ -6,7 +6,7 @@
   :mod:`~roadest.study.jobs` (each stage's typed, read-only job);
 - :mod:`~roadest.study.simulation` (roads, true cars and responses, true roads, recorded
   signals), :mod:`~roadest.study.halfcars` (the half-car cells),
-  :mod:`~roadest.study.references` (the calibration drives), :mod:`~roadest.study.chain`
+  :mod:`~roadest.study.reference_inputs` (the calibration drives), :mod:`~roadest.study.chain`
   (:func:`simulate`: a cell's samples as the workflow's artifacts hold them);
 - :mod:`~roadest.study.estimation` (the estimators on a shard) and
   :mod:`~roadest.study.scoring` (their errors);

@@ -10,7 +10,7 @@ import logging
 import os
 import time
 
-from .. import io
+from .. import artifact_files
 
 
 class JobLog(logging.LoggerAdapter):
@@ -37,8 +37,8 @@ def timings_path(log_path: str) -> str:
 
 
 def write_json(path: str, data: dict) -> None:
-    """Write ``data`` as JSON, never half-written (:func:`roadest.io.atomic_path`)."""
-    with io.atomic_path(path) as tmp, open(tmp, "w") as f:
+    """Write ``data`` as JSON, never half-written (:func:`roadest.artifact_files.atomic_path`)."""
+    with artifact_files.atomic_path(path) as tmp, open(tmp, "w") as f:
         json.dump(data, f, indent=1, sort_keys=True)
 
 
@@ -97,9 +97,9 @@ GRID_KEYS = ("sample_start", "sample_stop", "shard")
 
 def read_upstream(path: str, settings: dict, n: int, stage: str, keys=(), **kw):
     """An upstream artifact of ``n`` samples, checked against its stage's ``settings`` (its
-    digest, :data:`GRID_KEYS` and ``keys``); ``kw`` as :func:`roadest.io.read_artifact`."""
+    digest, :data:`GRID_KEYS` and ``keys``); ``kw`` as :func:`roadest.artifact_files.read_artifact`."""
     meta = {"config_hash": settings["hash"], **expected(settings, GRID_KEYS + tuple(keys))}
-    return io.read_artifact(path, n, meta, stage=stage, **kw)
+    return artifact_files.read_artifact(path, n, meta, stage=stage, **kw)
 
 
 def read_roads(snakemake, n: int):

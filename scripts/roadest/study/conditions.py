@@ -78,7 +78,7 @@ def stage_spec(conditions: Mapping | None, name: str, stage: str) -> dict:
 
 
 def measured_profile(path: str | Path, dx: float) -> np.ndarray:
-    """A measured profile file as a road: read (roadest.profiles: CSV ``distance_m,
+    """A measured profile file as a road: read (roadest.profile_files: CSV ``distance_m,
     elevation_m`` or ERD), resampled to ``dx``, grade removed (a high-pass at the low end of
     the ISO band).
 
@@ -94,11 +94,11 @@ def measured_profile(path: str | Path, dx: float) -> np.ndarray:
     ndarray
         Elevation, m, on ``x = i dx``.
     """
-    from .. import profiles
+    from .. import profile_files
 
-    distance, elevation, _ = profiles.read_profile(path)
-    _, z = profiles.resample(distance, elevation, dx)
-    return profiles.remove_grade(z, dx)
+    distance, elevation, _ = profile_files.read_profile(path)
+    _, z = profile_files.resample(distance, elevation, dx)
+    return profile_files.remove_grade(z, dx)
 
 
 def measured_window(profile: np.ndarray, n: int, dx: float, rng: np.random.Generator) -> np.ndarray:
@@ -240,13 +240,13 @@ def true_car(car: vehicle.QuarterCar, spec: Mapping) -> vehicle.QuarterCar:
 
 
 def record(signals: Mapping[str, np.ndarray], dt: float, spec: Mapping):
-    """What the condition's logger records of clean signals (:func:`roadest.recorder.record`
+    """What the condition's logger records of clean signals (:func:`roadest.logger_model.record`
     with the ``recorder`` part as its keywords); ``(signals, dt)`` unchanged for ``{}``."""
     if not spec:
         return dict(signals), dt
-    from .. import recorder
+    from .. import logger_model
 
-    return recorder.record(signals, dt, **dict(spec))
+    return logger_model.record(signals, dt, **dict(spec))
 
 
 def recorded_dt(dt: float, spec: Mapping) -> float:

@@ -36,7 +36,7 @@ a job that builds and drops many (samples, steps) arrays pays the first touch of
 again and again (slow on virtualised hosts: ~3.5 ms per MB measured here). Keeping freed
 memory in the heap for reuse halves the time of vehicle.simulate and of the metrics; peak
 memory is unchanged."""
-REFERENCES_MODULE = "roadest.study.references"
+REFERENCES_MODULE = "roadest.study.reference_inputs"
 """The module that makes the calibration drives: imported only by an estimates job that runs
 an estimator taking them, and declared among that estimator's sources by the workflow."""
 BLOCK_SAMPLES = 64

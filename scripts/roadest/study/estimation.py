@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from .. import estimators, io
+from .. import artifact_files, estimators
 from .design import REFERENCES_MODULE, block_rows
 from .jobs import EstimatesJob, NoisyJob, ResponsesJob
 
@@ -151,7 +151,7 @@ def estimate_shard(
         whose ``fit_from`` is up to date and not run again.
     references : callable, optional
         ``references(rows) -> dict``: the calibration drives of the shard's rows
-        (:func:`roadest.study.references.references`), for the estimators that take them
+        (:func:`roadest.study.reference_inputs.references`), for the estimators that take them
         (``reference``); made only for those, and their CPU counted in those estimators'.
 
     Returns
@@ -202,7 +202,10 @@ def to_estimate(paths: dict, estimates: dict) -> list[str]:
     return [
         e
         for e, files in paths.items()
-        if not all(io.up_to_date(files[k], estimates[e]["hash"]) for k in ("estimates", "examples"))
+        if not all(
+            artifact_files.up_to_date(files[k], estimates[e]["hash"])
+            for k in ("estimates", "examples")
+        )
     ]
 
 
@@ -210,7 +213,7 @@ def artifacts(
     name: str, result: EstimatorResult, settings: dict
 ) -> dict[str, tuple[dict, dict, dict | None]]:
     """What the estimates job writes of one estimator's results: ``{"estimates",
-    "examples"}`` -> ``(columns, metadata, series)`` for :func:`roadest.io.write_artifact`
+    "examples"}`` -> ``(columns, metadata, series)`` for :func:`roadest.artifact_files.write_artifact`
     (``settings``: the estimator's estimates settings): every sample's estimated road with
     its flags and diagnostics, and the first sample's alone (for the figures)."""
     meta = {**settings, "stage": "estimates", "config_hash": settings["hash"]}
@@ -265,7 +268,7 @@ def read_inputs(job: EstimatesJob, todo, inputs, upstream, settings, paths) -> t
     def read(key, stage, keys, **kw):
         s = upstream[key]
         meta = {"config_hash": s["hash"], **{k: s[k] for k in grid + tuple(keys)}}
-        return io.read_artifact(inputs[key], n, meta, stage=stage, only=True, **kw)
+        return artifact_files.read_artifact(inputs[key], n, meta, stage=stage, only=True, **kw)
 
     clean = "snr_db" not in upstream["observed"]  # the responses: a clean cell, ideal recorder
     used = tuple(k for k in job.sensors if any(k in estimators.get(e).uses for e in todo))
@@ -274,7 +277,9 @@ def read_inputs(job: EstimatesJob, todo, inputs, upstream, settings, paths) -> t
     oracle = any(estimators.get(e).oracle for e in todo)
     truth = read("truth", "truth", keys, series=("road",) if oracle else ())
     stored = {  # the fits an estimator to run reuses, from one that is up to date
-        src: io.read_artifact(paths[src]["estimates"], n, {"config_hash": settings[src]["hash"]})
+        src: artifact_files.read_artifact(
+            paths[src]["estimates"], n, {"config_hash": settings[src]["hash"]}
+        )
         for src in {estimators.get(e).fit_from for e in todo} - {None, *todo}
     }
     sample = obs.columns()["sample"]
@@ -289,7 +294,7 @@ def read_inputs(job: EstimatesJob, todo, inputs, upstream, settings, paths) -> t
 def reference_drives(job: EstimatesJob, todo, responses: dict, noisy: dict | None):
     """For the estimators to run that take a calibration drive (``Estimator.reference``), a
     function of the block's rows giving each sample's drives over its own reference road
-    (:func:`roadest.study.references.references`: the sample's own car, the condition's
+    (:func:`roadest.study.reference_inputs.references`: the sample's own car, the condition's
     logger and the cell's noise); None when none of them does.
 
     Parameters

@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 
-from .. import io, metrics
+from .. import artifact_files, metrics
 from .design import block_rows
 from .jobs import ErrorsJob
 
@@ -83,7 +83,7 @@ def errors_columns(
     job: ErrorsJob, name: str, settings: dict, est: dict, scores: dict, cars: dict, truth: dict
 ) -> dict:
     """The errors shard of one estimator (one row per sample, the columns of
-    :data:`roadest.io.ERRORS_COLUMNS`): the cell's keys, the estimator's flags (``est``: its
+    :data:`roadest.artifact_files.ERRORS_COLUMNS`): the cell's keys, the estimator's flags (``est``: its
     estimates' columns), the true vehicle (``cars``: the responses' ``bounded``, ``m1``,
     ``k1``, ``c1``), the true road's IRI and class (``truth``) and every metric of
     ``scores``; ``settings``: the estimator's errors settings (its sensors and oracle)."""
@@ -110,7 +110,7 @@ def errors_columns(
         "class_est": np.asarray(m["class_est"]).astype(str),
         "class_hit": np.asarray(m["class_hit"], bool),
     }
-    return {k: frame[k] for k in io.ERRORS_COLUMNS}
+    return {k: frame[k] for k in artifact_files.ERRORS_COLUMNS}
 
 
 def artifact(
@@ -118,7 +118,7 @@ def artifact(
     truth: dict, cpu_s: float,
 ) -> tuple[dict, dict]:  # fmt: skip
     """The errors artifact of one estimator: ``(columns, metadata)`` for
-    :func:`roadest.io.write_artifact` (:func:`errors_columns`; ``cpu_s``: its scoring's CPU)."""
+    :func:`roadest.artifact_files.write_artifact` (:func:`errors_columns`; ``cpu_s``: its scoring's CPU)."""
     cols = errors_columns(job, name, settings, est, scores, cars, truth)
     meta = {**settings, "stage": "errors", "config_hash": settings["hash"], "units": UNITS}
     return cols, meta | {"scoring_cpu_s": cpu_s}
@@ -161,12 +161,12 @@ def read_inputs(job: ErrorsJob, todo, inputs: dict, upstream: dict, estimates: d
     def read(key, stage, keys, **kw):
         s = upstream[key]
         meta = {"config_hash": s["hash"], **{k: s[k] for k in grid + tuple(keys)}}
-        return io.read_artifact(inputs[key], n, meta, stage=stage, only=True, **kw)
+        return artifact_files.read_artifact(inputs[key], n, meta, stage=stage, only=True, **kw)
 
     truth = read("truth", "truth", ("dt", "speed_kmh", "band_cycles_per_m", "margin_m"), series=("road",))  # fmt: skip
     resp = read("responses", "responses", ("speed_kmh",))
     arts = {
-        e: io.read_artifact(
+        e: artifact_files.read_artifact(
             inputs["estimates"][e],
             n,
             {"config_hash": estimates[e]["hash"]},

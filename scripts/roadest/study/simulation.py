@@ -182,7 +182,7 @@ def record(
     dt : float
         Their time step, s.
     recorder : dict
-        The logger (``rate_hz`` and the keywords of :func:`roadest.recorder.record`).
+        The logger (``rate_hz`` and the keywords of :func:`roadest.logger_model.record`).
     snr_db : float
         Signal-to-noise ratio, dB.
     rng : callable

@@ -1,5 +1,5 @@
 """Per drive: the estimated profile with positions (stage ``profile``) and its segments (stage
-``segments``), each one Parquet artifact written atomically (:func:`roadest.io.write_artifact`)."""
+``segments``), each one Parquet artifact written atomically (:func:`roadest.artifact_files.write_artifact`)."""
 
 from __future__ import annotations
 
@@ -8,15 +8,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .. import conditioning, drive, loggers, vehicle
-from .. import io as rio
+from .. import artifact_files as rio
+from .. import conditioning, drive, logger_files, vehicle
 from ..segments import Piece, segment_records
 from ..stretches import DX_M
 
 
 def read_drive_table(path: str) -> pd.DataFrame:
-    """The table a logger export holds (:func:`roadest.loggers.read_recording`)."""
-    df, _ = loggers.read_recording(path)
+    """The table a logger export holds (:func:`roadest.logger_files.read_recording`)."""
+    df, _ = logger_files.read_recording(path)
     return df
 
 
@@ -56,7 +56,7 @@ def estimate_profile(path: str, calibration_path: str | None = None) -> tuple[pd
         ``estimator``, ``calibrated``, ``calibration``, ``confined`` (band, cycles/m, per
         stretch), ``dx_m``, ``length_m``, ``duration_s``.
     """
-    df, read = loggers.read_recording(path)
+    df, read = logger_files.read_recording(path)
     rec = conditioning.condition(df, label=path)
     if rec.fixes is None:
         raise ValueError(f"{path} has no positions (lat, lon): a survey matches drives by them")

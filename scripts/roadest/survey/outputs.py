@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 from .. import geo
-from ..io import atomic_path
+from ..artifact_files import atomic_path
 
 IRI_BANDS = (
     (0.0, 2.0, "#1a9850"),

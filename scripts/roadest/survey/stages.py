@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from .. import geo, sections
-from ..io import atomic_path
+from ..artifact_files import atomic_path
 from . import aggregate, estimate, match, network, outputs
 
 PROFILE, SEGMENTS, MATCHES = "survey_profile", "survey_segments", "survey_matches"

@@ -1,6 +1,6 @@
 """The data logger between the vehicle's response and the sensor noise.
 
-docs/modules.md (roadest.recorder) has the model, the reasoning and the measurements.
+docs/modules.md (roadest.logger_model) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

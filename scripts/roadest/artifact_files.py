@@ -1,6 +1,6 @@
 """Parquet artifacts of the workflow: atomic writes, and reads that check what they get.
 
-docs/modules.md (roadest.io) has the model, the reasoning and the measurements.
+docs/modules.md (roadest.artifact_files) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

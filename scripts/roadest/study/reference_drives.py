@@ -1,6 +1,6 @@
 """A calibration drive for each sample: the sample's own true car over a known reference road.
 
-docs/modules.md (roadest.study.reference) has the model, the reasoning and the measurements.
+docs/modules.md (roadest.study.reference_drives) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Measured road profiles: reading profiler files, resampling, grade removal.
 
-docs/modules.md (roadest.profiles) has the model, the reasoning and the measurements.
+docs/modules.md (roadest.profile_files) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations

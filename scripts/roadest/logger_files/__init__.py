@@ -1,6 +1,6 @@
 """Reading what phone loggers write: phyphox, Sensor Logger, plain CSV; one table for roadest.
 
-docs/modules.md (roadest.loggers) has the model, the reasoning and the measurements.
+docs/modules.md (roadest.logger_files) has the model, the reasoning and the measurements.
 """
 
 from __future__ import annotations
