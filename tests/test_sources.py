@@ -40,16 +40,19 @@ def dry_run(wd: Path) -> list[tuple[str, dict]]:
     return jobs
 
 
-def after_edit(wd: Path, rel: str) -> list[tuple[str, dict]]:
-    """The jobs planned after a content edit of ``rel`` (the file restored afterwards)."""
-    path = wd / rel
-    text, st = path.read_text(), path.stat()
+def after_edit(wd: Path, *rels: str) -> list[tuple[str, dict]]:
+    """The jobs planned after a content edit of each file of ``rels`` (restored afterwards)."""
+    saved = {rel: ((wd / rel).read_text(), (wd / rel).stat()) for rel in rels}
     try:
-        path.write_text(text + ("\n.. edited\n" if rel.endswith(".rst") else "\n# edited\n"))
+        for rel, (text, _) in saved.items():
+            (wd / rel).write_text(
+                text + ("\n.. edited\n" if rel.endswith(".rst") else "\n# edited\n")
+            )
         return dry_run(wd)
     finally:
-        path.write_text(text)
-        os.utime(path, (st.st_atime, st.st_mtime))
+        for rel, (text, st) in saved.items():
+            (wd / rel).write_text(text)
+            os.utime(wd / rel, (st.st_atime, st.st_mtime))
 
 
 @pytest.fixture(scope="module")
@@ -88,9 +91,12 @@ NOTHING = [
 ]
 
 
-@pytest.mark.parametrize("rel", NOTHING)
-def test_an_edit_outside_the_study_plans_nothing(run, rel):
-    assert after_edit(run, rel) == []
+def test_an_edit_outside_the_study_plans_nothing(run):
+    """Every file of :data:`NOTHING` edited at once, one dry run: an edit re-runs the jobs
+    that declare the file, so what the edits plan together is the union of what each plans
+    alone, and an empty union is an empty plan for each (edit them one by one to find the
+    file a failure names no more precisely)."""
+    assert after_edit(run, *NOTHING) == []
 
 
 @pytest.mark.parametrize("rel", [f"{LIB}/report/captions.py", f"{LIB}/report/tables.py"])
