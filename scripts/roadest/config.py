@@ -119,7 +119,8 @@ def _key_path(path) -> str:
 def _load_schema(path: str | Path) -> dict:
     import yaml
 
-    return yaml.safe_load(Path(path).read_text())
+    # the package's own file: libyaml's loader where PyYAML has it (ten times faster)
+    return yaml.load(Path(path).read_text(), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
 
 
 def check_schema(raw: Mapping, schema: str | Path = SCHEMA) -> None:

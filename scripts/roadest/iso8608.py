@@ -8,7 +8,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.fft
 
 from . import _checks
 
@@ -189,6 +188,8 @@ def profile(
             raise ValueError(
                 f"dx must be <= {1 / (2 * ISO_BAND[1]):.4f} m to resolve the ISO band up to 2.83 cycles/m, got {dx}"
             )
+        import scipy.fft  # deferred: the workflow's DAG imports this module, not the FFT
+
         nfft = scipy.fft.next_fast_len(n, real=True)
         freqs = scipy.fft.rfftfreq(nfft, d=dx)
         dn = freqs[1]
