@@ -585,7 +585,9 @@ def calibration_record(calibration, path: str | None = None) -> dict:
     """What a report says of the calibration it used: ``file``, ``kind`` (``"half-car"`` or
     ``"iri_gain"``) and, for a half-car, its fitted ``parameters`` (SI units), ``gain``,
     ``r2`` per drive, ``speeds_m_s``, ``trusted_hz`` and ``trusted_cycles_m`` per drive and
-    ``on_bound``; for a gain, ``iri_gain`` and ``speed_range_m_s``."""
+    ``on_bound``, its ``source`` (``"profile"`` or ``"section_iri"``) and speed-dependent
+    gain (``iri_speed_exponent``, ``iri_speed_ref_m_s``); for a gain, ``iri_gain`` and
+    ``speed_range_m_s``."""
     if isinstance(calibration, calib.IriGain):
         return {"file": path, **calibration.to_dict(), "note": IRI_GAIN_NOTE}
     return {
@@ -594,6 +596,9 @@ def calibration_record(calibration, path: str | None = None) -> dict:
         "parameters": calibration.car.as_dict(),
         "gain": calibration.gain,
         "iri_gain": calibration.iri_gain,
+        "source": calibration.source,
+        "iri_speed_exponent": calibration.iri_speed_exponent,
+        "iri_speed_ref_m_s": calibration.iri_speed_ref_m_s,
         "r2": list(calibration.r2),
         "speeds_m_s": list(calibration.speeds),
         "trusted_hz": [list(b) for b in calibration.trusted_hz],

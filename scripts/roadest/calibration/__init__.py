@@ -4,7 +4,9 @@
 (:func:`calibrate`) and inverts the fitted model (:func:`estimate_profile`);
 :mod:`roadest.calibration.quarter` fits a quarter-car to drives over a known road
 (:func:`fit_quarter`); :mod:`roadest.calibration.iri_gain` fits a gain on the IRI to a
-reference IRI per section (:func:`calibrate_iri_gain`, :class:`IriGain`).
+reference IRI per section (:func:`calibrate_iri_gain`, :class:`IriGain`);
+:mod:`roadest.calibration.iri_fit` fits a speed-dependent gain and/or the half-car's
+parameters to a reference IRI per section at two or more speeds (:func:`calibrate_iri`).
 """
 
 from .fit import (
@@ -21,6 +23,7 @@ from .fit import (
     estimate_profile,
     output_band,
 )
+from .iri_fit import IriCalibration, Parameter, calibrate_iri, section_iris
 from .iri_gain import IriGain, calibrate_iri_gain, section_iri
 from .quarter import fit_quarter
 
@@ -31,14 +34,18 @@ __all__ = [
     "MIN_SPEED",
     "Calibration",
     "Drive",
+    "IriCalibration",
     "IriGain",
+    "Parameter",
     "align",
     "bounds",
     "calibrate",
+    "calibrate_iri",
     "calibrate_iri_gain",
     "drive",
     "estimate_profile",
     "fit_quarter",
     "output_band",
     "section_iri",
+    "section_iris",
 ]

@@ -291,6 +291,15 @@ class Calibration:
         Fitted parameters that ended on a bound (empty for a sound fit).
     iri_gain : float
         Gain on the IRI of :func:`estimate_profile` (1: none; see :func:`calibrate_iri_gain`).
+    iri_speed_exponent : float
+        Exponent ``beta`` of the speed-dependent gain ``(v / iri_speed_ref_m_s) ** beta`` on
+        each inverted block at its speed ``v`` (0: none; fitted by
+        :func:`roadest.calibration.calibrate_iri`).
+    iri_speed_ref_m_s : float
+        Speed at which the speed-dependent gain is 1, m/s.
+    source : str
+        ``"profile"`` (fitted to a reference profile, :func:`calibrate`) or ``"section_iri"``
+        (fitted to a reference IRI per section, :func:`roadest.calibration.calibrate_iri`).
     """
 
     car: HalfCar
@@ -302,6 +311,16 @@ class Calibration:
     trusted_hz: tuple
     on_bound: tuple = ()
     iri_gain: float = 1.0
+    iri_speed_exponent: float = 0.0
+    iri_speed_ref_m_s: float = 15.0
+    source: str = "profile"
+
+    def speed_gain(self, v: float) -> float:
+        """The gain on a block inverted at speed ``v`` (m/s): ``iri_gain`` times the
+        speed-dependent gain (exactly ``iri_gain`` without one)."""
+        if self.iri_speed_exponent == 0.0:
+            return self.iri_gain
+        return self.iri_gain * (v / self.iri_speed_ref_m_s) ** self.iri_speed_exponent
 
     @property
     def trusted_cycles_m(self) -> tuple:
@@ -348,11 +367,21 @@ class Calibration:
             return cls.from_dict(yaml.safe_load(fh))
 
 
-def _fit_names(nominal: HalfCar) -> list[str]:
+def _fit_names(nominal: HalfCar, held=()) -> list[str]:
     names = ["phone_ahead_of_mid" if n == "x_phone" else n for n in FIT_FIELDS]
     if nominal.holder_hz is None:
         names = [n for n in names if not n.startswith("holder")]
-    return names + ["gain"]
+    return [n for n in names if not is_held(n, held)] + ["gain"]
+
+
+def is_held(name: str, held) -> bool:
+    """Whether the fitted parameter ``name`` is held by the given HalfCar fields ``held``
+    (``a`` by ``a`` or ``b``, ``phone_ahead_of_mid`` by ``x_phone``)."""
+    if name == "a":
+        return "a" in held or "b" in held
+    if name == "phone_ahead_of_mid":
+        return "x_phone" in held
+    return name in held
 
 
 def _phone_ahead_of_mid(car: HalfCar) -> float:
@@ -369,9 +398,17 @@ def _start(nominal: HalfCar, names: list[str]) -> list[float]:
 def _unpack(p, names, scales, nominal: HalfCar):
     vals = dict(zip(names, p[: len(names)] * scales[: len(names)]))
     gain = vals.pop("gain")
-    vals["b"] = nominal.wheelbase - vals["a"]
-    vals["x_phone"] = vals.pop("phone_ahead_of_mid") + 0.5 * (vals["a"] - vals["b"])
+    _geometry(vals, nominal)
     return nominal.replace(**vals), gain, p[len(names) :] * scales[len(names) :]
+
+
+def _geometry(vals: dict, nominal: HalfCar) -> None:
+    """``b`` and ``x_phone`` in ``vals`` from the fitted ``a`` and ``phone_ahead_of_mid``
+    (either held: the nominal car's)."""
+    vals["a"] = vals.get("a", nominal.a)
+    vals["b"] = nominal.wheelbase - vals["a"]
+    ahead = vals.pop("phone_ahead_of_mid", _phone_ahead_of_mid(nominal))
+    vals["x_phone"] = ahead + 0.5 * (vals["a"] - vals["b"])
 
 
 def _unpack_many(ps, names, scales, nominal: HalfCar):
@@ -380,8 +417,7 @@ def _unpack_many(ps, names, scales, nominal: HalfCar):
     m = len(names)
     vals = dict(zip(names, (ps[:, :m] * scales[:m]).T))
     gain = vals.pop("gain")
-    vals["b"] = nominal.wheelbase - vals["a"]
-    vals["x_phone"] = vals.pop("phone_ahead_of_mid") + 0.5 * (vals["a"] - vals["b"])
+    _geometry(vals, nominal)
     fields = {f: getattr(nominal, f) for f in halfcar.UNITS} | vals
     return fields, gain, ps[:, m:] * scales[m:]
 
@@ -449,6 +485,7 @@ def calibrate(
     *,
     offsets_m: list[float | None] | None = None,
     band_hz: tuple[float, float] | None = None,
+    held: tuple = (),
 ) -> Calibration:
     """Fit a half-car to drives over a reference profile (module docstring).
 
@@ -473,6 +510,10 @@ def calibrate(
         :data:`MAX_OFFSET_FIX_M`.
     band_hz : (float, float), optional
         Fit band, Hz (default :data:`BAND_HZ`).
+    held : tuple of str
+        HalfCar fields the user measured: held as ``nominal``'s, not fitted (``a`` or ``b``
+        holds the centre of gravity, ``x_phone`` the phone, ``holder_hz`` or
+        ``holder_zeta`` the mount).
 
     Returns
     -------
@@ -492,18 +533,24 @@ def calibrate(
     ]
     band = _fit_band(min(d.dt for d in drives), band_hz)
     aligned = [o is None for o in given]
-    fitted = _fit(drives, profile, dx, nominal, offs, aligned, band)
-    if any(n.startswith("holder") for n in fitted.on_bound):
-        rigid = _fit(drives, profile, dx, nominal.replace(holder_hz=None), offs, aligned, band)
+    unknown = sorted(set(held) - set(halfcar.UNITS))
+    if unknown:
+        raise ValueError(f"held: unknown HalfCar field(s) {', '.join(unknown)}")
+    fitted = _fit(drives, profile, dx, nominal, offs, aligned, band, held)
+    mount_given = "holder_hz" in held or "holder_zeta" in held
+    if any(n.startswith("holder") for n in fitted.on_bound) and not mount_given:
+        rigid = _fit(
+            drives, profile, dx, nominal.replace(holder_hz=None), offs, aligned, band, held
+        )
         if len(rigid.on_bound) < len(fitted.on_bound):
             return rigid
     return fitted
 
 
-def _fit(drives, profile, dx: float, nominal: HalfCar, offs, aligned, band) -> Calibration:
+def _fit(drives, profile, dx: float, nominal: HalfCar, offs, aligned, band, held=()) -> Calibration:
     """:func:`calibrate`'s fit from the nominal car and the offsets (m); those that were
     ``aligned`` (not given) are also tried one wheelbase either way."""
-    names = _fit_names(nominal)
+    names = _fit_names(nominal, held)
     lims = bounds(nominal)
     x0 = np.array(_start(nominal, names) + [0.0] * len(drives))
     scales = np.r_[np.maximum(np.abs(x0[: len(names) - 1]), 0.1), 1.0, [0.1] * len(drives)]
@@ -714,6 +761,8 @@ def _invert_run(calibration, a, v, dt, band_hz, noise_band_hz) -> np.ndarray:
         if key not in done:
             seg = a[i0:i1] - a[i0:i1].mean()
             done = {key: _invert_block(calibration, seg, dt, vb, band, noise_band_hz)}
+            if calibration.iri_speed_exponent != 0.0:
+                done[key] = done[key] * (calibration.speed_gain(vb) / calibration.iri_gain)
         road[i0:i1] += wt[i0:i1] * done[key]
     return road
 

@@ -352,6 +352,13 @@ def calibration_text(record: dict | None) -> str:
             f"calibrated by an IRI gain ({record['file']}: {record['iri_gain']:.4g}, fitted at "
             f"{lo:.3g} to {hi:.3g} m/s); {drive.IRI_GAIN_NOTE}"
         )
+    if record.get("source") == "section_iri":
+        speeds = record["speeds_m_s"]
+        return (
+            f"calibrated on section IRIs ({record['file']}: at {min(speeds):.3g} to "
+            f"{max(speeds):.3g} m/s, IRI gain {record['iri_gain']:.4g} times (v / "
+            f"{record['iri_speed_ref_m_s']:.3g} m/s) ^ {record['iri_speed_exponent']:.3g})"
+        )
     r2 = ", ".join(f"{v:.3f}" for v in record["r2"])
     bands = "; ".join(band_text(b, v) for b, v in zip(record["trusted_hz"], record["speeds_m_s"]))
     return f"calibrated ({record['file']}: R^2 {r2}, trusted band {bands})"

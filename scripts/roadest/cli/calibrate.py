@@ -10,8 +10,6 @@ import argparse
 import json
 from pathlib import Path
 
-import numpy as np
-
 from .. import calibration, drive, halfcar, profiles
 from . import _common as c
 from . import estimate
@@ -36,8 +34,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     ref.add_argument(
         "--reference-iri",
-        metavar="SECTIONS.csv",
-        help="reference IRI per section: start_m, end_m (m from each recording's first row), iri_m_per_km",
+        metavar="SECTIONS",
+        help="reference IRI per section: a GeoJSON or GeoPackage of LineString sections with an id, an "
+        "IRI property and optionally direction (+1/-1), matched to the drives by their positions; a "
+        "CSV of positions (lat_start, lon_start, lat_end, lon_end, the IRI, optionally id, direction); "
+        "or a CSV of distances (start_m, end_m from each recording's first row, the IRI)",
     )
     r.add_argument(
         "--channel", metavar="N|NAME", help="ERD channel of --reference (default: the first)"
@@ -46,19 +47,27 @@ def add_parser(sub) -> argparse.ArgumentParser:
     r.add_argument(
         "--car",
         metavar="car.yaml",
-        help="with --reference: the half-car to start from (keys: HalfCar fields, e.g. a and b for the "
-        "measured wheelbase; default the sedan); with --reference-iri: the quarter-car of estimate --car",
+        help="the half-car to start from (keys: HalfCar fields, e.g. a and b for the measured "
+        "wheelbase, held as given; default the sedan)",
     )
     r.add_argument(
-        "--estimator",
-        default=None,
-        help="with --reference-iri: the estimator whose IRI the gain corrects (default: "
-        f"{drive.DEFAULT_ESTIMATOR_TEXT})",
+        "--iri-property",
+        default="iri_m_per_km",
+        metavar="NAME",
+        help="with --reference-iri: the IRI column or property, m/km (default iri_m_per_km)",
+    )
+    r.add_argument(
+        "--iri-model",
+        choices=calibration.iri_fit.MODELS,
+        default="speed",
+        help="with --reference-iri: fit a speed-dependent gain on the prior half-car (speed, the "
+        "default), the half-car's parameters (halfcar), or both",
     )
     r.add_argument(
         "--allow-bound",
         action="store_true",
-        help="write the calibration even when a parameter ended on a bound (a failed fit)",
+        help="write the calibration even when it failed (with --reference: a parameter on a bound; "
+        "with --reference-iri: the sections held out predicted badly)",
     )
     c.add_speed_args(r, False, " (constant; only when the recordings have no speed column)")
     estimate.add_reader_args(r)
@@ -69,8 +78,14 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 def read_halfcar(path: str | None) -> tuple[halfcar.HalfCar, str]:
     """The nominal half-car: :data:`roadest.halfcar.SEDAN` with a YAML's fields replaced."""
+    car, label, _ = read_halfcar_given(path)
+    return car, label
+
+
+def read_halfcar_given(path: str | None) -> tuple[halfcar.HalfCar, str, list[str]]:
+    """:func:`read_halfcar` and the fields the YAML gives (held as given by the fit)."""
     if path is None:
-        return halfcar.SEDAN, "the default sedan (roadest.halfcar.SEDAN)"
+        return halfcar.SEDAN, "the default sedan (roadest.halfcar.SEDAN)", []
     data = c.read_yaml(path, "car file")
     fields = list(halfcar.UNITS)
     if not isinstance(data, dict):
@@ -81,9 +96,14 @@ def read_halfcar(path: str | None) -> tuple[halfcar.HalfCar, str]:
             f"car file {path}: unknown half-car key(s) {', '.join(map(str, unknown))}; known: {', '.join(fields)}"
         )
     try:
-        return halfcar.SEDAN.replace(**data), f"{path} (the sedan with {', '.join(data)})"
+        car = halfcar.SEDAN.replace(**data)
     except (ValueError, TypeError) as exc:
         raise CLIError(f"car file {path}: {exc}") from None
+    return (
+        car,
+        f"{path} (the sedan with {', '.join(data)})",
+        [n for n in halfcar.UNITS if n in data],
+    )
 
 
 def _check_out(path: str) -> None:
@@ -108,7 +128,7 @@ def _recordings(args, quiet: bool):
 
 
 def _profile_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
-    nominal, label = read_halfcar(args.car)
+    nominal, label, given = read_halfcar_given(args.car)
     try:
         x, y, _ = profiles.read_profile(args.reference, args.channel)
     except ValueError as exc:
@@ -135,11 +155,11 @@ def _profile_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
         "one wheelbase either way ...",
     )
     try:
-        cal = calibration.calibrate(drives, gy, dx, nominal)  # aligns again, as above
+        cal = calibration.calibrate(drives, gy, dx, nominal, held=tuple(given))  # aligns again
     except ValueError as exc:
         raise CLIError(str(exc)) from None
     record = _profile_record(args, cal, gx[0], corrs)
-    lines = _profile_lines(args, cal, nominal, record)
+    lines = _profile_lines(args, cal, nominal, record, given)
     return {"calibration": cal, "record": record}, lines, _bound_failures(cal, nominal)
 
 
@@ -180,7 +200,7 @@ def _profile_record(args, cal, x0: float, corrs) -> dict:
     return record
 
 
-def _profile_lines(args, cal, nominal, record) -> list[str]:
+def _profile_lines(args, cal, nominal, record, given=()) -> list[str]:
     """What ``roadest calibrate --reference`` prints."""
     lines = [f"Half-car calibrated on {len(record['drives'])} drive(s) over {args.reference}:"]
     for dct in record["drives"]:
@@ -188,27 +208,41 @@ def _profile_lines(args, cal, nominal, record) -> list[str]:
             f"  {dct['recording']}: at {dct['offset_m']:.2f} m on the reference, mean {dct['mean_speed_m_s']:.3g} m/s, "
             f"R^2 = {dct['r2']:.4f}, trusted band {c.band_text(dct['trusted_hz'], dct['mean_speed_m_s'])}"
         )
+    fitted = [
+        n
+        for n in calibration.FIT_FIELDS
+        if not (n.startswith("holder") and cal.car.holder_hz is None)
+        and not calibration.fit.is_held("phone_ahead_of_mid" if n == "x_phone" else n, given)
+    ]
     lines.append(
         "  fitted: "
-        + ", ".join(
-            f"{n} = {getattr(cal.car, n):.4g} {_unit(n)}".rstrip()
-            for n in calibration.FIT_FIELDS
-            if not (n.startswith("holder") and cal.car.holder_hz is None)
-        )
+        + ", ".join(f"{n} = {getattr(cal.car, n):.4g} {_unit(n)}".rstrip() for n in fitted)
         + f", gain = {cal.gain:.4g}"
+        + (" (b = wheelbase - a)" if "a" in fitted else "")
     )
     if nominal.holder_hz is not None and cal.car.holder_hz is None:
         lines.append(
             "  the holder's resonance was not seen in the fit band (its frequency or damping "
             "ended on a bound): the phone is fitted as on a rigid mount"
         )
-    lines.append(
-        "  kept nominal: "
-        + ", ".join(
-            f"{n} = {getattr(cal.car, n):.4g} {_unit(n)}".rstrip()
-            for n in ("m_body", "b", "k_tyre_front", "k_tyre_rear", "m_wheel_front", "m_wheel_rear")
+    if given:
+        lines.append(
+            f"  held as given ({args.car}): "
+            + ", ".join(f"{n} = {_value_text(getattr(cal.car, n))} {_unit(n)}".rstrip() for n in given)
+        )  # fmt: skip
+    kept = [
+        n
+        for n in halfcar.UNITS
+        if n not in set(fitted) | set(given) | ({"b"} if "a" in fitted else set())
+    ]
+    kept = [n for n in kept if not (n.startswith("holder") and cal.car.holder_hz is None)]
+    if kept:
+        lines.append(
+            "  kept nominal: "
+            + ", ".join(
+                f"{n} = {_value_text(getattr(cal.car, n))} {_unit(n)}".rstrip() for n in kept
+            )
         )
-    )
     return lines
 
 
@@ -217,81 +251,129 @@ def _unit(name: str) -> str:
     return "" if unit == "1" else unit
 
 
-def _read_reference_iri(path: str) -> list[tuple[float, float, float]]:
-    import pandas as pd
+def _iri_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
+    from .. import reference_iri
 
-    if not Path(path).is_file():
-        raise CLIError(f"--reference-iri {path} does not exist")
     try:
-        df = pd.read_csv(path)
-    except Exception as exc:  # pandas raises several types for unreadable files
-        raise CLIError(f"cannot read --reference-iri {path}: {str(exc).splitlines()[0]}") from None
-    need = ["start_m", "end_m", "iri_m_per_km"]
-    missing = [k for k in need if k not in df.columns]
-    if missing:
-        raise CLIError(
-            f"--reference-iri {path} needs columns {', '.join(need)}; missing {', '.join(missing)}"
-        )
-    v = df[need].apply(pd.to_numeric, errors="coerce").to_numpy(float)
-    bad = np.flatnonzero(~np.all(np.isfinite(v), axis=1) | (v[:, 1] <= v[:, 0]) | (v[:, 2] < 0))
-    if bad.size:
-        raise CLIError(
-            f"--reference-iri {path}: row {bad[0]} must have numbers with start_m < end_m and iri_m_per_km >= 0"
-        )
-    return [tuple(r) for r in v]
-
-
-def _gain_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
-    sections = _read_reference_iri(args.reference_iri)
-    car, car_label, prior = c.read_car(args.car)
-    est, ref, speeds, left_out = [], [], [], 0
-    for path, rec in zip(args.recordings, _recordings(args, quiet)):
-        name = args.estimator or drive.default_estimator(rec.sensors)
-        options = drive.confined_options(name, rec.sensors)
-        if prior and estimate.est_name_is(name, "adaptive"):
-            options["car_prior"] = prior
-        c.say(quiet, f"estimating {path} with {name!r} on {car_label} (uncalibrated) ...")
-        try:
-            rep = drive.drive_report(rec, name, car, label=path, **options)
-        except ValueError as exc:
-            raise CLIError(str(exc)) from None
-        for start, end, value in sections:
-            piece = next(
-                (e for e in rep.estimates
-                 if (e.k0 + e.report.start) * rep.dx <= start and end <= (e.k0 + e.report.stop - 1) * rep.dx),
-                None,
-            )  # fmt: skip
-            if piece is None:
-                left_out += 1
-                continue
-            xs = (piece.k0 + np.arange(piece.report.start, piece.report.stop)) * rep.dx
-            est.append(
-                float(calibration.section_iri(xs, piece.elevation[piece.report], [(start, end)])[0])
-            )
-            ref.append(value)
-            speeds.append(piece.stretch.mean_speed)
-    if not est:
-        raise CLIError(
-            f"no section of --reference-iri {args.reference_iri} lies inside an estimated stretch of the "
-            f"recordings ({drive.recording.MARGIN_M:g} m are left out at each end of each)"
-        )
-    try:
-        g = calibration.calibrate_iri_gain(est, ref)
-    except ValueError as exc:
+        ref = reference_iri.read_reference(args.reference_iri, args.iri_property)
+    except reference_iri.ReferenceError as exc:
         raise CLIError(str(exc)) from None
-    gain = calibration.IriGain(g, (min(speeds), max(speeds)), name, args.car or "", len(est))
-    err = 100 * np.abs(g * np.array(est) / np.maximum(np.array(ref), 1e-12) - 1)
-    record = drive.calibration_record(gain, args.out)
-    record.update(sections_left_out=left_out, residual_mean_pct=float(np.mean(err)))
+    nominal, label, given = read_halfcar_given(args.car)
+    drives, tables, matched = [], [], []
+    for path, rec in zip(args.recordings, _recordings(args, quiet)):
+        if "a1" not in rec.sensors:
+            raise CLIError(f"{path}: a calibration needs a1; the recording has {', '.join(rec.sensors)}")  # fmt: skip
+        lat = lon = None
+        if rec.fixes is not None:
+            lat, lon = rec.fixes.at(rec.time)
+        try:
+            d = calibration.drive(rec.sensors["a1"], rec.dt, distance=rec.distance)
+            table, ids = reference_iri.passes(ref, rec.distance, lat, lon)
+        except ValueError as exc:
+            raise CLIError(f"{path}: {exc}") from None
+        c.say(quiet, f"  {path}: {len(table)} pass(es) over the sections of {args.reference_iri}")
+        if len(table):
+            drives.append(d)
+            tables.append(table)
+            matched.append((path, ids))
+    if not drives:
+        how = (
+            "their distances (m from each recording's first row) lie beyond every recording"
+            if ref.table is not None
+            else f"no recording passes within {15:g} m of a section over "
+            f"{100 * reference_iri.MIN_COVER:g} % of its length, in its direction"
+        )
+        raise CLIError(f"no section of --reference-iri {args.reference_iri} matched: {how}")
+    c.say(
+        quiet,
+        f"fitting the {args.iri_model!r} model from {label} to {sum(map(len, tables))} section "
+        f"pass(es) of {len(drives)} drive(s) ...",
+    )
+    try:
+        fit = calibration.calibrate_iri(
+            drives, tables, nominal, model=args.iri_model, held=tuple(given)
+        )
+    except ValueError as exc:
+        raise CLIError(f"--reference-iri {args.reference_iri}: {exc}") from None
+    cal = fit.calibration
+    record = drive.calibration_record(cal, args.out)
+    record.update(
+        fit.as_dict(),
+        model=args.iri_model,
+        reference_iri=args.reference_iri,
+        drives=[
+            {"recording": p, "mean_speed_m_s": v, "sections": ids}
+            for (p, ids), v in zip(matched, cal.speeds)
+        ],
+    )
+    lo, hi = min(cal.speeds), max(cal.speeds)
     lines = [
-        f"IRI gain fitted on {len(est)} section(s) of {args.reference_iri}: {g:.4g} "
-        f"(at {min(speeds):.3g} to {max(speeds):.3g} m/s; after it the sections' IRI is off by "
-        f"{np.mean(err):.1f} % in the mean)",
-        f"  NOTE: {drive.IRI_GAIN_NOTE}",
+        f"Calibrated on {fit.sections} section pass(es) of {args.reference_iri} "
+        f"({len(drives)} drive(s) at {lo:.3g} to {hi:.3g} m/s), model {args.iri_model!r}:"
     ]
-    if left_out:
-        lines.append(f"  {left_out} section(s) left out: not inside an estimated stretch")
-    return {"calibration": gain, "record": record}, lines, []
+    by = {}
+    for p in fit.parameters:
+        by.setdefault(p.status, []).append(p)
+    for status in ("fitted", "on bound"):
+        if status in by:
+            lines.append(f"  {status}: " + ", ".join(_param_text(p) for p in by[status]))
+    if "held at prior (undetermined)" in by:
+        lines.append(
+            "  held at the prior (the section IRIs do not determine them): "
+            + ", ".join(f"{p.name} = {p.value:.4g} {_unit(p.name)}".rstrip() for p in by["held at prior (undetermined)"])
+        )  # fmt: skip
+    if given:
+        lines.append(
+            f"  held as given ({args.car}): "
+            + ", ".join(f"{n} = {_value_text(getattr(cal.car, n))} {_unit(n)}".rstrip() for n in given)
+        )  # fmt: skip
+    rest = [n for n in halfcar.UNITS if n not in set(given) | _fields_of(fit.parameters)]
+    lines.append(
+        f"  held at the prior car ({label}): "
+        + ", ".join(f"{n} = {_value_text(getattr(cal.car, n))} {_unit(n)}".rstrip() for n in rest)
+    )
+    lines.append(
+        f"  sections' IRI after the fit: {fit.residual_pct:.1f} % off in the mean; each half of "
+        f"them predicted from the other: {fit.held_out_pct:.1f} %"
+        + "".join(f"; {v:.3g} m/s predicted from the others: {e:.1f} %" for v, e in fit.speed_out_pct.items())
+    )  # fmt: skip
+    if hi < 1.3 * lo:
+        lines.append(
+            "  NOTE: the drives' speeds are less than 1.3 times apart: the speed dependence is "
+            "not determined; the IRI is trusted at "
+            + (f"{lo:.3g} m/s only" if hi < 1.02 * lo else f"{lo:.3g} to {hi:.3g} m/s only")
+        )
+    else:
+        lines.append(
+            f"  trusted at {lo:.3g} to {hi:.3g} m/s and somewhat beyond (docs/real-car.md)"
+        )
+    failures = [fit.refused] if fit.refused else []
+    return {"calibration": cal, "record": record}, lines, failures
+
+
+def _fields_of(parameters) -> set[str]:
+    """The HalfCar fields the fit's parameters set (``a`` sets ``b``; the phone ``x_phone``)."""
+    out = set()
+    for p in parameters:
+        out |= {"a": {"a", "b"}, "phone_ahead_of_mid": {"x_phone"}}.get(p.name, {p.name})
+    return out
+
+
+def _value_text(v) -> str:
+    return "none (rigid mount)" if v is None else f"{v:.4g}"
+
+
+def _param_text(p) -> str:
+    unit = _unit(p.name)
+    sd = ""
+    if p.sd == p.sd:  # not NaN
+        sd = (
+            f" +- {100 * p.sd:.2g} %"
+            if p.name not in calibration.iri_fit.LINEAR
+            else f" +- {p.sd:.2g}"
+        )
+        sd += " (1 sd)"
+    return f"{p.name} = {p.value:.4g}{(' ' + unit) if unit else ''}{sd}"
 
 
 def run(args) -> int:
@@ -300,7 +382,9 @@ def run(args) -> int:
     _check_out(args.out)
     if args.reference_iri and args.channel:
         raise CLIError("--channel chooses an ERD channel of --reference; --reference-iri has none")
-    fit = _gain_fit if args.reference_iri else _profile_fit
+    if args.reference and (args.iri_property != "iri_m_per_km" or args.iri_model != "speed"):
+        raise CLIError("--iri-property and --iri-model go with --reference-iri, not --reference")
+    fit = _iri_fit if args.reference_iri else _profile_fit
     result, lines, failures = fit(args, quiet)
     record = result["record"]
     record["failed"] = bool(failures)
@@ -309,13 +393,7 @@ def run(args) -> int:
     if write:
         cal = result["calibration"]
         with c.writing(args.out) as tmp:
-            if isinstance(cal, calibration.IriGain):
-                import yaml
-
-                record_ = {**cal.to_dict(), "note": drive.IRI_GAIN_NOTE}
-                Path(tmp).write_text(yaml.safe_dump(record_, sort_keys=False))
-            else:
-                cal.to_yaml(tmp)
+            cal.to_yaml(tmp)
     record["written"] = write
     if args.json:
         print(json.dumps(drive.json_ready(record)))
