@@ -207,7 +207,8 @@ def passes(
     Returns
     -------
     table : ndarray
-        Rows ``(start_m, end_m, iri_m_per_km)``: each pass covering at least
+        Rows ``(start_m, end_m, iri_m_per_km)``: a distance table's rows within the drive, or
+        each pass covering at least
         :data:`MIN_COVER` of its section, in its section's direction where it has one.
     ids : list of str
         The section of each row.
@@ -215,7 +216,8 @@ def passes(
     d = np.asarray(distance_m, dtype=float)
     if reference.table is not None:
         t = reference.table
-        return t.copy(), [f"row {i}" for i in range(len(t))]
+        inside = np.flatnonzero((t[:, 0] >= 0.0) & (t[:, 1] <= d[-1] - d[0]))
+        return t[inside].copy(), [f"row {i}" for i in inside]
     if lat is None or lon is None:
         raise ReferenceError(
             f"--reference-iri {reference.path} places its sections by position, and the drive "

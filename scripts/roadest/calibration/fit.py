@@ -403,12 +403,13 @@ def _unpack(p, names, scales, nominal: HalfCar):
 
 
 def _geometry(vals: dict, nominal: HalfCar) -> None:
-    """``b`` and ``x_phone`` in ``vals`` from the fitted ``a`` and ``phone_ahead_of_mid``
-    (either held: the nominal car's)."""
-    vals["a"] = vals.get("a", nominal.a)
-    vals["b"] = nominal.wheelbase - vals["a"]
-    ahead = vals.pop("phone_ahead_of_mid", _phone_ahead_of_mid(nominal))
-    vals["x_phone"] = ahead + 0.5 * (vals["a"] - vals["b"])
+    """``b`` and ``x_phone`` in ``vals`` from the fitted ``a`` and ``phone_ahead_of_mid``;
+    a held one leaves the nominal car's fields (``a`` and ``b``, or ``x_phone``) as they are."""
+    if "a" in vals:
+        vals["b"] = nominal.wheelbase - vals["a"]
+    if "phone_ahead_of_mid" in vals:
+        a, b = vals.get("a", nominal.a), vals.get("b", nominal.b)
+        vals["x_phone"] = vals.pop("phone_ahead_of_mid") + 0.5 * (a - b)
 
 
 def _unpack_many(ps, names, scales, nominal: HalfCar):

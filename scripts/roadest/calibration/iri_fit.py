@@ -231,12 +231,12 @@ class _Problem:
 def to_calibration(values: dict, nominal: HalfCar, v_ref: float, speeds) -> Calibration:
     """The :class:`Calibration` of parameter ``values`` (names as :class:`Parameter`'s;
     missing ones at the prior) on the prior car ``nominal``."""
-    car = {n: v for n, v in values.items() if n in CAR_PARAMETERS}
-    fields = {k: v for k, v in car.items() if k not in ("a", "phone_ahead_of_mid")}
-    a = car.get("a", nominal.a)
-    fields.update(a=a, b=nominal.wheelbase - a)
-    ahead = car.get("phone_ahead_of_mid", _phone_ahead_of_mid(nominal))
-    fields["x_phone"] = ahead + 0.5 * (a - (nominal.wheelbase - a))
+    fields = {n: v for n, v in values.items() if n in CAR_PARAMETERS}
+    if "a" in fields:
+        fields["b"] = nominal.wheelbase - fields["a"]
+    if "phone_ahead_of_mid" in fields:
+        a, b = fields.get("a", nominal.a), fields.get("b", nominal.b)
+        fields["x_phone"] = fields.pop("phone_ahead_of_mid") + 0.5 * (a - b)
     return Calibration(
         car=nominal.replace(**fields),
         gain=1.0,
