@@ -360,30 +360,24 @@ def test_calibrate_then_estimate_calibrated(calibrated, capsys):
 
 
 @pytest.mark.heavy
-def test_calibrate_on_a_bound_is_a_failure(calibrated, capsys, monkeypatch):
-    """The command's handling of a fit that ended on a bound (the fit itself is stubbed to
-    report one: what is tested here is that the command says so and writes nothing)."""
-    from roadest import calibration
+def test_calibrate_that_predicts_badly_is_refused(calibrated, capsys, monkeypatch):
+    """The command's handling of a calibration that predicts its drive badly (the threshold
+    raised above any fit's R^2: what is tested here is that the command says so, with the
+    reason, and writes nothing unless told to)."""
+    from roadest.calibration import fit
 
     tmp, recs = calibrated
-    real = calibration.calibrate
-
-    def on_bound(*a, **k):
-        import dataclasses
-
-        return dataclasses.replace(real(*a, **k), on_bound=("k_front",))
-
-    monkeypatch.setattr(calibration, "calibrate", on_bound)
-    out = tmp / "bound.yaml"
+    monkeypatch.setattr(fit, "PREDICT_R2_MIN", 1.0)
+    out = tmp / "refused.yaml"
     status, text, err = main_out(capsys, ["calibrate", recs[0], "--reference", tmp / "reference.csv",
                                           "--out", out])  # fmt: skip
     errors = [ln for ln in err.splitlines() if ln.startswith("roadest: error:")]
     assert (
-        status == 1 and len(errors) == 1 and "k_front" in errors[0] and "--allow-bound" in errors[0]
+        status == 1 and len(errors) == 1 and "R^2" in errors[0] and "--allow-refused" in errors[0]
     )
-    assert "FAILURE: k_front ended on its bound (5000 to 1.5e+05 N/m)" in text
+    assert "FAILURE: drive 0 is predicted by its own fit with R^2 " in text
     assert not out.exists()
     status, text, err = main_out(capsys, ["calibrate", recs[0], "--reference", tmp / "reference.csv",
-                                          "--out", out, "--allow-bound", "--json"])  # fmt: skip
+                                          "--out", out, "--allow-refused", "--json"])  # fmt: skip
     doc = json.loads(text)
-    assert status == 0 and doc["failed"] is True and doc["on_bound"] == ["k_front"] and out.exists()
+    assert status == 0 and doc["failed"] is True and doc["predicted_r2"][0] > 0.99 and out.exists()

@@ -829,3 +829,121 @@ def estimate_profile(
                 confinement.confine({"road": vals}, dx, nb)["road"] * calibration.iri_gain
             )
     return x, out
+
+
+UNDETERMINED_SD = 0.5
+"""Relative standard deviation (from the fit's Jacobian) above which the drives do not
+determine a parameter."""
+PREDICT_R2_MIN = 0.9
+"""Least R^2 of a drive predicted by the calibration fitted on the other drives (one drive:
+its own R^2) below which :func:`calibrate_judged` refuses the calibration."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Judgement:
+    """What :func:`calibrate_judged` says of a calibration.
+
+    Attributes
+    ----------
+    relative_sd : dict
+        Per fitted parameter, its standard deviation over its value (from the Jacobian of the
+        fit's residual, the residual's own variance; the phone's position and the offsets in
+        m, not relative).
+    held_at_prior : tuple of str
+        Parameters that ended on a bound undetermined (relative sd above
+        :data:`UNDETERMINED_SD`), held at the nominal car's value and the fit repeated.
+    undetermined : tuple of str
+        Fitted parameters the drives do not determine (relative sd above it), kept as fitted.
+    predicted_r2 : tuple of float
+        Per drive, R^2 of its recording predicted by the fit on the other drives (one drive:
+        its own R^2).
+    refused : str
+        Why the calibration predicts badly ("" when it does not).
+    """
+
+    relative_sd: dict
+    held_at_prior: tuple
+    undetermined: tuple
+    predicted_r2: tuple
+    refused: str = ""
+
+
+def _relative_sd(c: Calibration, drives, profile, dx, nominal: HalfCar, held, band) -> dict:
+    """Per fitted parameter, its standard deviation from the Jacobian at the fit, relative to
+    its value (``phone_ahead_of_mid`` in m)."""
+    names = _fit_names(nominal, held)
+    vals = dict(zip(names, _start(c.car, names)))
+    vals["gain"] = c.gain
+    x = np.array([vals[n] for n in names] + [0.0] * len(drives))
+    scales = np.r_[np.maximum(np.abs(x[: len(names) - 1]), 0.1), 1.0, [0.1] * len(drives)]
+    p = x / scales
+    big = np.full(p.size, np.inf)
+    preds = [_Predictor(d, profile, dx, o, nominal.wheelbase, band) for d, o in zip(drives, c.offsets_m)]  # fmt: skip
+    jac = _jacobian(preds, p, (-big, big), names, scales, nominal)
+    car, gain, shifts = _unpack(p, names, scales, nominal)
+    res = np.concatenate([q.residual(car, gain, s) for q, s in zip(preds, shifts)])
+    dof = max(res.size - p.size, 1)
+    cov = np.linalg.pinv(jac.T @ jac) * float(res @ res) / dof
+    sd = np.sqrt(np.maximum(np.diag(cov), 0.0))[: len(names)] * scales[: len(names)]
+    return {
+        n: float(s if n == "phone_ahead_of_mid" else s / max(abs(vals[n]), 1e-300))
+        for n, s in zip(names, sd)
+    }
+
+
+def calibrate_judged(
+    drives: list[Drive],
+    profile,
+    dx: float,
+    nominal: HalfCar = halfcar.SEDAN,
+    *,
+    held: tuple = (),
+    band_hz: tuple[float, float] | None = None,
+) -> tuple[Calibration, Judgement]:
+    """:func:`calibrate`, judged by what it determines and what it predicts.
+
+    A parameter that ends on a bound and that the drives do not determine (its relative
+    standard deviation above :data:`UNDETERMINED_SD`) is held at the nominal car's value and
+    the fit repeated; a bound is no failure by itself. The calibration is refused (its
+    :attr:`Judgement.refused` says why) when a drive is predicted by the fit on the others
+    with R^2 below :data:`PREDICT_R2_MIN` (one drive: its own R^2).
+
+    Parameters are :func:`calibrate`'s (``held``: the HalfCar fields the user gave).
+
+    Returns
+    -------
+    calibration : Calibration
+    judgement : Judgement
+    """
+    c = calibrate(drives, profile, dx, nominal, held=held, band_hz=band_hz)
+    band = tuple(c.band_hz)
+    base = nominal if (c.car.holder_hz is None) == (nominal.holder_hz is None) else nominal.replace(holder_hz=None)  # fmt: skip
+    sd = _relative_sd(c, drives, profile, dx, base, held, band)
+    hold = tuple(n for n in c.on_bound if sd.get(n, 0.0) > UNDETERMINED_SD)
+    if hold:
+        extra = tuple("x_phone" if n == "phone_ahead_of_mid" else n for n in hold)
+        c = calibrate(drives, profile, dx, base, held=tuple(held) + extra, band_hz=band_hz,
+                      offsets_m=list(c.offsets_m))  # fmt: skip
+        held = tuple(held) + extra
+        sd = _relative_sd(c, drives, profile, dx, base, held, band)
+    undetermined = tuple(n for n, s in sd.items() if s > UNDETERMINED_SD and n != "gain")
+    predicted = []
+    if len(drives) == 1:
+        predicted = [c.r2[0]]
+    else:
+        for i, d in enumerate(drives):
+            rest = [k for k in range(len(drives)) if k != i]
+            ci = calibrate([drives[k] for k in rest], profile, dx, base, held=held,
+                           band_hz=band_hz, offsets_m=[c.offsets_m[k] for k in rest])  # fmt: skip
+            q = _Predictor(d, profile, dx, c.offsets_m[i], base.wheelbase, band)
+            res = q.residual(ci.car, ci.gain, 0.0)
+            predicted.append(float(1.0 - np.sum(res**2)))
+    refused = ""
+    worst = int(np.argmin(predicted))
+    if predicted[worst] < PREDICT_R2_MIN:
+        how = "its own fit" if len(drives) == 1 else "the fit on the other drives"
+        refused = (
+            f"drive {worst} is predicted by {how} with R^2 {predicted[worst]:.3f} (below "
+            f"{PREDICT_R2_MIN:g}): the calibration does not hold across the drives"
+        )
+    return c, Judgement(sd, hold, undetermined, tuple(predicted), refused)

@@ -64,10 +64,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "default), the half-car's parameters (halfcar), or both",
     )
     r.add_argument(
+        "--allow-refused",
         "--allow-bound",
+        dest="allow_bound",
         action="store_true",
-        help="write the calibration even when it failed (with --reference: a parameter on a bound; "
-        "with --reference-iri: the sections held out predicted badly)",
+        help="write the calibration even when it failed (a drive, or the sections held out, "
+        "predicted badly)",
     )
     c.add_speed_args(r, False, " (constant; only when the recordings have no speed column)")
     estimate.add_reader_args(r)
@@ -155,22 +157,57 @@ def _profile_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
         "one wheelbase either way ...",
     )
     try:
-        cal = calibration.calibrate(drives, gy, dx, nominal, held=tuple(given))  # aligns again
+        cal, judged = calibration.calibrate_judged(drives, gy, dx, nominal, held=tuple(given))
     except ValueError as exc:
         raise CLIError(str(exc)) from None
     record = _profile_record(args, cal, gx[0], corrs)
+    record.update(
+        relative_sd=judged.relative_sd,
+        held_at_prior=list(judged.held_at_prior),
+        undetermined=list(judged.undetermined),
+        predicted_r2=list(judged.predicted_r2),
+        held_as_given=list(given),
+    )
     lines = _profile_lines(args, cal, nominal, record, given)
-    return {"calibration": cal, "record": record}, lines, _bound_failures(cal, nominal)
+    lines += _judged_lines(cal, nominal, judged, len(drives))
+    return {"calibration": cal, "record": record}, lines, [judged.refused] if judged.refused else []
 
 
-def _bound_failures(cal, nominal) -> list[str]:
-    """One line per fitted parameter that ended on its bound (with the bound)."""
+def _judged_lines(cal, nominal, judged, n_drives: int) -> list[str]:
+    """What the fit determined, and how well it predicts."""
     lims = calibration.bounds(nominal)
-    return [
-        f"{n} ended on its bound"
-        + (f" ({lims[n][0]:.4g} to {lims[n][1]:.4g} {_unit(n)})" if n in lims else "")
-        for n in cal.on_bound
+    sd = judged.relative_sd
+    lines = [
+        "  uncertainty (1 sd): "
+        + ", ".join(
+            f"{n} {sd[n]:.2g} m" if n == "phone_ahead_of_mid" else f"{n} {100 * sd[n]:.2g} %"
+            for n in sd
+        )
     ]
+    for n in cal.on_bound:
+        if n in lims:
+            lines.append(
+                f"  {n} ended on its bound ({lims[n][0]:.4g} to {lims[n][1]:.4g} {_unit(n)}), "
+                "determined by the drives: kept"
+            )
+    if judged.held_at_prior:
+        lines.append(
+            "  held at the prior (on a bound and not determined by the drives): "
+            + ", ".join(judged.held_at_prior)
+        )
+    if judged.undetermined:
+        lines.append(
+            "  not determined by the drives (relative sd above "
+            f"{calibration.fit.UNDETERMINED_SD:g}), kept as fitted: "
+            + ", ".join(judged.undetermined)
+        )
+    r2 = ", ".join(f"{v:.4f}" for v in judged.predicted_r2)
+    lines.append(
+        f"  each drive predicted by the fit on the others: R^2 = {r2}"
+        if n_drives > 1
+        else f"  one drive: judged by its own R^2 = {r2} (give two drives to judge by prediction)"
+    )
+    return lines
 
 
 def _profile_record(args, cal, x0: float, corrs) -> dict:
@@ -400,16 +437,16 @@ def run(args) -> int:
     else:
         print("\n".join(lines))
         for f in failures:
-            print(f"  FAILURE: {f}: the fit is not a car")
+            print(f"  FAILURE: {f}")
         if write:
             print(
                 f"wrote {args.out}"
-                + (" (--allow-bound: with the FAILURE above)" if failures else "")
+                + (" (--allow-refused: with the FAILURE above)" if failures else "")
             )
     if failures and not args.allow_bound:
         raise CLIError(
             f"calibration failed: {'; '.join(failures)}; nothing written. Check that the reference is the "
-            "road driven (the correlation above), drive at two speeds at least 1.3 times apart, give the "
-            "measured wheelbase (--car with a and b), or write it anyway with --allow-bound"
+            "road driven (the correlation above), drive at two speeds at least 1.3 times apart, give what "
+            "you measured of the car (--car, e.g. m_body, a and b), or write it anyway with --allow-refused"
         )
     return 0
