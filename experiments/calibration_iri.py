@@ -14,7 +14,7 @@ sections each), at 10, 15 and 20 m/s, and the IRI per 100 m is scored against th
 profile's: mean and worst absolute error per speed. The target: 10 % mean, 20 % worst.
 
 Run: ``python experiments/calibration_iri.py [--cars suv,small,van,estate] [--methods
-gain,speed,halfcar,both,profile] [--profiler-error 3] [--seed 0]``.
+gain,speed,halfcar,both,profile] [--profiler-error 3] [--seed 0] [--speeds 10,15,20]``.
 """
 
 from __future__ import annotations
@@ -120,13 +120,13 @@ def calibrate(method: str, car, prof, drives, ref):
     return fit.calibration, fit
 
 
-def survey(car, calibration, seed: int) -> dict:
-    """Per survey speed, the absolute relative IRI error of every section (two roads each of
-    classes B, C and D)."""
+def survey(car, calibration, seed: int, speeds=SURVEY_SPEEDS) -> dict:
+    """Per survey speed (m/s), the absolute relative IRI error of every section (two roads
+    each of classes B, C and D)."""
     rng = np.random.default_rng(seed)
     roads = [iso8608.taper(iso8608.profile(k, 500.0, DX, rng), DX, 5.0) for k in "BBCCDD"]
     out = {}
-    for v in SURVEY_SPEEDS:
+    for v in speeds:
         errs = []
         for prof in roads:
             acc, dt = record(car, prof, SURVEY_X0, v, SURVEY_LENGTH, rng)
@@ -141,7 +141,8 @@ def survey(car, calibration, seed: int) -> dict:
     return out
 
 
-def measure(name: str, method: str, seed: int = 0, profiler_error_pct: float = 0.0):
+def measure(name: str, method: str, seed: int = 0, profiler_error_pct: float = 0.0,
+            speeds=SURVEY_SPEEDS):  # fmt: skip
     """``(errors per survey speed, the IriCalibration or None, CPU s of the calibration)``."""
     car = CARS[name]
     prof, drives, ref = calibration_drives(car, seed, profiler_error_pct)
@@ -149,7 +150,7 @@ def measure(name: str, method: str, seed: int = 0, profiler_error_pct: float = 0
     got = calibrate(method, car, prof, drives, ref)
     elapsed = time.process_time() - t0
     c, fit = (got, None) if isinstance(got, float) else got
-    return survey(car, c, seed + 1000), fit, elapsed
+    return survey(car, c, seed + 1000, speeds), fit, elapsed
 
 
 def _fit_lines(fit) -> list[str]:
@@ -172,12 +173,15 @@ def main(argv=None) -> int:
     p.add_argument("--methods", default=",".join(METHODS))
     p.add_argument("--profiler-error", type=float, default=0.0, help="per cent per section")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--speeds", default=",".join(f"{v:g}" for v in SURVEY_SPEEDS),
+                   help="survey speeds, m/s")  # fmt: skip
     args = p.parse_args(argv)
+    speeds = tuple(float(v) for v in args.speeds.split(","))
     print(f"profiler error {args.profiler_error:g} %; IRI per 100 m, mean / worst abs. error")
-    print("car      method    " + "  ".join(f"{v:>4.0f} m/s    " for v in SURVEY_SPEEDS))
+    print("car      method    " + "  ".join(f"{v:>4.0f} m/s    " for v in speeds))
     for name in args.cars.split(","):
         for method in args.methods.split(","):
-            errs, fit, elapsed = measure(name, method, args.seed, args.profiler_error)
+            errs, fit, elapsed = measure(name, method, args.seed, args.profiler_error, speeds)
             cells = "  ".join(
                 f"{100 * e.mean():5.1f} / {100 * e.max():5.1f}" for e in errs.values()
             )
