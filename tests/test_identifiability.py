@@ -6,10 +6,9 @@ calibrated on the sections' IRI with the half-car's parameters free
 (roadest.calibration.calibrate_iri, model ``"halfcar"``). Surveys are scored on other roads of
 classes B to D at 10, 15 and 20 m/s against roadest.iri on the true profile."""
 
-import numpy as np
 import pytest
-from conftest import experiment
 
+from conftest import experiment
 from roadest import calibration as cal
 from roadest.calibration import fit
 

@@ -8,8 +8,8 @@ import math
 
 import numpy as np
 import pytest
-from conftest import experiment
 
+from conftest import experiment
 from roadest import calibration as cal
 
 E = experiment("calibration_iri")

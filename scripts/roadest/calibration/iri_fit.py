@@ -64,6 +64,9 @@ REFUSE_PCT = 10.0
 refused."""
 MARGIN_M = 20.0
 """Sections within this distance of the start or end of an inverted run are left out, m."""
+TRUSTED_SPEEDS = (0.8, 1.1)
+"""The survey speeds the calibration holds at, as fractions of the slowest and the fastest
+calibration drive's (measured, docs/real-car.md)."""
 DX_M = 0.05
 """Grid of the estimated profile the IRI is computed on, m."""
 

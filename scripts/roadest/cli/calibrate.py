@@ -381,9 +381,12 @@ def _iri_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
             + (f"{lo:.3g} m/s only" if hi < 1.02 * lo else f"{lo:.3g} to {hi:.3g} m/s only")
         )
     else:
+        below, above = calibration.iri_fit.TRUSTED_SPEEDS
         lines.append(
-            f"  trusted at {lo:.3g} to {hi:.3g} m/s and somewhat beyond (docs/real-car.md)"
+            f"  trusted at {below * lo:.3g} to {above * hi:.3g} m/s ({below:g} times the slowest "
+            f"drive's speed to {above:g} times the fastest; docs/real-car.md)"
         )
+        record["trusted_speeds_m_s"] = [below * lo, above * hi]
     failures = [fit.refused] if fit.refused else []
     return {"calibration": cal, "record": record}, lines, failures
 
