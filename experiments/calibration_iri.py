@@ -6,7 +6,7 @@ is known (roadest.iri on the true profile, optionally with a profiler's error of
 ``halfcar.simulate`` at 500 Hz through the recorder's 100 Hz logger with 0.02 m/s^2 noise. It
 is then calibrated five ways, all from the default sedan with the car's wheelbase (split
 45 / 55): ``gain`` (one gain on the IRI of ``wiener`` on the paper's quarter-car, fitted on
-both drives: ``roadest calibrate --reference-iri`` before the half-car fit), ``speed``,
+both drives: ``calibration.calibrate_iri_gain``), ``speed``,
 ``halfcar`` and ``both`` (:func:`roadest.calibration.calibrate_iri`'s models), and
 ``profile`` (:func:`roadest.calibration.calibrate` on the reference profile itself). Each
 calibration then surveys other roads, two each of classes B, C and D (500 m, four 100 m

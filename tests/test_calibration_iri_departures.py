@@ -1,5 +1,5 @@
 """What calibration from section IRIs costs where its input departs from the ideal: a gain alone
-(the calibration before the speed-dependent fit), the profiler's own error in the sections'
+(on the uncalibrated quarter-car estimate), the profiler's own error in the sections'
 IRI, and sections that are not the road driven (refused).
 
 The drives are experiments/calibration_iri.py's (seed 0), as in tests/test_calibration_iri.py."""
@@ -15,7 +15,7 @@ E = experiment("calibration_iri")
 
 @pytest.mark.heavy
 def test_the_gain_alone_misses_away_from_its_speeds():
-    # Before: one gain on the quarter-car estimate's IRI, fitted on the same two drives,
+    # One gain on the quarter-car estimate's IRI, fitted on the same two drives,
     # misses the target on the SUV at 10 m/s (measured 28.4 % mean, 36.8 % worst) and on the
     # van at 10 and 20 m/s (18.1 / 23.1 %, 25.9 / 36.2 %).
     errs, _, _ = E.measure("suv", "gain", seed=0)

@@ -6,6 +6,7 @@ calibrated on the sections' IRI with the half-car's parameters free
 (roadest.calibration.calibrate_iri, model ``"halfcar"``). Surveys are scored on other roads of
 classes B to D at 10, 15 and 20 m/s against roadest.iri on the true profile."""
 
+import numpy as np
 import pytest
 
 from conftest import experiment
@@ -69,3 +70,38 @@ def test_an_undetermined_parameter_on_a_bound_is_held_at_its_prior(suv, monkeypa
     print(c.on_bound, j)
     assert j.held_at_prior == ("i_pitch",) and c.car.i_pitch == nominal.i_pitch
     assert "i_pitch" not in j.relative_sd
+
+
+def test_the_command_holds_and_lists_the_given_fields(suv, tmp_path, capsys):
+    # roadest calibrate --reference with the body mass and axle distances in --car: they are
+    # held as given (b = 1.5 m in the file written, listed as given, not as kept nominal) and
+    # the centre of gravity is not fitted.
+    import pandas as pd
+    import yaml
+
+    from roadest import cli
+
+    prof, drives, _ = suv
+    ref = tmp_path / "reference.csv"
+    x = np.arange(prof.size) * E.DX
+    pd.DataFrame({"distance_m": x, "elevation_m": prof}).to_csv(ref, index=False)
+    recs = []
+    for d in drives:
+        path = tmp_path / f"cal{d.speed:.0f}.csv"
+        t = np.arange(d.accel.size) * d.dt
+        pd.DataFrame({"time": t, "a1": d.accel, "speed": d.speed}).to_csv(path, index=False)
+        recs.append(str(path))
+    car = tmp_path / "car.yaml"
+    car.write_text("m_body: 900\na: 1.3\nb: 1.5\n")
+    out = tmp_path / "suv.yaml"
+    status = cli.main(["calibrate", *recs, "--reference", str(ref), "--car", str(car),
+                       "--out", str(out)])  # fmt: skip
+    text = capsys.readouterr().out
+    print(text)
+    assert status == 0
+    lines = {ln.split(":")[0].strip(): ln for ln in text.splitlines() if ":" in ln}
+    assert "m_body = 900 kg, a = 1.3 m, b = 1.5 m" in lines[f"held as given ({car})"]
+    assert " a = " not in lines["fitted"] and " b = " not in lines["kept nominal"]
+    assert "m_body" not in lines["kept nominal"]
+    data = yaml.safe_load(out.read_text())["car"]
+    assert (data["m_body"], data["a"], data["b"]) == (900.0, 1.3, 1.5)
