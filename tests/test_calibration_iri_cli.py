@@ -132,7 +132,10 @@ def test_the_fit_holds_what_the_car_file_gives(files, capsys, tmp_path):
     status, text, err = main_out(capsys, argv)
     assert status == 0, err
     doc = json.loads(text)
-    held = {p["name"]: p["value"] for p in doc["parameters"] if p["status"] == "held (given)"}
+    assert doc["parameters"]["b"] == 1.5  # the calibrated car's fields, as for a profile
+    held = {
+        p["name"]: p["value"] for p in doc["fit"]["parameters"] if p["status"] == "held (given)"
+    }
     assert held == {"m_body": 900.0, "a": 1.3, "b": 1.5, "x_phone": -0.3}
     c = cal.Calibration.from_yaml(str(out))
     assert (c.car.m_body, c.car.a, c.car.b, c.car.x_phone) == (900.0, 1.3, 1.5, -0.3)

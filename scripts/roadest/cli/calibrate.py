@@ -335,7 +335,7 @@ def _iri_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
     cal = fit.calibration
     record = drive.calibration_record(cal, args.out)
     record.update(
-        fit.as_dict(),
+        fit=fit.as_dict(),
         model=args.iri_model,
         reference_iri=args.reference_iri,
         drives=[
