@@ -28,6 +28,8 @@ POSITION_COLUMNS = ("lat_start", "lon_start", "lat_end", "lon_end")
 """The columns of a CSV of positions (degrees)."""
 DISTANCE_COLUMNS = ("start_m", "end_m")
 """The columns of a distance table (m from each recording's first row)."""
+TOLERANCE_M = 15.0
+"""Largest distance of a drive point from its section, m."""
 MIN_COVER = 0.9
 """Least share of a section's length a pass must cover to be used."""
 
@@ -187,7 +189,7 @@ def passes(
     lat=None,
     lon=None,
     *,
-    tolerance_m: float = 15.0,
+    tolerance_m: float = TOLERANCE_M,
     step_m: float = 0.5,
 ) -> tuple[np.ndarray, list[str]]:
     """The passes of one drive over the reference's sections, in the drive's distance.

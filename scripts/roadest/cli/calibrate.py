@@ -317,7 +317,7 @@ def _iri_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
         how = (
             "their distances (m from each recording's first row) lie beyond every recording"
             if ref.table is not None
-            else f"no recording passes within {15:g} m of a section over "
+            else f"no recording passes within {reference_iri.TOLERANCE_M:g} m of a section over "
             f"{100 * reference_iri.MIN_COVER:g} % of its length, in its direction"
         )
         raise CLIError(f"no section of --reference-iri {args.reference_iri} matched: {how}")
