@@ -51,3 +51,25 @@ def test_sections_of_another_road_are_refused():
     fit = cal.calibrate_iri(ds, [table] * 2, E.nominal_for(car))
     print(f"another road: held-out {fit.held_out_pct:.1f} %: {fit.refused}")
     assert "predicted" in fit.refused and fit.held_out_pct > cal.iri_fit.REFUSE_PCT
+
+
+@pytest.mark.heavy
+def test_one_speed_leaves_the_exponent_at_its_prior_and_three_check_the_middle():
+    # One drive (12 m/s): the sections' IRIs cannot tell how the level moves with speed, so
+    # the exponent is undetermined and held at 0 (a gain). Three drives (12, 15, 18 m/s): the
+    # middle speed is predicted by the fit on the other two.
+    car = E.CARS["suv"]
+    prof, drives, ref = E.calibration_drives(car, seed=0)
+    rng = np.random.default_rng(3)
+    drives.insert(1, (*E.record(car, prof, E.CAL_X0, 15.0, E.CAL_LENGTH, rng), 15.0))
+    ds = [cal.drive(a, dt, speed=v) for a, dt, v in drives]
+    table = np.column_stack([np.array(E.CAL_SECTIONS), ref])
+    one = cal.calibrate_iri(ds[:1], [table], E.nominal_for(car))
+    status = {p.name: (p.status, p.value) for p in one.parameters}
+    print(status)
+    assert status["speed_exponent"] == ("held at prior (undetermined)", 0.0)
+    assert status["gain"][0] == "fitted" and one.calibration.iri_speed_exponent == 0.0
+    three = cal.calibrate_iri(ds, [table] * 3, E.nominal_for(car))
+    print(three.speed_out_pct, three.held_out_pct)
+    assert list(three.speed_out_pct) == [15.0] and three.refused == ""
+    assert three.speed_out_pct[15.0] < 8.0  # measured 4.6 % (held-out sections 5.4 %)
