@@ -45,6 +45,7 @@ PLACED = {
     "roadest.segments": "user",
     "roadest.stretches": "user",
     "roadest.sections": "user",
+    "roadest.reference_iri": "user",
     "roadest.recording": "user",
     "roadest.drive": "user",
     "roadest.survey": "user",
