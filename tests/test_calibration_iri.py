@@ -93,3 +93,19 @@ def test_iri_target_across_speeds(fits, name):
     assert all(p.sd < 0.1 * p.prior_sd for p in fit.parameters)  # measured <= 0.066 of it
     for (v, e), (mean, _) in zip(errs.items(), MEASURED[name]):
         assert e.mean() < min(0.10, 0.02 * mean) and e.max() < 0.20, (name, v)
+
+
+def test_bad_inputs_raise_one_clear_line():
+    rng = np.random.default_rng(1)
+    d = cal.drive(rng.standard_normal(4000), 0.01, speed=15.0)  # 600 m
+    good = [[100.0, 200.0, 3.0]]
+    with pytest.raises(ValueError, match="model must be one of speed, halfcar, both"):
+        cal.calibrate_iri([d], [good], model="gain")
+    with pytest.raises(ValueError, match=r"one table per drive \(1\), got 2"):
+        cal.calibrate_iri([d], [good, good])
+    with pytest.raises(ValueError, match="unknown HalfCar field"):
+        cal.calibrate_iri([d], [good], held=("mass",))
+    with pytest.raises(ValueError, match="start_m < end_m and iri_m_per_km > 0"):
+        cal.calibrate_iri([d], [[[200.0, 100.0, 3.0]]])
+    with pytest.raises(ValueError, match="lie inside the inverted runs"):
+        cal.calibrate_iri([d], [[[590.0, 700.0, 3.0]]])  # beyond the drive's last 20 m
