@@ -291,6 +291,15 @@ class Calibration:
         Fitted parameters that ended on a bound (empty for a sound fit).
     iri_gain : float
         Gain on the IRI of :func:`estimate_profile` (1: none; see :func:`calibrate_iri_gain`).
+    iri_speed_exponent : float
+        Exponent ``beta`` of the speed-dependent gain ``(v / iri_speed_ref_m_s) ** beta`` on
+        each inverted block at its speed ``v`` (0: none; fitted by
+        :func:`roadest.calibration.calibrate_iri`).
+    iri_speed_ref_m_s : float
+        Speed at which the speed-dependent gain is 1, m/s.
+    source : str
+        ``"profile"`` (fitted to a reference profile, :func:`calibrate`) or ``"section_iri"``
+        (fitted to a reference IRI per section, :func:`roadest.calibration.calibrate_iri`).
     """
 
     car: HalfCar
@@ -302,6 +311,16 @@ class Calibration:
     trusted_hz: tuple
     on_bound: tuple = ()
     iri_gain: float = 1.0
+    iri_speed_exponent: float = 0.0
+    iri_speed_ref_m_s: float = 15.0
+    source: str = "profile"
+
+    def speed_gain(self, v: float) -> float:
+        """The gain on a block inverted at speed ``v`` (m/s): ``iri_gain`` times the
+        speed-dependent gain (exactly ``iri_gain`` without one)."""
+        if self.iri_speed_exponent == 0.0:
+            return self.iri_gain
+        return self.iri_gain * (v / self.iri_speed_ref_m_s) ** self.iri_speed_exponent
 
     @property
     def trusted_cycles_m(self) -> tuple:
@@ -348,11 +367,21 @@ class Calibration:
             return cls.from_dict(yaml.safe_load(fh))
 
 
-def _fit_names(nominal: HalfCar) -> list[str]:
+def _fit_names(nominal: HalfCar, held=()) -> list[str]:
     names = ["phone_ahead_of_mid" if n == "x_phone" else n for n in FIT_FIELDS]
     if nominal.holder_hz is None:
         names = [n for n in names if not n.startswith("holder")]
-    return names + ["gain"]
+    return [n for n in names if not is_held(n, held)] + ["gain"]
+
+
+def is_held(name: str, held) -> bool:
+    """Whether the fitted parameter ``name`` is held by the given HalfCar fields ``held``
+    (``a`` by ``a`` or ``b``, ``phone_ahead_of_mid`` by ``x_phone``)."""
+    if name == "a":
+        return "a" in held or "b" in held
+    if name == "phone_ahead_of_mid":
+        return "x_phone" in held
+    return name in held
 
 
 def _phone_ahead_of_mid(car: HalfCar) -> float:
@@ -369,9 +398,18 @@ def _start(nominal: HalfCar, names: list[str]) -> list[float]:
 def _unpack(p, names, scales, nominal: HalfCar):
     vals = dict(zip(names, p[: len(names)] * scales[: len(names)]))
     gain = vals.pop("gain")
-    vals["b"] = nominal.wheelbase - vals["a"]
-    vals["x_phone"] = vals.pop("phone_ahead_of_mid") + 0.5 * (vals["a"] - vals["b"])
+    _geometry(vals, nominal)
     return nominal.replace(**vals), gain, p[len(names) :] * scales[len(names) :]
+
+
+def _geometry(vals: dict, nominal: HalfCar) -> None:
+    """``b`` and ``x_phone`` in ``vals`` from the fitted ``a`` and ``phone_ahead_of_mid``;
+    a held one leaves the nominal car's fields (``a`` and ``b``, or ``x_phone``) as they are."""
+    if "a" in vals:
+        vals["b"] = nominal.wheelbase - vals["a"]
+    if "phone_ahead_of_mid" in vals:
+        a, b = vals.get("a", nominal.a), vals.get("b", nominal.b)
+        vals["x_phone"] = vals.pop("phone_ahead_of_mid") + 0.5 * (a - b)
 
 
 def _unpack_many(ps, names, scales, nominal: HalfCar):
@@ -380,8 +418,7 @@ def _unpack_many(ps, names, scales, nominal: HalfCar):
     m = len(names)
     vals = dict(zip(names, (ps[:, :m] * scales[:m]).T))
     gain = vals.pop("gain")
-    vals["b"] = nominal.wheelbase - vals["a"]
-    vals["x_phone"] = vals.pop("phone_ahead_of_mid") + 0.5 * (vals["a"] - vals["b"])
+    _geometry(vals, nominal)
     fields = {f: getattr(nominal, f) for f in halfcar.UNITS} | vals
     return fields, gain, ps[:, m:] * scales[m:]
 
@@ -449,6 +486,7 @@ def calibrate(
     *,
     offsets_m: list[float | None] | None = None,
     band_hz: tuple[float, float] | None = None,
+    held: tuple = (),
 ) -> Calibration:
     """Fit a half-car to drives over a reference profile (module docstring).
 
@@ -473,6 +511,10 @@ def calibrate(
         :data:`MAX_OFFSET_FIX_M`.
     band_hz : (float, float), optional
         Fit band, Hz (default :data:`BAND_HZ`).
+    held : tuple of str
+        HalfCar fields the user measured: held as ``nominal``'s, not fitted (``a`` or ``b``
+        holds the centre of gravity, ``x_phone`` the phone, ``holder_hz`` or
+        ``holder_zeta`` the mount).
 
     Returns
     -------
@@ -492,18 +534,24 @@ def calibrate(
     ]
     band = _fit_band(min(d.dt for d in drives), band_hz)
     aligned = [o is None for o in given]
-    fitted = _fit(drives, profile, dx, nominal, offs, aligned, band)
-    if any(n.startswith("holder") for n in fitted.on_bound):
-        rigid = _fit(drives, profile, dx, nominal.replace(holder_hz=None), offs, aligned, band)
+    unknown = sorted(set(held) - set(halfcar.UNITS))
+    if unknown:
+        raise ValueError(f"held: unknown HalfCar field(s) {', '.join(unknown)}")
+    fitted = _fit(drives, profile, dx, nominal, offs, aligned, band, held)
+    mount_given = "holder_hz" in held or "holder_zeta" in held
+    if any(n.startswith("holder") for n in fitted.on_bound) and not mount_given:
+        rigid = _fit(
+            drives, profile, dx, nominal.replace(holder_hz=None), offs, aligned, band, held
+        )
         if len(rigid.on_bound) < len(fitted.on_bound):
             return rigid
     return fitted
 
 
-def _fit(drives, profile, dx: float, nominal: HalfCar, offs, aligned, band) -> Calibration:
+def _fit(drives, profile, dx: float, nominal: HalfCar, offs, aligned, band, held=()) -> Calibration:
     """:func:`calibrate`'s fit from the nominal car and the offsets (m); those that were
     ``aligned`` (not given) are also tried one wheelbase either way."""
-    names = _fit_names(nominal)
+    names = _fit_names(nominal, held)
     lims = bounds(nominal)
     x0 = np.array(_start(nominal, names) + [0.0] * len(drives))
     scales = np.r_[np.maximum(np.abs(x0[: len(names) - 1]), 0.1), 1.0, [0.1] * len(drives)]
@@ -714,6 +762,8 @@ def _invert_run(calibration, a, v, dt, band_hz, noise_band_hz) -> np.ndarray:
         if key not in done:
             seg = a[i0:i1] - a[i0:i1].mean()
             done = {key: _invert_block(calibration, seg, dt, vb, band, noise_band_hz)}
+            if calibration.iri_speed_exponent != 0.0:
+                done[key] = done[key] * (calibration.speed_gain(vb) / calibration.iri_gain)
         road[i0:i1] += wt[i0:i1] * done[key]
     return road
 
@@ -779,3 +829,121 @@ def estimate_profile(
                 confinement.confine({"road": vals}, dx, nb)["road"] * calibration.iri_gain
             )
     return x, out
+
+
+UNDETERMINED_SD = 0.5
+"""Relative standard deviation (from the fit's Jacobian) above which the drives do not
+determine a parameter."""
+PREDICT_R2_MIN = 0.9
+"""Least R^2 of a drive predicted by the calibration fitted on the other drives (one drive:
+its own R^2) below which :func:`calibrate_judged` refuses the calibration."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Judgement:
+    """What :func:`calibrate_judged` says of a calibration.
+
+    Attributes
+    ----------
+    relative_sd : dict
+        Per fitted parameter, its standard deviation over its value (from the Jacobian of the
+        fit's residual, the residual's own variance; the phone's position and the offsets in
+        m, not relative).
+    held_at_prior : tuple of str
+        Parameters that ended on a bound undetermined (relative sd above
+        :data:`UNDETERMINED_SD`), held at the nominal car's value and the fit repeated.
+    undetermined : tuple of str
+        Fitted parameters the drives do not determine (relative sd above it), kept as fitted.
+    predicted_r2 : tuple of float
+        Per drive, R^2 of its recording predicted by the fit on the other drives (one drive:
+        its own R^2).
+    refused : str
+        Why the calibration predicts badly ("" when it does not).
+    """
+
+    relative_sd: dict
+    held_at_prior: tuple
+    undetermined: tuple
+    predicted_r2: tuple
+    refused: str = ""
+
+
+def _relative_sd(c: Calibration, drives, profile, dx, nominal: HalfCar, held, band) -> dict:
+    """Per fitted parameter, its standard deviation from the Jacobian at the fit, relative to
+    its value (``phone_ahead_of_mid`` in m)."""
+    names = _fit_names(nominal, held)
+    vals = dict(zip(names, _start(c.car, names)))
+    vals["gain"] = c.gain
+    x = np.array([vals[n] for n in names] + [0.0] * len(drives))
+    scales = np.r_[np.maximum(np.abs(x[: len(names) - 1]), 0.1), 1.0, [0.1] * len(drives)]
+    p = x / scales
+    big = np.full(p.size, np.inf)
+    preds = [_Predictor(d, profile, dx, o, nominal.wheelbase, band) for d, o in zip(drives, c.offsets_m)]  # fmt: skip
+    jac = _jacobian(preds, p, (-big, big), names, scales, nominal)
+    car, gain, shifts = _unpack(p, names, scales, nominal)
+    res = np.concatenate([q.residual(car, gain, s) for q, s in zip(preds, shifts)])
+    dof = max(res.size - p.size, 1)
+    cov = np.linalg.pinv(jac.T @ jac) * float(res @ res) / dof
+    sd = np.sqrt(np.maximum(np.diag(cov), 0.0))[: len(names)] * scales[: len(names)]
+    return {
+        n: float(s if n == "phone_ahead_of_mid" else s / max(abs(vals[n]), 1e-300))
+        for n, s in zip(names, sd)
+    }
+
+
+def calibrate_judged(
+    drives: list[Drive],
+    profile,
+    dx: float,
+    nominal: HalfCar = halfcar.SEDAN,
+    *,
+    held: tuple = (),
+    band_hz: tuple[float, float] | None = None,
+) -> tuple[Calibration, Judgement]:
+    """:func:`calibrate`, judged by what it determines and what it predicts.
+
+    A parameter that ends on a bound and that the drives do not determine (its relative
+    standard deviation above :data:`UNDETERMINED_SD`) is held at the nominal car's value and
+    the fit repeated; a bound is no failure by itself. The calibration is refused (its
+    :attr:`Judgement.refused` says why) when a drive is predicted by the fit on the others
+    with R^2 below :data:`PREDICT_R2_MIN` (one drive: its own R^2).
+
+    Parameters are :func:`calibrate`'s (``held``: the HalfCar fields the user gave).
+
+    Returns
+    -------
+    calibration : Calibration
+    judgement : Judgement
+    """
+    c = calibrate(drives, profile, dx, nominal, held=held, band_hz=band_hz)
+    band = tuple(c.band_hz)
+    base = nominal if (c.car.holder_hz is None) == (nominal.holder_hz is None) else nominal.replace(holder_hz=None)  # fmt: skip
+    sd = _relative_sd(c, drives, profile, dx, base, held, band)
+    hold = tuple(n for n in c.on_bound if sd.get(n, 0.0) > UNDETERMINED_SD)
+    if hold:
+        extra = tuple("x_phone" if n == "phone_ahead_of_mid" else n for n in hold)
+        c = calibrate(drives, profile, dx, base, held=tuple(held) + extra, band_hz=band_hz,
+                      offsets_m=list(c.offsets_m))  # fmt: skip
+        held = tuple(held) + extra
+        sd = _relative_sd(c, drives, profile, dx, base, held, band)
+    undetermined = tuple(n for n, s in sd.items() if s > UNDETERMINED_SD and n != "gain")
+    predicted = []
+    if len(drives) == 1:
+        predicted = [c.r2[0]]
+    else:
+        for i, d in enumerate(drives):
+            rest = [k for k in range(len(drives)) if k != i]
+            ci = calibrate([drives[k] for k in rest], profile, dx, base, held=held,
+                           band_hz=band_hz, offsets_m=[c.offsets_m[k] for k in rest])  # fmt: skip
+            q = _Predictor(d, profile, dx, c.offsets_m[i], base.wheelbase, band)
+            res = q.residual(ci.car, ci.gain, 0.0)
+            predicted.append(float(1.0 - np.sum(res**2)))
+    refused = ""
+    worst = int(np.argmin(predicted))
+    if predicted[worst] < PREDICT_R2_MIN:
+        how = "its own fit" if len(drives) == 1 else "the fit on the other drives"
+        refused = (
+            f"drive {worst} is predicted by {how} with R^2 {predicted[worst]:.3f} (below "
+            f"{PREDICT_R2_MIN:g}): the calibration does not hold across the drives"
+        )
+    return c, Judgement(sd, hold, undetermined, tuple(predicted), refused)
