@@ -35,6 +35,11 @@ SPEED_WINDOW_S = 1.0
 BAND_SPEED_QUANTILE = 0.05
 """Distance quantile of the speed passed to the estimators (see the module docstring)."""
 SPEED_COLUMNS = {"speed": 1.0, "speed_kmh": KMH}
+MAX_SPEED_M_S = 70.0
+"""The fastest a survey vehicle drives, m/s (252 km/h): a step between position fixes that is
+faster is a position jump, bridged (:func:`bridge_jumps`)."""
+BRIDGE_WINDOW_S = 5.0
+"""A position jump is bridged at the mean speed over this long before and after it, s."""
 """Speed columns and the factor that turns them into m/s."""
 
 # ----------------------------------------------------------------------------- time
@@ -198,13 +203,18 @@ class Fixes:
     lat, lon : ndarray
         Position, degrees (WGS84).
     distance : ndarray
-        Path length from the first fix, m (:func:`wgs84_distance` between successive fixes).
+        Path length from the first fix, m (:func:`wgs84_distance` between successive fixes;
+        across a position jump, bridged: :func:`bridge_jumps`).
+    jumps : tuple of (float, float, float, float)
+        Per position jump: the time of the fix before it and the time between the fixes (s),
+        their distance apart and the path length bridged in its place (m).
     """
 
     time: np.ndarray
     lat: np.ndarray
     lon: np.ndarray
     distance: np.ndarray
+    jumps: tuple[tuple[float, float, float, float], ...] = ()
 
     def at(self, t) -> tuple[np.ndarray, np.ndarray]:
         """Latitude and longitude at times ``t`` (s), linear between fixes, held at the ends."""
@@ -250,8 +260,56 @@ def position_fixes(
             "or a constant speed"
         )
     t, p, q = time[keep], lat[keep], lon[keep]
-    s = np.concatenate([[0.0], np.cumsum(wgs84_distance(p[:-1], q[:-1], p[1:], q[1:]))])
-    return Fixes(t, p, q, s)
+    steps, jumps = bridge_jumps(np.diff(t), wgs84_distance(p[:-1], q[:-1], p[1:], q[1:]))
+    jumps = tuple((float(t[i]), *rest) for i, *rest in jumps)
+    return Fixes(t, p, q, np.concatenate([[0.0], np.cumsum(steps)]), jumps)
+
+
+def bridge_jumps(
+    dt: np.ndarray, apart: np.ndarray, max_speed: float = MAX_SPEED_M_S
+) -> tuple[np.ndarray, tuple[tuple[int, float, float, float], ...]]:
+    """Path steps between successive fixes with each position jump bridged.
+
+    A run of steps faster than ``max_speed`` is a jump (the phone lost its lock and found it
+    elsewhere, or a fix is off; a logger that puts its fixes on the sensor's clock spreads
+    one over many steps): no vehicle covered it, and the path length across it is unknown.
+    It is bridged at the mean speed of the steps that are not jumps within
+    :data:`BRIDGE_WINDOW_S` before and after it, times its duration.
+
+    Parameters
+    ----------
+    dt : ndarray
+        Time between successive fixes, s (> 0).
+    apart : ndarray
+        Distance between them, m.
+    max_speed : float
+        The fastest plausible speed, m/s.
+
+    Returns
+    -------
+    steps : ndarray
+        Path length of each step, m.
+    jumps : tuple of (int, float, float, float)
+        Per jump: the index of its first step, its duration (s), the distance apart and the
+        length bridged (m).
+    """
+    dt, apart = np.asarray(dt, dtype=float), np.asarray(apart, dtype=float)
+    jump = apart / dt > max_speed
+    t = np.concatenate([[0.0], np.cumsum(dt)])  # the steps' start times, and the last end
+    steps = apart.copy()
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], jump.astype(np.int8), [0]])))
+    out = []
+    for i0, i1 in zip(edges[::2], edges[1::2]):  # a run of jump steps, [i0, i1)
+        near = ~jump & (
+            ((t[1:] <= t[i0]) & (t[1:] > t[i0] - BRIDGE_WINDOW_S))
+            | ((t[:-1] >= t[i1]) & (t[:-1] < t[i1] + BRIDGE_WINDOW_S))
+        )
+        v = apart[near].sum() / dt[near].sum() if near.any() else 0.0
+        steps[i0:i1] = v * dt[i0:i1]
+        out.append(
+            (int(i0), float(t[i1] - t[i0]), float(apart[i0:i1].sum()), float(steps[i0:i1].sum()))
+        )
+    return steps, tuple(out)
 
 
 def moving_average(x: np.ndarray, width: int) -> np.ndarray:

@@ -14,7 +14,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from . import calibration as calib
-from . import estimators, profile_files, recording
+from . import conditioning, estimators, profile_files, recording
 from . import sections as sections_mod
 from .recording import DX_M, SEGMENT_M, Piece, Recording, Stretch, StretchEstimate
 
@@ -171,13 +171,20 @@ def check_sensors(est: estimators.Estimator, rec: Recording, label: str) -> None
 
 
 def recording_notes(rec: Recording) -> list[str]:
-    """What a user should know about a recording: resampling, and a rate too low for the IRI."""
+    """What a user should know about a recording: resampling, position jumps bridged, and a
+    rate too low for the IRI."""
     g = rec.grid
     notes = []
     if g.resampled:
         notes.append(
             f"resampled to a uniform {g.dt * 1e3:.4g} ms grid ({g.irregular} step(s) more than "
             f"{recording.JITTER:.0%} off the median)"
+        )
+    for t0, dt, apart, bridged in rec.fixes.jumps if rec.fixes is not None else ():
+        notes.append(
+            f"the positions jump {apart:.0f} m in {dt:.1f} s at t = {t0:.1f} s, faster than"
+            f" {conditioning.MAX_SPEED_M_S:g} m/s: the path there is bridged at the speed around"
+            f" it ({bridged:.0f} m); segments across it carry the jump's distance error"
         )
     v_top = float(np.max(rec.speed))
     if v_top > 0 and g.rate_hz / 2 / v_top < 1.0:

@@ -217,7 +217,8 @@ def add_drive(records: list[dict], rec: Recording) -> list[LineString]:
     records : list of dict
         From :func:`segment_records`; gain ``mean_speed_m_s`` (segment length over the time
         taken, stops included) and, when ``rec`` has positions, ``start_lat``,
-        ``start_lon``, ``end_lat``, ``end_lon`` (degrees).
+        ``start_lon``, ``end_lat``, ``end_lon`` (degrees); a segment across a position jump
+        (:func:`roadest.conditioning.bridge_jumps`) is flagged.
     rec : Recording
 
     Returns
@@ -234,6 +235,11 @@ def add_drive(records: list[dict], rec: Recording) -> list[LineString]:
             continue
         (la, lb), (oa, ob) = rec.fixes.at([ta, tb])
         r.update(start_lat=float(la), start_lon=float(oa), end_lat=float(lb), end_lon=float(ob))
+        for t0, dur, apart, _ in rec.fixes.jumps:
+            if ta < t0 + dur and tb > t0:
+                why = f"the positions jump {apart:.0f} m at t = {t0:.1f} s (bridged): where it lies is uncertain"
+                r["flag"] = True
+                r["flag_reason"] = "; ".join(x for x in (r.get("flag_reason"), why) if x)
         inner = (rec.fixes.time > ta) & (rec.fixes.time < tb)
         coords = [[float(oa), float(la)]]
         coords += [[float(o), float(a)] for o, a in zip(rec.fixes.lon[inner], rec.fixes.lat[inner])]
