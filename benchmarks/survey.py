@@ -1,181 +1,486 @@
 """Benchmark of the survey on a simulated network with known truth (docs/survey.md, "Benchmark").
 
-Roads are straight lines in a local projection near Gyor, cut into 100 m sections; each
-direction of travel has its own random ISO 8608 road (another wheel path). Each drive runs
-one road in one direction at a constant speed (12 to 22 m/s) in the paper's quarter-car
-(``calibrated``: the nominal car the estimator assumes) or in a car 30 % heavier and 30 %
-stiffer (``uncalibrated``), recorded as a phone logs it: ``a1`` at 100 Hz with noise at
-20 dB, GPS at 1 Hz with 3 m of noise, written as a plain CSV. The survey's stages run in
-this process (the library's cost, without Snakemake's start-up per job). Reported: CPU
-seconds per stage, km of drive per CPU second, peak memory, the per-section IRI error
-against the truth (ORACLE: it reads the true road) and the interval's coverage, for each car.
+Roads are gently curving lines (a sine of 30 m over 1.5 km) in a local projection near Gyor,
+cut into 100 m sections; each direction of travel has its own random ISO 8608 road (class B
+or C per road: another wheel path). A drive runs 2 to 5 km of one road in one direction in
+its lane (1.75 m right of the centre line) in one of four cars (the paper's quarter-car and
+three others), with its speed varying: a cruise speed of 11 to 20 m/s that wanders by 6 %,
+and slow-downs (to 4 m/s up to 60 % of the cruise, braking at 1.8 m/s^2, accelerating at
+1.2 m/s^2) every 0.6 to 1.5 km. It is written as phyphox writes it (a zip of
+Accelerometer.csv, three axes at 100 Hz with gravity and noise at 20 dB on the vertical, and
+Location.csv, 1 Hz fixes off the accelerometer's clock with a GPS error that wanders, AR(1)
+of 2 m and 30 s plus 1 m white, per axis, and a Doppler speed with 0.15 m/s of noise).
 
-    .venv/bin/python benchmarks/survey.py [--roads 2] [--road-m 1000] [--passes 3] [--seed 1]
+Each car is calibrated by ``roadest calibrate`` (an IRI gain) on three drives over a reference
+road of its own with a known IRI per section; every drive is then surveyed twice, with its
+car's calibration file (**calibrated**) and without (**uncalibrated**, the nominal car). The
+survey's stages run in a pool of ``--jobs`` processes (the library's cost, without
+Snakemake's start-up per job). Reported: wall time, CPU seconds per stage, km of drive per CPU
+second, peak memory, the aggregation's cost at 1/8, 1/4, 1/2 and all of the drives, and per
+section and direction the IRI error against the truth (ORACLE: it reads the true road) and
+the interval's coverage, for both surveys.
+
+    .venv/bin/python benchmarks/survey.py            # the small run (6 km, 24 drives)
+    .venv/bin/python benchmarks/survey.py --full     # 50 km, 200 drives of 2 to 5 km, 4 cars
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
+import io
 import json
+import multiprocessing
 import resource
 import tempfile
 import time
+import zipfile
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy import signal
+from scipy import signal, stats
 
 from roadest import geo, iri, iso8608, noise, vehicle
-from roadest.survey import stages
+from roadest.survey import aggregate, estimate, stages
 
 LAT0, LON0 = 47.69, 17.63
 DX = 0.05
 DT = 1e-3
 RATE_DECIMATE = 10  # 1 kHz simulation, 100 Hz recording
 SECTION_M = 100.0
+LANE_M = 1.75
+LEAD_M = 40.0  # recorded before the drive's first metre and after its last
+PAD_M = 100.0  # the profiles run this far beyond each road's ends
+ROAD_GAP_M = 400.0
+TOLERANCE_M = 15.0
+CAL_ROAD_M = 1200.0
+CAL_SPEEDS = (12.0, 16.0, 20.0)
+P = vehicle.PAPER_CAR
 CARS = {
-    "calibrated": vehicle.PAPER_CAR,
-    "uncalibrated": dataclasses.replace(
-        vehicle.PAPER_CAR, m1=1.3 * vehicle.PAPER_CAR.m1, k1=1.3 * vehicle.PAPER_CAR.k1
-    ),
+    "a": P,
+    "b": dataclasses.replace(P, m1=1.3 * P.m1, k1=1.3 * P.k1),
+    "c": dataclasses.replace(P, m1=0.8 * P.m1, c1=1.4 * P.c1),
+    "d": dataclasses.replace(P, k1=0.75 * P.k1, k2=1.2 * P.k2, c1=0.8 * P.c1),
+}
+SIZES = {
+    "small": {"roads": 2, "road_m": 3000.0, "drives": 24, "km": (1.5, 2.5)},
+    "full": {"roads": 10, "road_m": 5000.0, "drives": 200, "km": (2.0, 5.0)},
 }
 
+# ----------------------------------------------------------------------------- the world
 
-def network(n_roads: int, road_m: float):
-    """Roads ``k`` from (0, 300 k) east for ``road_m``; sections of 100 m; GeoDataFrame."""
+
+def centreline(k: int, road_m: float) -> np.ndarray:
+    """Road ``k``'s centre line, points (x, y) 1 m apart in x, m in the local projection, cut
+    at ``road_m`` of arc length; column 2 is the arc length."""
+    x = np.arange(0.0, 1.2 * road_m, 1.0)
+    y = ROAD_GAP_M * k + 30.0 * np.sin(2 * np.pi * x / 1500.0 + k)
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
+    keep = s <= road_m
+    return np.column_stack([x[keep], y[keep], s[keep]])
+
+
+def along(line: np.ndarray, s: np.ndarray, offset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Points at arc length ``s`` of ``line``, ``offset`` m to the left of its direction."""
+    x, y = np.interp(s, line[:, 2], line[:, 0]), np.interp(s, line[:, 2], line[:, 1])
+    h = 0.5
+    dx = np.interp(s + h, line[:, 2], line[:, 0]) - np.interp(s - h, line[:, 2], line[:, 0])
+    dy = np.interp(s + h, line[:, 2], line[:, 1]) - np.interp(s - h, line[:, 2], line[:, 1])
+    n = np.hypot(dx, dy)
+    return x - offset * dy / n, y + offset * dx / n
+
+
+def network(n_roads: int, road_m: float, crs):
+    """The sections: GeoDataFrame (``id``, LineStrings in WGS84) and each road's centre line."""
     import geopandas as gpd
     import shapely
 
-    crs = geo.local_crs([LAT0], [LON0])
-    rows, geoms = [], []
+    rows, geoms, lines = [], [], []
     for k in range(n_roads):
+        line = centreline(k, road_m)
+        lines.append(line)
         for j in range(int(road_m // SECTION_M)):
-            x = np.array([j * SECTION_M, (j + 1) * SECTION_M])
-            lat, lon = geo.to_wgs84(x, np.full(2, 300.0 * k), crs)
-            rows.append({"id": f"r{k}-{j:02d}", "road": k, "start": j * SECTION_M})
+            s = np.linspace(j * SECTION_M, (j + 1) * SECTION_M, 21)
+            x, y = along(line, s, np.zeros_like(s))
+            lat, lon = geo.to_wgs84(x, y, crs)
+            rows.append({"id": f"r{k}-{j:02d}", "road": k})
             geoms.append(shapely.LineString(np.c_[lon, lat]))
-    return gpd.GeoDataFrame(rows, geometry=geoms, crs=geo.WGS84), crs
+    return gpd.GeoDataFrame(rows, geometry=geoms, crs=geo.WGS84), lines
 
 
-def drive_csv(path, road, direction, road_m, profile, car, speed, crs, rng) -> None:
-    """One drive over road ``road`` in ``direction``, 40 m run-in and run-out beyond its ends."""
-    lead = 40.0
-    t_sim = vehicle.road_to_time(profile, DX, speed, DT)
-    a1 = vehicle.simulate(car, t_sim, DT).sensors()["a1"]
+def speed_profile(length_m: float, rng, slow_downs: bool = True, v0: float | None = None):
+    """Travel ``u(t)`` (m) at 20 Hz over ``length_m``: a wandering cruise speed with slow-downs
+    and rate-limited accelerations; returns (t, u, v)."""
+    v0 = float(rng.uniform(11.0, 20.0)) if v0 is None else v0
+    zones, u = [], float(rng.uniform(200.0, 900.0))
+    while slow_downs and u < length_m - 100.0:
+        zones.append((u, u + rng.uniform(60.0, 200.0), rng.uniform(4.0, 0.6 * v0)))
+        u += float(rng.uniform(600.0, 1500.0))
+    wave, phase = float(rng.uniform(400.0, 900.0)), float(rng.uniform(0, 2 * np.pi))
+    h, t, u, v = 0.05, [0.0], [0.0], [v0]
+    while u[-1] < length_m:
+        target = v0 * (1 + 0.06 * np.sin(2 * np.pi * u[-1] / wave + phase))
+        for a, b, vmin in zones:
+            # brake early enough to reach vmin at the zone's start
+            if a - (v[-1] ** 2 - vmin**2) / (2 * 1.8) <= u[-1] <= b:
+                target = min(target, vmin)
+        dv = float(np.clip(target - v[-1], -1.8 * h, 1.2 * h))
+        v.append(v[-1] + dv)
+        u.append(u[-1] + h * (v[-2] + v[-1]) / 2)
+        t.append(t[-1] + h)
+    return np.array(t), np.array(u), np.array(v)
+
+
+def phyphox_zip(path: Path, name: str, t, a1, along_acc, fixes: pd.DataFrame, rng) -> None:
+    """Write a phyphox export: Accelerometer.csv (phone flat, z up) and Location.csv."""
+    n = t.size
+    sd = 0.02
+    acc = pd.DataFrame({
+        "Time (s)": t,
+        "X (m/s^2)": rng.normal(0, sd, n),
+        "Y (m/s^2)": along_acc + rng.normal(0, sd, n),
+        "Z (m/s^2)": a1 + 9.81,
+    })  # fmt: skip
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
+        for member, frame in (("Accelerometer.csv", acc), ("Location.csv", fixes)):
+            buf = io.StringIO()
+            frame.to_csv(buf, index=False, float_format="%.9E")
+            z.writestr(f"{name}/{member}", buf.getvalue())
+
+
+def record(path: Path, name: str, car, profile, u0: float, u_at, xy_at, length_m, rng, **kw):
+    """Simulate one drive of ``length_m`` from travel ``u0`` and write it (:func:`phyphox_zip`).
+
+    ``profile`` is the road along the travel on ``u = u_at + i DX``; ``xy_at(u)`` gives the
+    lane's position (x, y) at travel ``u``. Returns the drive's length recorded, m."""
+    th, uh, vh = speed_profile(length_m + 2 * LEAD_M, rng, **kw)
+    t_sim = np.arange(0.0, th[-1], DT)
+    u = u0 - LEAD_M + np.interp(t_sim, th, uh)
+    z = np.interp(u, u_at + DX * np.arange(profile.size), profile)
+    a1 = vehicle.simulate(car, z, DT).sensors()["a1"]
     a1 = signal.decimate(a1, RATE_DECIMATE, ftype="fir", zero_phase=True)
-    a1 = noise.add_noise(a1, 20.0, rng) + 9.81
+    a1 = noise.add_noise(a1, 20.0, rng)
     t = np.arange(a1.size) * DT * RATE_DECIMATE
-    s = speed * t - lead  # travelled along the road from its start (direction +1) or end
-    x = s if direction == 1 else road_m - s
-    fix_t = np.floor(t)  # 1 Hz fixes, held between updates
-    fx = (speed * fix_t - lead) if direction == 1 else road_m - (speed * fix_t - lead)
-    gps = rng.normal(0, 3.0, (int(fix_t[-1]) + 1, 2))
-    e = fx + gps[fix_t.astype(int), 0]
-    n = 300.0 * road + gps[fix_t.astype(int), 1]
-    lat, lon = geo.to_wgs84(e, n, crs)
-    del x
-    pd.DataFrame({"time": t, "a1": a1, "lat": lat, "lon": lon}).to_csv(path, index=False)
+    along_acc = np.interp(t, th[1:], np.diff(vh) / np.diff(th))
+    # 1 Hz fixes, off the accelerometer's clock; GPS error AR(1) (2 m, 30 s) + 1 m white
+    tf = np.arange(rng.uniform(0.2, 0.9), t[-1] - 0.1, 1.0)
+    tf = tf + rng.normal(0, 0.01, tf.size)
+    phi = np.exp(-1.0 / 30.0)
+    err = np.zeros((tf.size, 2))
+    err[0] = rng.normal(0, 2.0, 2)
+    for i in range(1, tf.size):
+        err[i] = phi * err[i - 1] + rng.normal(0, 2.0 * np.sqrt(1 - phi**2), 2)
+    err += rng.normal(0, 1.0, err.shape)
+    uf = u0 - LEAD_M + np.interp(tf, th, uh)
+    x, y = xy_at(uf)
+    lat, lon = geo.to_wgs84(x + err[:, 0], y + err[:, 1], CRS)
+    vf = np.interp(tf, th, vh) + rng.normal(0, 0.15, tf.size)
+    fixes = pd.DataFrame({
+        "Time (s)": tf, "Latitude (°)": lat, "Longitude (°)": lon,
+        "Height (m)": 120.0 + rng.normal(0, 2, tf.size), "Velocity (m/s)": np.maximum(vf, 0),
+        "Direction (°)": np.zeros(tf.size), "Horizontal Accuracy (m)": rng.uniform(3, 6, tf.size),
+        "Vertical Accuracy (°)": rng.uniform(3, 6, tf.size),
+    })  # fmt: skip
+    phyphox_zip(path, name, t, a1, along_acc, fixes, rng)
+    return float(uh[-1])
+
+
+# ----------------------------------------------------------------------------- the survey
+
+CRS = geo.local_crs([LAT0], [LON0])
+WORLD: dict = {}  # set before the pool forks: lines, profiles, road_m, work, net, calibrations
+
+
+def lane(k: int, d: int):
+    """``xy_at(u)`` for road ``k`` in direction ``d`` (travel ``u`` from the road's start
+    in that direction)."""
+    line, road_m = WORLD["lines"][k], WORLD["road_m"]
+
+    def xy_at(u):
+        s = u if d == 1 else road_m - u
+        return along(line, s, np.full_like(s, -LANE_M * d))
+
+    return xy_at
+
+
+def pass_speeds(profile_path: str, matches: pd.DataFrame) -> list[dict]:
+    """Per matched run: the lowest and highest speed within it (from the profile's time), m/s."""
+    frame, _ = estimate.read(profile_path, stages.PROFILE)
+    x, t = frame["distance_m"].to_numpy(), frame["time_s"].to_numpy()
+    out = []
+    for r in matches.itertuples():
+        grid = np.arange(r.start_m, r.end_m + 1e-9, 5.0)
+        v = np.diff(grid) / np.maximum(np.diff(np.interp(grid, x, t)), 1e-9)
+        out.append({"id": r.id, "direction": int(r.direction), "start_m": float(r.start_m),
+                    "v_min": float(v.min()) if v.size else np.nan,
+                    "v_max": float(v.max()) if v.size else np.nan})  # fmt: skip
+    return out
+
+
+def run_drive(spec: dict) -> dict:
+    """Simulate one drive and run its stages twice (with and without its car's calibration)."""
+    w, did, k, d = WORLD["work"], spec["id"], spec["road"], spec["direction"]
+    rng = np.random.default_rng(spec["seed"])
+    cpu = {}
+    c = time.process_time()
+    path = w / f"{did}.zip"
+    recorded = record(path, did, CARS[spec["car"]], WORLD["profiles"][(k, d)], spec["u0"],
+                      -PAD_M, lane(k, d), spec["length_m"], rng)  # fmt: skip
+    cpu["simulate"] = time.process_time() - c
+    out = {"id": did, "car": spec["car"], "km": (recorded) / 1000.0, "matches": {}}
+    for mode, cal in (("calibrated", WORLD["calibrations"][spec["car"]]), ("uncalibrated", None)):
+        p, s, m = (str(w / f"{did}.{mode}.{x}.parquet") for x in ("p", "s", "m"))
+        for stage, call, call_args in (
+            ("profile", stages.profile, (str(path), cal, p, did, spec["car"])),
+            ("segments", stages.segments, (p, s, 100.0)),
+            ("matches", stages.matches, (p, WORLD["net"], m, TOLERANCE_M)),
+        ):
+            c = time.process_time()
+            call(*call_args)
+            cpu[stage] = cpu.get(stage, 0.0) + time.process_time() - c
+        out["matches"][mode] = m
+        if mode == "calibrated":
+            out["speeds"] = pass_speeds(p, estimate.read(m, stages.MATCHES)[0])
+        Path(p).unlink()
+    path.unlink()
+    out["cpu"] = cpu
+    return out
+
+
+def calibrate_car(name: str, car, rng) -> str:
+    """``roadest calibrate`` (an IRI gain) for ``car`` on drives over its own reference road."""
+    from roadest.cli import main as cli
+
+    w = WORLD["work"]
+    road = iso8608.profile("B", CAL_ROAD_M + 2 * PAD_M, DX, rng)
+    n_sec = int((CAL_ROAD_M - 2 * LEAD_M) // SECTION_M)
+    # the recording starts LEAD_M before travel 0; sections along the drive's distance
+    ref = []
+    for j in range(n_sec):
+        a = LEAD_M + j * SECTION_M
+        i0 = int(round((a + PAD_M) / DX))  # distance = travel
+        ref.append({"start_m": a, "end_m": a + SECTION_M,
+                    "iri_m_per_km": iri.iri(road[i0 : i0 + int(SECTION_M / DX) + 1], DX)})  # fmt: skip
+    pd.DataFrame(ref).to_csv(w / f"ref-{name}.csv", index=False)
+    line = np.column_stack([np.arange(0.0, 3000.0), np.full(3000, -5000.0), np.arange(0.0, 3000.0)])
+    drives = []
+    for v in CAL_SPEEDS:
+        p = w / f"cal-{name}-{v:g}.zip"
+        record(p, p.stem, car, road, LEAD_M, -PAD_M,
+               lambda u: along(line, u, np.full_like(u, -LANE_M)),
+               CAL_ROAD_M - 2 * LEAD_M, rng, slow_downs=False, v0=v)  # fmt: skip
+        drives.append(str(p))
+    out = str(w / f"cal-{name}.yaml")
+    assert cli(["calibrate", *drives, "--reference-iri", str(w / f"ref-{name}.csv"),
+                "--out", out, "--json"]) == 0  # fmt: skip
+    return out
+
+
+def truth_table(n_roads: int, road_m: float) -> dict:
+    """ORACLE: the true IRI of each section and direction, from the simulated roads."""
+    out = {}
+    n = int(SECTION_M / DX)
+    for k in range(n_roads):
+        for d in (1, -1):
+            p = WORLD["profiles"][(k, d)]
+            for j in range(int(road_m // SECTION_M)):
+                a = j * SECTION_M if d == 1 else road_m - (j + 1) * SECTION_M  # along the travel
+                i0 = int(round((a + PAD_M) / DX))
+                out[(f"r{k}-{j:02d}", d)] = iri.iri(p[i0 : i0 + n + 1], DX)
+    return out
+
+
+def scored(table: pd.DataFrame, truth: dict) -> pd.DataFrame:
+    t = table[table["passes"] > 0].copy()
+    t["truth"] = [truth[(i, d)] for i, d in zip(t["id"], t["direction"])]
+    t["err_pct"] = 100.0 * (t["iri_m_per_km"] - t["truth"]) / t["truth"]
+    t["covered"] = (t["ci_low"] <= t["truth"]) & (t["truth"] <= t["ci_high"])
+    return t
+
+
+def interval_check(passes: pd.DataFrame, truth: dict) -> dict:
+    """The per-pass errors against the truth (ORACLE) and the coverage of other intervals on
+    the same passes: the passes' own t-interval (two passes or more) and the interval with the
+    per-pass model's sd replaced by the pooled scatter between passes over the survey."""
+    p = passes.copy()
+    p["truth"] = [truth[(i, d)] for i, d in zip(p["id"], p["direction"])]
+    p["rel"] = p["iri_m_per_km"] / p["truth"] - 1
+    g = p.groupby(["id", "direction"])
+    rec = g.agg(n=("rel", "size"), m=("iri_m_per_km", "mean"), sd=("iri_m_per_km", "std"),
+                truth=("truth", "first"))  # fmt: skip
+    multi = rec[rec["n"] >= 2]
+    pooled_rel_sd = float(np.sqrt(np.sum((multi["n"] - 1) * (multi["sd"] / multi["m"]) ** 2)
+                                  / np.sum(multi["n"] - 1)))  # fmt: skip
+    pooled_df = float(np.sum(multi["n"] - 1))
+    tq = stats.t.ppf(0.975, multi["n"] - 1)
+    half = tq * multi["sd"] / np.sqrt(multi["n"])
+    own = float(
+        ((multi["m"] - half <= multi["truth"]) & (multi["truth"] <= multi["m"] + half)).mean()
+    )
+    half = stats.t.ppf(0.975, pooled_df) * pooled_rel_sd * rec["m"] / np.sqrt(rec["n"])
+    pooled = float(((rec["m"] - half <= rec["truth"]) & (rec["truth"] <= rec["m"] + half)).mean())
+    per_car = p.groupby("car")["rel"].agg(["mean", "std"]) * 100
+    return {
+        "pass_error_mean_pct": round(100 * float(p["rel"].mean()), 2),
+        "pass_error_sd_pct": round(100 * float(p["rel"].std()), 2),
+        "pass_error_by_car_pct": {c: [round(r["mean"], 2), round(r["std"], 2)] for c, r in per_car.iterrows()},
+        "between_pass_rel_sd_pct": round(100 * pooled_rel_sd, 2),
+        "records_with_2_passes_or_more": int(len(multi)),
+        "coverage_passes_own_t_interval": round(own, 4),
+        "coverage_pooled_scatter_interval": round(pooled, 4),
+    }  # fmt: skip
+
+
+def all_passes(match_paths: dict, lengths: dict) -> pd.DataFrame:
+    """Every pass the aggregation uses (:func:`aggregate.passes_of`), with drive and car."""
+    out = []
+    for did, path in match_paths.items():
+        m, meta = estimate.read(path, stages.MATCHES)
+        if m.empty:
+            continue
+        p = aggregate.passes_of(m, lengths)
+        p = p[(p["coverage"] >= aggregate.MIN_PASS_COVERAGE) & p["iri_m_per_km"].notna()]
+        out.append(p.assign(drive=did, car=meta["car"]))
+    return pd.concat(out, ignore_index=True)
+
+
+def summary(t: pd.DataFrame) -> dict:
+    return {
+        "records": int(len(t)),
+        "passes_per_record_median": float(t["passes"].median()),
+        "mean_error_pct": round(float(t["err_pct"].mean()), 2),
+        "per_direction_mean_error_pct": {
+            int(d): round(float(t.loc[t["direction"] == d, "err_pct"].mean()), 2) for d in (1, -1)
+        },
+        "mean_abs_error_pct": round(float(t["err_pct"].abs().mean()), 2),
+        "records_within_5pct": round(float((t["err_pct"].abs() <= 5).mean()), 4),
+        "interval_coverage": round(float(t["covered"].mean()), 4),
+        "per_direction_coverage": {
+            int(d): round(float(t.loc[t["direction"] == d, "covered"].mean()), 4) for d in (1, -1)
+        },
+    }
 
 
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--roads", type=int, default=2)
-    ap.add_argument("--road-m", type=float, default=1000.0)
-    ap.add_argument("--passes", type=int, default=3, help="passes per road, direction and car")
+    ap.add_argument("--full", action="store_true", help="50 km, 200 drives of 2 to 5 km")
+    ap.add_argument("--jobs", type=int, default=2, help="processes running the drives")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--out", help="also write the result as JSON here")
+    ap.add_argument("--work", help="keep the artifacts in this folder (default: a temporary one)")
+    ap.add_argument(
+        "--reuse",
+        action="store_true",
+        help="aggregate the drives of an earlier run in --work again (no simulation)",
+    )
     args = ap.parse_args(argv)
+    size = SIZES["full" if args.full else "small"]
     rng = np.random.default_rng(args.seed)
-    net, crs = network(args.roads, args.road_m)
-    lead = 40.0
-    total = args.road_m + 2 * lead
-    truth, profiles = {}, {}
-    for k in range(args.roads):
+    wall0 = time.perf_counter()
+    road_m, n_roads = size["road_m"], size["roads"]
+    net, lines = network(n_roads, road_m, CRS)
+    profiles = {}
+    for k in range(n_roads):
+        cls = "B" if k % 2 == 0 else "C"
         for d in (1, -1):
-            p = iso8608.profile("B", total, DX, rng)  # along the travel
-            profiles[(k, d)] = p
-            for j in range(int(args.road_m // SECTION_M)):
-                # section j spans chainage [100 j, 100 (j + 1)]; along the travel that is
-                a = j * SECTION_M if d == 1 else args.road_m - (j + 1) * SECTION_M
-                i0 = int(round((lead + a) / DX))
-                truth[(f"r{k}-{j:02d}", d)] = iri.iri(p[i0 : i0 + int(SECTION_M / DX) + 1], DX)
-    cpu = {"simulate": 0.0, "profile": 0.0, "segments": 0.0, "matches": 0.0, "aggregate": 0.0}
-    km = 0.0
-    results = {}
-    with tempfile.TemporaryDirectory() as tmp:
-        w = Path(tmp)
+            profiles[(k, d)] = iso8608.profile(cls, road_m + 2 * PAD_M, DX, rng)
+    specs = []
+    for i in range(size["drives"]):
+        length = float(rng.uniform(*size["km"])) * 1000.0
+        specs.append({
+            "id": f"d{i:03d}", "road": int(rng.integers(n_roads)),
+            "direction": int(rng.choice([1, -1])), "car": "abcd"[i % 4],
+            "u0": float(rng.uniform(0.0, road_m - length)), "length_m": length,
+            "seed": int(rng.integers(2**31)),
+        })  # fmt: skip
+    if args.reuse and not args.work:
+        ap.error("--reuse needs --work")
+    with contextlib.ExitStack() as stack:
+        w = Path(args.work or stack.enter_context(tempfile.TemporaryDirectory()))
+        w.mkdir(parents=True, exist_ok=True)
         geo.write_network(net, w / "net.gpkg")
-        for car_name, car in CARS.items():
-            matches = []
-            for k in range(args.roads):
-                for d in (1, -1):
-                    for i in range(args.passes):
-                        did = f"{car_name}-{k}-{'f' if d == 1 else 'b'}{i}"
-                        speed = float(rng.uniform(12.0, 22.0))
-                        c0 = time.process_time()
-                        drive_csv(
-                            w / f"{did}.csv",
-                            k,
-                            d,
-                            args.road_m,
-                            profiles[(k, d)],
-                            car,
-                            speed,
-                            crs,
-                            rng,
-                        )
-                        c1 = time.process_time()
-                        stages.profile(
-                            str(w / f"{did}.csv"), None, str(w / f"{did}.p.parquet"), did, car_name
-                        )
-                        c2 = time.process_time()
-                        stages.segments(
-                            str(w / f"{did}.p.parquet"), str(w / f"{did}.s.parquet"), 100.0
-                        )
-                        c3 = time.process_time()
-                        stages.matches(
-                            str(w / f"{did}.p.parquet"),
-                            str(w / "net.gpkg"),
-                            str(w / f"{did}.m.parquet"),
-                            15.0,
-                        )
-                        c4 = time.process_time()
-                        cpu["simulate"] += c1 - c0
-                        cpu["profile"] += c2 - c1
-                        cpu["segments"] += c3 - c2
-                        cpu["matches"] += c4 - c3
-                        km += total / 1000.0
-                        matches.append(str(w / f"{did}.m.parquet"))
-            c0 = time.process_time()
-            stages.network_table(str(w / "net.gpkg"), matches, str(w / f"sections-{car_name}"))
-            cpu["aggregate"] += time.process_time() - c0
-            table = pd.read_csv(w / f"sections-{car_name}.csv")
-            table["truth"] = [truth[(i, d)] for i, d in zip(table["id"], table["direction"])]
-            ok = table["iri_m_per_km"].notna()
-            err = 100.0 * (table["iri_m_per_km"] - table["truth"]) / table["truth"]
-            cover = (table["ci_low"] <= table["truth"]) & (table["truth"] <= table["ci_high"])
-            results[car_name] = {
-                "records": int(ok.sum()),
-                "of": int(len(table)),
-                "mean_error_pct": float(err[ok].mean()),
-                "mean_abs_error_pct": float(err[ok].abs().mean()),
-                "records_within_5pct": float((err[ok].abs() <= 5).mean()),
-                "per_direction_mean_error_pct": {
-                    int(d): float(err[ok & (table["direction"] == d)].mean()) for d in (1, -1)
-                },
-                "interval_coverage": float(cover[ok].mean()),
-            }
-    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    est = cpu["profile"] + cpu["segments"] + cpu["matches"] + cpu["aggregate"]
+        WORLD.update(lines=lines, profiles=profiles, road_m=road_m, work=w, net=str(w / "net.gpkg"))
+        if args.reuse:
+            done, cpu_cal, wall_drives = json.loads((w / "drives.json").read_text())
+        else:
+            c = time.process_time()
+            WORLD["calibrations"] = {n: calibrate_car(n, car, rng) for n, car in CARS.items()}
+            cpu_cal = time.process_time() - c
+            wall_drives0 = time.perf_counter()
+            with multiprocessing.get_context("fork").Pool(args.jobs) as pool:
+                done = pool.map(run_drive, specs, chunksize=1)
+            wall_drives = time.perf_counter() - wall_drives0
+            (w / "drives.json").write_text(json.dumps([done, cpu_cal, wall_drives]))
+        gains = {n: estimate.read_calibration(str(w / f"cal-{n}.yaml")).gain for n in CARS}
+        cpu = {k: sum(r["cpu"][k] for r in done) for k in done[0]["cpu"]}
+        km = sum(r["km"] for r in done)
+        truth = truth_table(n_roads, road_m)
+        lengths = {
+            sid: float(np.sum(geo.wgs84_distance(*aggregate._ends(g))))
+            for sid, g in zip(net["id"], net.geometry)
+        }
+        results, scaling = {}, []
+        for mode in ("calibrated", "uncalibrated"):
+            paths = [r["matches"][mode] for r in done]
+            if mode == "calibrated":
+                for n in sorted({max(1, len(done) // f) for f in (8, 4, 2, 1)}):
+                    c = time.process_time()
+                    found = {
+                        r["id"]: estimate.read(r["matches"][mode], stages.MATCHES)[0]
+                        for r in done[:n]
+                    }
+                    c_read = time.process_time() - c
+                    drives = {d: {"car": "x", "calibrated": True} for d in found}
+                    aggregate.network_table(net, found, drives)
+                    c_table = time.process_time() - c - c_read
+                    stages.network_table(WORLD["net"], paths[:n], str(w / f"scale-{n}"))
+                    c_all = time.process_time() - c - c_read - c_table
+                    scaling.append({"drives": n, "read_s": round(c_read, 3), "table_s": round(c_table, 3),
+                                    "stage_s": round(c_all, 3)})  # fmt: skip
+            c = time.process_time()
+            stages.network_table(WORLD["net"], paths, str(w / f"sections-{mode}"))
+            cpu[f"aggregate_{mode}"] = time.process_time() - c
+            t = scored(pd.read_csv(w / f"sections-{mode}.csv"), truth)
+            results[mode] = summary(t)
+            passes = all_passes({r["id"]: r["matches"][mode] for r in done}, lengths)
+            results[mode]["interval_check"] = interval_check(passes, truth)
+        # passes by how much the speed varies within them (calibrated survey, ORACLE truth)
+        sp = pd.DataFrame([s | {"drive": r["id"]} for r in done for s in r["speeds"]])
+        cal_passes = all_passes({r["id"]: r["matches"]["calibrated"] for r in done}, lengths)
+        sp = cal_passes.merge(sp, on=["drive", "id", "direction", "start_m"], how="left")
+        sp["truth"] = [truth[(i, d)] for i, d in zip(sp["id"], sp["direction"])]
+        sp["err"] = 100 * (sp["iri_m_per_km"] / sp["truth"] - 1)
+        ratio = sp["v_min"] / sp["v_max"]
+        by_speed = {
+            name: {"passes": int(sel.sum()), "mean_error_pct": round(float(sp.loc[sel, "err"].mean()), 2),
+                   "sd_pct": round(float(sp.loc[sel, "err"].std()), 2)}
+            for name, sel in (("steady (v_min/v_max >= 0.9)", ratio >= 0.9),
+                              ("varying (0.6 to 0.9)", (ratio >= 0.6) & (ratio < 0.9)),
+                              ("slowing down (under 0.6)", ratio < 0.6))
+        }  # fmt: skip
+    wall = time.perf_counter() - wall0
+    peak_self = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    peak_child = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
+    # one survey: half the per-drive stages (each drive ran them twice) and one aggregation
+    one = sum(cpu[k] for k in ("profile", "segments", "matches")) / 2 + cpu["aggregate_calibrated"]
     out = {
-        "roads": args.roads, "road_m": args.road_m, "sections": int(len(net)),
-        "drives": 2 * 2 * args.roads * args.passes, "drive_km": round(km, 2),
-        "cpu_s": {k: round(v, 2) for k, v in cpu.items()},
-        "km_per_cpu_s_survey": round(km / est, 3), "peak_rss_mb": round(peak_mb, 1),
+        "size": "full" if args.full else "small", "roads": n_roads, "road_m": road_m,
+        "network_km": round(len(net) * SECTION_M / 1000, 1), "sections": int(len(net)),
+        "drives": len(done), "drive_km": round(km, 1), "jobs": args.jobs,
+        "wall_s": round(wall, 1), "wall_drives_s": round(wall_drives, 1),
+        "cpu_s": {k: round(v, 1) for k, v in cpu.items()} | {"calibrate": round(cpu_cal, 1)},
+        "survey_cpu_s": round(one, 1), "km_per_cpu_s": round(km / one, 2),
+        "peak_rss_mb": {"main": round(peak_self, 1), "largest_worker": round(peak_child, 1)},
+        "calibration_gains": {k: round(v, 4) for k, v in gains.items()},
+        "aggregate_scaling_cpu_s": scaling, "passes_by_speed_variation": by_speed,
         "results": results,
     }  # fmt: skip
-    print(json.dumps(out, indent=1))
+    text = json.dumps(out, indent=1)
+    print(text)
+    if args.out:
+        Path(args.out).write_text(text + "\n", encoding="utf-8")
     return out
 
 

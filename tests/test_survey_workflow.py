@@ -15,11 +15,13 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from roadest import geo
 from roadest.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEFILE = ROOT / "workflow" / "survey" / "Snakefile"
 DATA = ROOT / "tests" / "data" / "phyphox-gyor"
+WHOLE = ROOT / "tests" / "data" / "phyphox-gyor-whole"
 GAIN = "kind: iri_gain\niri_gain: {g}\nspeed_range_m_s: [5, 25]\nestimator: wiener\n"
 NETWORK = {
     "type": "FeatureCollection",
@@ -193,3 +195,36 @@ def test_phyphox_survey_directions_reported_apart(phyphox_survey):
     assert summary["opposite_sections"] == len(both)
     assert 5.0 < summary["opposite_mad_pct"] < 40.0
     assert summary["same_direction_records"] == 0
+
+
+@pytest.mark.slow
+def test_a_drive_added_to_a_built_network_rematches_only_the_drives_its_sections_touch(
+    phyphox_survey, tmp_path
+):
+    """The whole q1_00 export, added last to the phyphox survey (network built from the
+    tracks), drives q1_00's street and beyond its ends: it appends sections, the others keep
+    their ids and geometry, and it re-matches itself and q1_00, not q2_01 or test_00."""
+    src, _, _ = phyphox_survey
+    out = tmp_path / "out"
+    shutil.copytree(src, out)  # the finished survey, with Snakemake's records of it
+    shutil.copy(WHOLE / "q1_00.zip", tmp_path / "q1_whole.zip")
+    (tmp_path / "survey.yaml").write_text(
+        f"drives:\n  - path: {DATA}/*.zip\n    car: phone\n  - path: q1_whole.zip\n    car: phone\n"
+        "cars:\n  phone: {calibration: null}\noutput: out\n"
+    )
+    before = geo.read_network(out / "network.gpkg")
+    near_before = json.loads((out / "network-near.json").read_text())["near"]
+    # the new drive's profile and the network stage; then the DAG knows the digests
+    assert jobs(snakemake(tmp_path, "--until", "network")) == {"profile": 1, "network": 1}
+    after = geo.read_network(out / "network.gpkg")
+    assert len(after) > len(before)  # measured: 52 sections, then 96
+    kept = after.iloc[: len(before)]
+    assert list(kept["id"]) == list(before["id"])
+    assert all(a.equals_exact(b, 1e-12) for a, b in zip(kept.geometry, before.geometry))
+    near = json.loads((out / "network-near.json").read_text())["near"]
+    assert [d for d in near_before if near[d] != near_before[d]] == ["q1_00"]
+    dry = snakemake(tmp_path, "-n")
+    assert jobs(dry) == {"segments": 1, "matches": 2, "aggregate": 1, "all": 1}
+    assert "output: drives/q1_00/matches.parquet" in dry
+    for d in ("q2_01", "test_00"):
+        assert f"output: drives/{d}/matches.parquet" not in dry

@@ -51,45 +51,68 @@ def track_lines(tracks: dict, crs) -> dict:
     return out
 
 
-def build_roads(lines: list, tolerance_m: float) -> list:
-    """Merge tracks into roads.
+def build_roads(groups: list, tolerance_m: float) -> list:
+    """Merge tracks into roads, one track after the other.
 
-    Each track is taken in pieces of :data:`CHUNK_TOLERANCES` times ``tolerance_m``, in order; a piece adds what of it lies
-    farther than ``tolerance_m`` from the roads so far (every earlier track, and this track up
-    to the piece before the last, so that a track coming back along itself is merged with its
-    own way out). The added parts are joined where they meet (:func:`shapely.line_merge`) and
-    roads shorter than :data:`MIN_ROAD_M` dropped.
+    Each track is taken in pieces of :data:`CHUNK_TOLERANCES` times ``tolerance_m``, in order;
+    a piece adds what of it lies farther than ``tolerance_m`` from what the tracks before it
+    added (every earlier track, and this track up to the piece before the last, so that a
+    track coming back along itself is merged with its own way out). The parts one track adds
+    are joined where they meet (:func:`shapely.line_merge`), never with an earlier track's
+    roads, and those shorter than :data:`MIN_ROAD_M` dropped (still, no later track adds a
+    road over them). So the roads of the first ``k`` tracks do not depend on any track after
+    them: a track added last only appends roads.
+
+    Parameters
+    ----------
+    groups : list of list of shapely.LineString
+        Per track, in order, its planar lines (a line per stretch), m.
+    tolerance_m : float
 
     Returns
     -------
-    list of shapely.LineString
-        The roads, m, each digitised in the direction of the first track that drove it.
+    list of list of shapely.LineString
+        Per track, the roads it adds, m, each digitised in the direction of its travel.
     """
     import shapely
     from shapely.ops import substring
 
     added: list = []
-    for line in lines:
-        n = max(1, int(np.ceil(line.length / (CHUNK_TOLERANCES * tolerance_m))))
-        edges = np.linspace(0.0, line.length, n + 1)
-        first_own = len(added)
-        own_ends: list = []  # len(added) after each chunk of this track
-        for k, (a, b) in enumerate(zip(edges[:-1], edges[1:])):
-            chunk = substring(line, a, b)
-            upto = own_ends[k - 2] if k >= 2 else first_own  # all but the piece before
-            near = added[:upto]
-            new = (
-                chunk if not near else chunk.difference(shapely.union_all(near).buffer(tolerance_m))
-            )
-            for part in getattr(new, "geoms", [new]):
-                if part.geom_type == "LineString" and not part.is_empty:
-                    added.append(part)
-            own_ends.append(len(added))
-    if not added:
-        return []
-    merged = shapely.line_merge(shapely.MultiLineString(added))
-    roads = list(getattr(merged, "geoms", [merged]))
-    return [r for r in roads if r.length >= MIN_ROAD_M]
+    boxes: list = []  # bounds of each added part, for the candidates of a piece
+    out = []
+    for lines in groups:
+        first_track = len(added)
+        for line in lines:
+            n = max(1, int(np.ceil(line.length / (CHUNK_TOLERANCES * tolerance_m))))
+            edges = np.linspace(0.0, line.length, n + 1)
+            first_own = len(added)
+            own_ends: list = []  # len(added) after each chunk of this line
+            for k, (a, b) in enumerate(zip(edges[:-1], edges[1:])):
+                chunk = substring(line, a, b)
+                upto = own_ends[k - 2] if k >= 2 else first_own  # all but the piece before
+                new = chunk
+                if upto:
+                    x0, y0, x1, y1 = chunk.bounds
+                    bx = np.asarray(boxes[:upto])
+                    near = np.flatnonzero(
+                        (bx[:, 0] <= x1 + tolerance_m) & (bx[:, 2] >= x0 - tolerance_m)
+                        & (bx[:, 1] <= y1 + tolerance_m) & (bx[:, 3] >= y0 - tolerance_m)
+                    )  # fmt: skip
+                    if near.size:
+                        cover = shapely.union_all([added[i] for i in near]).buffer(tolerance_m)
+                        new = chunk.difference(cover)
+                for part in getattr(new, "geoms", [new]):
+                    if part.geom_type == "LineString" and not part.is_empty:
+                        added.append(part)
+                        boxes.append(part.bounds)
+                own_ends.append(len(added))
+        mine = added[first_track:]
+        roads = []
+        if mine:
+            merged = shapely.line_merge(shapely.MultiLineString(mine))
+            roads = [r for r in getattr(merged, "geoms", [merged]) if r.length >= MIN_ROAD_M]
+        out.append(roads)
+    return out
 
 
 def cut_sections(road, section_m: float) -> list:
@@ -108,7 +131,7 @@ def network_from_tracks(tracks: dict, section_m: float = 100.0, tolerance_m: flo
     ----------
     tracks : dict
         Drive id -> profile frame (``distance_m``, ``lat``, ``lon``, ``stretch``); merged in
-        the order of the ids.
+        the dict's order (:func:`build_roads`), in the local projection centred on the first.
     section_m : float
         Section length, m.
     tolerance_m : float
@@ -117,21 +140,67 @@ def network_from_tracks(tracks: dict, section_m: float = 100.0, tolerance_m: flo
     Returns
     -------
     geopandas.GeoDataFrame
-        ``id`` (``r<road>-<section>``), ``road``, ``length_m``; LineStrings in WGS84.
+        ``id`` (``r<road>-<section>``, roads numbered in the order they were added),
+        ``road``, ``drive`` (whose track added it), ``length_m``; LineStrings in WGS84. The
+        sections of the first ``k`` drives are those of the network of those drives alone.
     """
     import geopandas as gpd
     import shapely
 
-    lat = np.concatenate([f["lat"].to_numpy() for f in tracks.values()])
-    lon = np.concatenate([f["lon"].to_numpy() for f in tracks.values()])
-    crs = geo.local_crs(lat, lon)
-    planar = track_lines({k: tracks[k] for k in sorted(tracks)}, crs)
-    roads = build_roads([ln for k in sorted(planar) for ln in planar[k]], tolerance_m)
-    rows, geoms = [], []
-    for r, road in enumerate(roads):
-        for s, sec in enumerate(cut_sections(road, section_m)):
-            xy = shapely.get_coordinates(sec)
-            la, lo = geo.to_wgs84(xy[:, 0], xy[:, 1], crs)
-            rows.append({"id": f"r{r:03d}-{s:03d}", "road": r, "length_m": round(sec.length, 3)})
-            geoms.append(shapely.LineString(np.column_stack([lo, la])))
-    return gpd.GeoDataFrame(rows, geometry=geoms, crs=geo.WGS84)
+    crs = track_crs(tracks)
+    planar = track_lines(tracks, crs)
+    rows, geoms, r = [], [], 0
+    for did, roads in zip(planar, build_roads(list(planar.values()), tolerance_m)):
+        for road in roads:
+            for s, sec in enumerate(cut_sections(road, section_m)):
+                xy = shapely.get_coordinates(sec)
+                la, lo = geo.to_wgs84(xy[:, 0], xy[:, 1], crs)
+                rows.append({"id": f"r{r:03d}-{s:03d}", "road": r, "drive": did,
+                             "length_m": round(sec.length, 3)})  # fmt: skip
+                geoms.append(shapely.LineString(np.column_stack([lo, la])))
+            r += 1
+    columns = ["id", "road", "drive", "length_m"]
+    return gpd.GeoDataFrame(rows, columns=columns, geometry=geoms, crs=geo.WGS84)
+
+
+def track_crs(tracks: dict):
+    """The local projection the network is built in: centred on the first drive's track (so
+    that adding drives does not move it)."""
+    first = next(iter(tracks.values()))
+    return geo.local_crs(first["lat"].to_numpy(), first["lon"].to_numpy())
+
+
+NEAR_MARGIN_M = 2.0
+"""Margin on the lane tolerance for the sections a drive can match: the track lines the
+network is built from cut corners of the matched points by less than this, m."""
+
+
+def near_sections(net, tracks: dict, tolerance_m: float) -> dict:
+    """Per drive, a digest of the sections its track comes within ``tolerance_m`` (plus
+    :data:`NEAR_MARGIN_M`) of: their ids and geometries. A drive's matches can change only
+    if its digest does (the workflow re-matches on it, docs/survey.md "Incremental").
+
+    Returns
+    -------
+    dict
+        Drive id -> SHA-256 hex digest (of nothing, for a drive near no section).
+    """
+    import hashlib
+
+    import shapely
+
+    crs = track_crs(tracks)
+    local = net.to_crs(crs)
+    tree = shapely.STRtree(local.geometry.to_numpy())
+    ids = net["id"].to_numpy()
+    wkb = shapely.to_wkb(net.geometry.to_numpy(), hex=True)
+    out = {}
+    for did, lines in track_lines(tracks, crs).items():
+        hits = set()
+        for line in lines:
+            hits.update(tree.query(line, predicate="dwithin", distance=tolerance_m + NEAR_MARGIN_M))
+        h = hashlib.sha256()
+        for i in sorted(hits, key=lambda i: ids[i]):
+            h.update(f"{ids[i]}|{wkb[i]}\n".encode())
+        out[did] = h.hexdigest()
+    return out

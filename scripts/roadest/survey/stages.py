@@ -4,6 +4,7 @@ workflow/survey/ call these and nothing else)."""
 from __future__ import annotations
 
 import contextlib
+import functools
 import json
 import sys
 from pathlib import Path
@@ -45,15 +46,34 @@ def segments(profile_path: str, out: str, segment_m: float) -> None:
     estimate.write(seg, out, SEGMENTS, meta["drive"], {"segment_m": segment_m, "car": meta["car"]})
 
 
-def built_network(profile_paths: list[str], out: str, section_m: float, tolerance_m: float) -> None:
-    """The network from the drives' tracks (:func:`network.network_from_tracks`)."""
+def built_network(
+    profile_paths: list[str], out: str, near_out: str, section_m: float, tolerance_m: float
+) -> None:
+    """The network from the drives' tracks (:func:`network.network_from_tracks`), in the order
+    of ``profile_paths``, and ``near_out``: JSON of each drive's digest of the sections near its
+    track (:func:`network.near_sections`)."""
     tracks = {}
     for p in profile_paths:
         frame, meta = estimate.read(p, PROFILE)
         tracks[meta["drive"]] = frame
     net = network.network_from_tracks(tracks, section_m, tolerance_m)
+    near = network.near_sections(net, tracks, tolerance_m)
     geo.write_network(net, out)
+    with atomic_path(near_out) as tmp:
+        Path(tmp).write_text(json.dumps({"near": near}, indent=1), encoding="utf-8")
     print(f"{len(net)} sections on {net['road'].nunique()} roads from {len(tracks)} drives")
+
+
+def near_digests(path: str) -> dict:
+    """Drive id -> digest of the sections near its track, from :func:`built_network`'s JSON
+    (read once per file version: the workflow asks per drive)."""
+    st = Path(path).stat()
+    return _near_digests(str(path), st.st_mtime_ns, st.st_size)
+
+
+@functools.lru_cache(maxsize=4)
+def _near_digests(path: str, mtime_ns: int, size: int) -> dict:
+    return json.loads(Path(path).read_text(encoding="utf-8"))["near"]
 
 
 def matches(profile_path: str, network_path: str, out: str, tolerance_m: float) -> None:
