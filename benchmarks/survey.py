@@ -65,6 +65,7 @@ CARS = {
     "d": dataclasses.replace(P, k1=0.75 * P.k1, k2=1.2 * P.k2, c1=0.8 * P.c1),
 }
 SIZES = {
+    "tiny": {"roads": 1, "road_m": 1500.0, "drives": 8, "km": (0.8, 1.2)},
     "small": {"roads": 2, "road_m": 3000.0, "drives": 24, "km": (1.5, 2.5)},
     "full": {"roads": 10, "road_m": 5000.0, "drives": 200, "km": (2.0, 5.0)},
 }
@@ -73,12 +74,14 @@ SIZES = {
 
 
 def centreline(k: int, road_m: float) -> np.ndarray:
-    """Road ``k``'s centre line, points (x, y) 1 m apart in x, m in the local projection, cut
-    at ``road_m`` of arc length; column 2 is the arc length."""
-    x = np.arange(0.0, 1.2 * road_m, 1.0)
+    """Road ``k``'s centre line, points (x, y) 1 m apart in x, m in the local projection, from
+    ``PAD_M`` before its start to ``PAD_M`` beyond ``road_m`` of arc length (the lanes run on
+    beyond the sections); column 2 is the arc length from the start."""
+    x = np.arange(-2 * PAD_M, 1.2 * road_m + 2 * PAD_M, 1.0)
     y = ROAD_GAP_M * k + 30.0 * np.sin(2 * np.pi * x / 1500.0 + k)
     s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
-    keep = s <= road_m
+    s -= np.interp(0.0, x, s)
+    keep = (s >= -PAD_M - 2) & (s <= road_m + PAD_M + 2)
     return np.column_stack([x[keep], y[keep], s[keep]])
 
 
@@ -264,7 +267,8 @@ def calibrate_car(name: str, car, rng) -> str:
         ref.append({"start_m": a, "end_m": a + SECTION_M,
                     "iri_m_per_km": iri.iri(road[i0 : i0 + int(SECTION_M / DX) + 1], DX)})  # fmt: skip
     pd.DataFrame(ref).to_csv(w / f"ref-{name}.csv", index=False)
-    line = np.column_stack([np.arange(0.0, 3000.0), np.full(3000, -5000.0), np.arange(0.0, 3000.0)])
+    x = np.arange(-PAD_M - 10.0, CAL_ROAD_M + PAD_M + 10.0)
+    line = np.column_stack([x, np.full(x.size, -5000.0), x])
     drives = []
     for v in CAL_SPEEDS:
         p = w / f"cal-{name}-{v:g}.zip"
@@ -366,6 +370,7 @@ def summary(t: pd.DataFrame) -> dict:
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--full", action="store_true", help="50 km, 200 drives of 2 to 5 km")
+    ap.add_argument("--size", choices=sorted(SIZES), help="tiny (the tests'), small, full")
     ap.add_argument("--jobs", type=int, default=2, help="processes running the drives")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", help="also write the result as JSON here")
@@ -376,7 +381,8 @@ def main(argv=None) -> dict:
         help="aggregate the drives of an earlier run in --work again (no simulation)",
     )
     args = ap.parse_args(argv)
-    size = SIZES["full" if args.full else "small"]
+    name = args.size or ("full" if args.full else "small")
+    size = SIZES[name]
     rng = np.random.default_rng(args.seed)
     wall0 = time.perf_counter()
     road_m, n_roads = size["road_m"], size["roads"]
@@ -409,8 +415,11 @@ def main(argv=None) -> dict:
             WORLD["calibrations"] = {n: calibrate_car(n, car, rng) for n, car in CARS.items()}
             cpu_cal = time.process_time() - c
             wall_drives0 = time.perf_counter()
-            with multiprocessing.get_context("fork").Pool(args.jobs) as pool:
-                done = pool.map(run_drive, specs, chunksize=1)
+            if args.jobs == 1:
+                done = [run_drive(spec) for spec in specs]
+            else:
+                with multiprocessing.get_context("fork").Pool(args.jobs) as pool:
+                    done = pool.map(run_drive, specs, chunksize=1)
             wall_drives = time.perf_counter() - wall_drives0
             (w / "drives.json").write_text(json.dumps([done, cpu_cal, wall_drives]))
         gains = {n: estimate.read_calibration(str(w / f"cal-{n}.yaml")).gain for n in CARS}
@@ -466,7 +475,7 @@ def main(argv=None) -> dict:
     # one survey: half the per-drive stages (each drive ran them twice) and one aggregation
     one = sum(cpu[k] for k in ("profile", "segments", "matches")) / 2 + cpu["aggregate_calibrated"]
     out = {
-        "size": "full" if args.full else "small", "roads": n_roads, "road_m": road_m,
+        "size": name, "reused": bool(args.reuse), "roads": n_roads, "road_m": road_m,
         "network_km": round(len(net) * SECTION_M / 1000, 1), "sections": int(len(net)),
         "drives": len(done), "drive_km": round(km, 1), "jobs": args.jobs,
         "wall_s": round(wall, 1), "wall_drives_s": round(wall_drives, 1),

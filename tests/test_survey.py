@@ -115,20 +115,36 @@ def test_interval_pools_the_passes_with_the_error_model():
     assert hi - m == pytest.approx(stats.t.ppf(0.975, nu0) * aggregate.PASS_REL_SD * 4.0)
 
 
+def test_pass_floor_pools_the_records_scatter_with_the_prior():
+    groups = [np.array([2.0, 2.2]), np.array([4.0, 3.0, 3.5]), np.array([5.0])]
+    r, df = aggregate.pass_floor(groups)
+    num = aggregate.PRIOR_DF * aggregate.PASS_REL_SD**2
+    num += np.var([2.0, 2.2], ddof=1) / 2.1**2 + 2 * np.var([4.0, 3.0, 3.5], ddof=1) / 3.5**2
+    assert df == aggregate.PRIOR_DF + 3 and r == pytest.approx(math.sqrt(num / df))
+    assert aggregate.pass_floor([np.array([5.0])]) == (aggregate.PASS_REL_SD, aggregate.PRIOR_DF)
+
+
 @pytest.mark.parametrize(
-    "sd,low,high", [(0.08, 0.965, 0.99), (0.12, 0.93, 0.96), (0.16, 0.90, 0.935)]
+    "sd,fixed_low,fixed_high", [(0.04, 0.995, 1.0), (0.08, 0.965, 0.99), (0.16, 0.90, 0.93)]
 )
-def test_interval_coverage_on_simulated_passes(sd, low, high):
+def test_interval_coverage_on_simulated_passes(sd, fixed_low, fixed_high):
     """Coverage of the nominal 95 % interval over 4000 sections of 2 to 6 unbiased passes with
-    normal errors of ``sd`` (relative): measured 97.7 % when the error model (8 %) is right,
-    94.5 % at 12 %, 91.6 % at 16 % (twice the model)."""
+    normal errors of ``sd`` (relative). With the fixed 8 % model (measured): 99.9 % at 4 %,
+    97.8 % at 8 %, 91.5 % at 16 %; with the floor from the survey's own passes
+    (:func:`pass_floor`): 97.5 to 97.8 % at every sd (the 2 degrees of freedom the floor
+    weighs widen the t quantile)."""
     rng = np.random.default_rng(7)
-    hits = []
-    for _ in range(4000):
-        v = 3.0 * (1 + sd * rng.standard_normal(rng.integers(2, 7)))
-        _, lo, hi = aggregate.interval(v)
-        hits.append(lo <= 3.0 <= hi)
-    assert low <= np.mean(hits) <= high
+    groups = [3.0 * (1 + sd * rng.standard_normal(rng.integers(2, 7))) for _ in range(4000)]
+    floor, _ = aggregate.pass_floor(groups)
+    assert floor == pytest.approx(sd, rel=0.03)
+    for rel_sd, low, high in (
+        (aggregate.PASS_REL_SD, fixed_low, fixed_high),
+        (floor, 0.965, 0.985),
+    ):
+        hits = [
+            lo <= 3.0 <= hi for _, lo, hi in (aggregate.interval(v, rel_sd=rel_sd) for v in groups)
+        ]
+        assert low <= np.mean(hits) <= high
 
 
 # ----------------------------------------------------------------------------- network, matching
@@ -239,11 +255,12 @@ def test_a_drive_touching_no_section_is_reported_not_fatal(tmp_path):
 
 
 @pytest.mark.slow
-def test_benchmark_small_survey_recovers_the_true_iri():
-    """benchmarks/survey.py on one 500 m road, both directions, two passes each (ORACLE: the
-    true road): calibrated cars within 5 % of the true section IRI on average (measured
-    -4.4 % mean, 4.4 % mean absolute at seed 1), the uncalibrated car's bias far outside its
-    interval (measured -20 %, coverage 0)."""
+def test_benchmark_tiny_survey_recovers_the_true_iri():
+    """benchmarks/survey.py --size tiny (1.5 km of road, 8 drives of about 1 km by the four
+    cars, speed varying; ORACLE: the true road): calibrated, the section IRI within 5 % of the
+    truth on average in each direction and every car's passes within 5 % (measured -0.8 %,
+    -1.2 / -0.4 % per direction, cars -3.9 to +0.9 %); uncalibrated, cars b and c off by their
+    own bias (measured -17 % and +40 %)."""
     import importlib.util
     from pathlib import Path
 
@@ -251,8 +268,12 @@ def test_benchmark_small_survey_recovers_the_true_iri():
     spec = importlib.util.spec_from_file_location("survey_bench", path)
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
-    out = bench.main(["--roads", "1", "--road-m", "500", "--passes", "2", "--seed", "1"])
+    out = bench.main(["--size", "tiny", "--seed", "1", "--jobs", "1"])
     cal, unc = out["results"]["calibrated"], out["results"]["uncalibrated"]
-    assert cal["records"] == cal["of"] == 10
-    assert abs(cal["mean_error_pct"]) < 7.0 and cal["interval_coverage"] >= 0.8
-    assert unc["mean_error_pct"] < -10.0 and unc["interval_coverage"] < 0.5
+    assert cal["records"] >= 20
+    assert all(abs(v) < 5.0 for v in cal["per_direction_mean_error_pct"].values())
+    cars = cal["interval_check"]["pass_error_by_car_pct"]
+    assert set(cars) == set("abcd") and all(abs(m) < 5.0 for m, _ in cars.values())
+    assert cal["interval_coverage"] >= 0.8
+    cars = unc["interval_check"]["pass_error_by_car_pct"]
+    assert cars["b"][0] < -10.0 and cars["c"][0] > 20.0

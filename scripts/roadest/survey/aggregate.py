@@ -12,12 +12,13 @@ import pandas as pd
 from .. import iso8608
 
 PASS_REL_SD = 0.08
-"""Per-pass error model: the standard deviation of one pass's IRI, a fraction of the IRI (an
-assumption: 8 % is the sd that gives the 9.2 % mean absolute difference measured between two
-same-direction drives of one street, ``E|X - Y| = 2 sd / sqrt(pi)``), pooled into the
-interval's variance (:func:`interval`)."""
+"""Prior per-pass error model: the standard deviation of one pass's IRI, a fraction of the
+IRI (8 % is the sd that gives the 9.2 % mean absolute difference measured between two
+same-direction drives of one street, ``E|X - Y| = 2 sd / sqrt(pi)``); the survey's own
+scatter between passes updates it (:func:`pass_floor`)."""
 PRIOR_DF = 2.0
-"""Degrees of freedom the per-pass error model weighs in the interval's variance."""
+"""Degrees of freedom :data:`PASS_REL_SD` weighs in :func:`pass_floor`, and the floor weighs
+in each record's interval (:func:`interval`)."""
 LEVEL = 0.95
 """Confidence level of the interval."""
 MIN_PASS_COVERAGE = 0.5
@@ -64,21 +65,51 @@ def passes_of(matches: pd.DataFrame, lengths: dict) -> pd.DataFrame:
     )
 
 
-def interval(values: np.ndarray, level: float = LEVEL) -> tuple[float, float, float]:
+def pass_floor(groups, prior: float = PASS_REL_SD, prior_df: float = PRIOR_DF):
+    """The per-pass error model of a survey, from its own passes: the relative sd between
+    passes pooled over every record with two passes or more, with ``prior`` worth
+    ``prior_df`` degrees of freedom, ``r^2 = (nu0 prior^2 + sum (n_i - 1) (s_i / m_i)^2) /
+    (nu0 + sum (n_i - 1))``.
+
+    Parameters
+    ----------
+    groups : iterable of array_like
+        Each record's passes' IRIs, m/km.
+
+    Returns
+    -------
+    (float, float)
+        The relative sd and its degrees of freedom.
+    """
+    num, df = prior_df * prior**2, prior_df
+    for v in groups:
+        v = np.asarray(v, dtype=float)
+        m = float(np.mean(v)) if v.size else 0.0
+        if v.size >= 2 and m > 0:
+            num += (v.size - 1) * float(np.var(v, ddof=1)) / m**2
+            df += v.size - 1
+    return math.sqrt(num / df), df
+
+
+def interval(
+    values: np.ndarray, level: float = LEVEL, rel_sd: float = PASS_REL_SD
+) -> tuple[float, float, float]:
     """Mean and confidence interval of a section's IRI from its passes' IRIs (m/km).
 
     A t-interval over the passes whose variance pools the passes' sample variance (``n - 1``
-    degrees of freedom) with the per-pass error model ``(PASS_REL_SD * mean)^2`` worth
-    :data:`PRIOR_DF` degrees of freedom: ``s^2 = ((n - 1) s_p^2 + nu0 sd0^2) / (n - 1 + nu0)``,
-    ``mean +- t(level, n - 1 + nu0) s / sqrt(n)``. One pass rests on the model alone. Assumes
-    the passes independent and unbiased (a calibrated car) with normal errors.
+    degrees of freedom) with the per-pass error model ``(rel_sd * mean)^2`` (the survey's,
+    :func:`pass_floor`) worth :data:`PRIOR_DF` degrees of freedom:
+    ``s^2 = ((n - 1) s_p^2 + nu0 sd0^2) / (n - 1 + nu0)``, ``mean +- t(level, n - 1 + nu0)
+    s / sqrt(n)``. One pass rests on the model alone. Assumes the passes independent and
+    unbiased (a calibrated car) with normal errors: an error all passes of a section share
+    (a calibration's residual, the estimator's own bias) is not in it.
     """
     from scipy import stats
 
     v = np.asarray(values, dtype=float)
     n = v.size
     m = float(np.mean(v))
-    sd0 = PASS_REL_SD * abs(m)
+    sd0 = rel_sd * abs(m)
     ss = float(np.sum((v - m) ** 2)) if n > 1 else 0.0
     df = n - 1 + PRIOR_DF
     s = math.sqrt((ss + PRIOR_DF * sd0**2) / df)
@@ -121,7 +152,8 @@ def network_table(
         from a calibrated car), ``iri_m_per_km``, ``spread_m_per_km`` (sd between passes),
         ``spread_pct``, ``ci_low``, ``ci_high`` (m/km, :func:`interval`), ``gd_n0``,
         ``iso_class``, ``coverage`` (union of the passes' chainage over the length),
-        ``flag``, ``flag_reason``.
+        ``flag``, ``flag_reason``; ``attrs["pass_rel_sd"]`` and ``attrs["pass_rel_sd_df"]``:
+        the survey's per-pass error model the intervals use (:func:`pass_floor`).
     """
     from .. import geo
 
@@ -144,12 +176,21 @@ def network_table(
     rows = []
     groups = dict(tuple(passes.groupby(["id", "direction"])))
     empty = passes.iloc[:0]
+    floor, floor_df = pass_floor(
+        _used(p, min_pass_coverage)["iri_m_per_km"].to_numpy() for p in groups.values()
+    )
     for sid in network["id"]:
         for d in DIRECTIONS:
             p = groups.get((sid, d), empty)
             span = spans.get((sid, d), [])
-            rows.append(_record(sid, d, lengths[sid], p, span, drives, min_pass_coverage))
-    return pd.DataFrame.from_records(rows)
+            rows.append(_record(sid, d, lengths[sid], p, span, drives, min_pass_coverage, floor))
+    table = pd.DataFrame.from_records(rows)
+    table.attrs.update(pass_rel_sd=floor, pass_rel_sd_df=floor_df)
+    return table
+
+
+def _used(p: pd.DataFrame, min_cov: float) -> pd.DataFrame:
+    return p[(p["coverage"] >= min_cov) & p["iri_m_per_km"].notna()]
 
 
 def _ends(line):
@@ -157,8 +198,8 @@ def _ends(line):
     return xy[:-1, 1], xy[:-1, 0], xy[1:, 1], xy[1:, 0]
 
 
-def _record(sid, d, length, p, spans, drives, min_cov) -> dict:
-    used = p[(p["coverage"] >= min_cov) & p["iri_m_per_km"].notna()]
+def _record(sid, d, length, p, spans, drives, min_cov, floor) -> dict:
+    used = _used(p, min_cov)
     short = len(p) - len(used)
     coverage = min(1.0, _union(spans) / length) if spans else 0.0
     ids = sorted(set(used["drive"]))
@@ -173,12 +214,12 @@ def _record(sid, d, length, p, spans, drives, min_cov) -> dict:
     reasons = []
     if len(used):
         v = used["iri_m_per_km"].to_numpy()
-        mean, lo, hi = interval(v)
+        mean, lo, hi = interval(v, rel_sd=floor)
         rec.update(iri_m_per_km=mean, ci_low=lo, ci_high=hi)
         if v.size > 1:
             sd = float(np.std(v, ddof=1))
             rec.update(spread_m_per_km=sd, spread_pct=100.0 * sd / mean)
-            if sd > 2 * PASS_REL_SD * mean:
+            if sd > 2 * floor * mean:
                 reasons.append(
                     f"passes spread {100 * sd / mean:.0f} % (over twice the error model)"
                 )

@@ -109,6 +109,8 @@ def network_table(
         "driven": int((table["passes"] > 0).sum()),
         "drives": sorted(found),
         "drives_touching_no_section": untouched,
+        "pass_rel_sd": table.attrs["pass_rel_sd"],
+        "pass_rel_sd_df": table.attrs["pass_rel_sd_df"],
         **aggregate.direction_spreads(table),
         "outputs": paths,
     }
