@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 JOBS ?= 2
 SNAKEMAKE := $(BIN)/snakemake --profile profiles/default
 
-.PHONY: tables figures report test check bench lint unlock clean survey
+.PHONY: tables figures report test check bench bench-survey lint unlock clean survey
 
 # Run Snakemake targets under a flock held for the run: a lock Snakemake left behind after a
 # killed run (SIGKILL) is cleared first, which is safe because no other `make` run holds the
@@ -51,6 +51,14 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py
+	$(MAKE) bench-survey
+
+# The survey's benchmark (benchmarks/survey.py, docs/survey.md): the small run (6 km, 24
+# drives, about 1.5 min); SURVEY_FULL=1 for the full one (50 km, 200 drives, about 25 min).
+bench-survey: $(STAMP)
+	mkdir -p results
+	$(BIN)/python benchmarks/survey.py $(if $(SURVEY_FULL),--full) --jobs $(JOBS) \
+		--out results/bench-survey$(if $(SURVEY_FULL),-full).json
 
 clean:
 	rm -rf results/tables results/figures results/data results/logs results/benchmarks results/report.html

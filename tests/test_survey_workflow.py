@@ -195,6 +195,8 @@ def test_phyphox_survey_directions_reported_apart(phyphox_survey):
     assert summary["opposite_sections"] == len(both)
     assert 5.0 < summary["opposite_mad_pct"] < 40.0
     assert summary["same_direction_records"] == 0
+    # no repeated pass: the interval's per-pass model is the 8 % prior alone
+    assert summary["pass_rel_sd"] == pytest.approx(0.08) and summary["pass_rel_sd_df"] == 2
 
 
 @pytest.mark.slow
