@@ -325,6 +325,12 @@ def interval_check(passes: pd.DataFrame, truth: dict) -> dict:
     )
     half = stats.t.ppf(0.975, pooled_df) * pooled_rel_sd * rec["m"] / np.sqrt(rec["n"])
     pooled = float(((rec["m"] - half <= rec["truth"]) & (rec["truth"] <= rec["m"] + half)).mean())
+    fixed = [
+        lo <= t <= hi
+        for (v, t) in zip(g["iri_m_per_km"].apply(np.asarray), rec["truth"])
+        for _, lo, hi in [aggregate.interval(v, rel_sd=aggregate.PASS_REL_SD)]
+    ]
+    err = g.agg(m=("rel", "mean"), v=("rel", "var"), n=("rel", "size")).dropna()
     per_car = p.groupby("car")["rel"].agg(["mean", "std"]) * 100
     return {
         "pass_error_mean_pct": round(100 * float(p["rel"].mean()), 2),
@@ -334,6 +340,9 @@ def interval_check(passes: pd.DataFrame, truth: dict) -> dict:
         "records_with_2_passes_or_more": int(len(multi)),
         "coverage_passes_own_t_interval": round(own, 4),
         "coverage_pooled_scatter_interval": round(pooled, 4),
+        "coverage_fixed_8pct_model": round(float(np.mean(fixed)), 4),
+        "record_mean_error_sd_pct": round(100 * float(err["m"].std()), 2),
+        "record_sd_from_pass_scatter_pct": round(100 * float(np.sqrt((err["v"] / err["n"]).mean())), 2),
     }  # fmt: skip
 
 
