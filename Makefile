@@ -54,7 +54,7 @@ bench: $(STAMP)
 	$(MAKE) bench-survey
 
 # The survey's benchmark (benchmarks/survey.py, docs/survey.md): the small run (6 km, 24
-# drives, about 1.5 min); SURVEY_FULL=1 for the full one (50 km, 200 drives, about 25 min).
+# drives, about 1 min); SURVEY_FULL=1 for the full one (50 km, 200 drives, about 20 min).
 bench-survey: $(STAMP)
 	mkdir -p results
 	$(BIN)/python benchmarks/survey.py $(if $(SURVEY_FULL),--full) --jobs $(JOBS) \
