@@ -551,3 +551,25 @@ def test_a1_for_an_estimator_that_reads_above_the_band_is_confined_below_only():
         "warp": False,
     }
     assert roadest_drive.confined_options("adaptive", ["a1", "a2"]) == {}
+
+
+def test_a_position_jump_is_bridged_at_the_speed_around_it():
+    """Steps of 1 s at 15 m/s, then a fix 950 m away 5 s later, then 16 m/s: the jump
+    becomes 5 s at the mean speed of the 5 s before and after it (15 and 16 m/s over 5 s
+    each: 15.5 m/s, so 77.5 m); a logger that spreads the jump over many steps on the sensor's
+    clock makes one jump of them; a drive without a step faster than 70 m/s is unchanged."""
+    from roadest.conditioning import bridge_jumps
+
+    dt = np.r_[np.ones(6), 5.0, np.ones(6)]
+    apart = np.r_[np.full(6, 15.0), 950.0, np.full(6, 16.0)]
+    steps, jumps = bridge_jumps(dt, apart)
+    assert jumps == ((6, 5.0, 950.0, 77.5),)
+    np.testing.assert_array_equal(np.delete(steps, 6), np.delete(apart, 6))
+    assert steps[6] == 77.5
+    spread = np.r_[np.full(500, 0.15), np.full(490, 950.0 / 490), np.full(500, 0.16)]
+    _, jumps = bridge_jumps(np.full(spread.size, 0.01), spread)
+    assert len(jumps) == 1 and jumps[0][:3] == (500, pytest.approx(4.9), pytest.approx(950.0))
+    assert jumps[0][3] == pytest.approx(4.9 * 15.5)
+    calm = np.full(10, 30.0)
+    steps, jumps = bridge_jumps(np.ones(10), calm)
+    assert jumps == () and np.array_equal(steps, calm)
