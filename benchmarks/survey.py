@@ -277,7 +277,7 @@ def calibrate_car(name: str, car, rng) -> str:
                CAL_ROAD_M - 2 * LEAD_M, rng, slow_downs=False, v0=v)  # fmt: skip
         drives.append(str(p))
     out = str(w / f"cal-{name}.yaml")
-    assert cli(["calibrate", *drives, "--reference-iri", str(w / f"ref-{name}.csv"),
+    assert cli(["calibrate", *drives, "--reference-iri", str(w / f"ref-{name}.csv"), "--iri-model", "gain",
                 "--out", out, "--json"]) == 0  # fmt: skip
     return out
 

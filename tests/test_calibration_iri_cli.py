@@ -183,3 +183,21 @@ def test_bad_reference_files_are_named(files, capsys, tmp_path):
     yaml_ref = tmp_path / "ref.yaml"
     yaml_ref.write_text(yaml.safe_dump({"a": 1}))
     _fails(capsys, run + [yaml_ref], "must end in .csv")
+
+
+def test_the_gain_model_writes_an_iri_gain_the_survey_reads(files, capsys, tmp_path):
+    """``--iri-model gain``: one gain on the nominal quarter-car's estimate (the survey
+    benchmark's quarter-cars are calibrated so, tests/test_survey.py), least squares through
+    the origin of the sections' IRIs; ``--car`` (a half-car) does not go with it."""
+    import yaml
+
+    _, recs, _ = files
+    out = tmp_path / "gain.yaml"
+    argv = ["calibrate", *recs, "--reference-iri", files[0] / "distances.csv"]
+    status, text, err = main_out(capsys, [*argv, "--iri-model", "gain", "--out", out])
+    assert status == 0, err
+    data = yaml.safe_load(out.read_text())
+    assert data["kind"] == "iri_gain" and f"{data['iri_gain']:.4g}" in text
+    got = survey_estimate.read_calibration(str(out))
+    assert isinstance(got, cal.IriGain) and got.gain == data["iri_gain"]
+    _fails(capsys, [*argv, "--iri-model", "gain", "--car", "x.yaml", "--out", out], "--car")

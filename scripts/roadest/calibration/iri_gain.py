@@ -54,6 +54,15 @@ class IriGain:
             "sections": int(self.sections),
         }
 
+    def to_yaml(self, path: str) -> None:
+        """Write to ``path`` atomically (:func:`roadest.artifact_files.atomic_path`)."""
+        import yaml
+
+        from ..artifact_files import atomic_path
+
+        with atomic_path(path) as tmp, open(tmp, "w") as fh:
+            yaml.safe_dump(self.to_dict(), fh, sort_keys=False)
+
     @classmethod
     def from_dict(cls, data: dict) -> IriGain:
         """Inverse of :meth:`to_dict` (``ValueError`` naming a missing key)."""

@@ -10,6 +10,8 @@ import argparse
 import json
 from pathlib import Path
 
+import numpy as np
+
 from .. import calibration, drive, halfcar, profile_files
 from . import _common as c
 from . import estimate
@@ -58,10 +60,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     r.add_argument(
         "--iri-model",
-        choices=calibration.iri_fit.MODELS,
+        choices=(*calibration.iri_fit.MODELS, "gain"),
         default="speed",
         help="with --reference-iri: fit a speed-dependent gain on the prior half-car (speed, the "
-        "default), the half-car's parameters (halfcar), or both",
+        "default), the half-car's parameters (halfcar), or both; or one gain on the IRI of the "
+        "nominal quarter-car's estimate (gain: a sensor on a quarter-car-like wheel or body, "
+        "not a phone in a cabin)",
     )
     r.add_argument(
         "--allow-refused",
@@ -296,7 +300,7 @@ def _iri_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
     except reference_iri.ReferenceError as exc:
         raise CLIError(str(exc)) from None
     nominal, label, given = read_halfcar_given(args.car)
-    drives, tables, matched = [], [], []
+    drives, tables, matched, drives_rec = [], [], [], []
     for path, rec in zip(args.recordings, _recordings(args, quiet)):
         if "a1" not in rec.sensors:
             raise CLIError(f"{path}: a calibration needs a1; the recording has {', '.join(rec.sensors)}")  # fmt: skip
@@ -311,8 +315,11 @@ def _iri_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
         c.say(quiet, f"  {path}: {len(table)} pass(es) over the sections of {args.reference_iri}")
         if len(table):
             drives.append(d)
+            drives_rec.append((path, rec))
             tables.append(table)
             matched.append((path, ids))
+    if args.iri_model == "gain":
+        return _gain_fit(args, quiet, drives_rec, tables, matched)
     if not drives:
         how = (
             "their distances (m from each recording's first row) lie beyond every recording"
@@ -391,6 +398,66 @@ def _iri_fit(args, quiet: bool) -> tuple[dict, list[str], list[str]]:
     return {"calibration": cal, "record": record}, lines, failures
 
 
+def _gain_fit(args, quiet: bool, recs, tables, matched) -> tuple[dict, list[str], list[str]]:
+    """``--iri-model gain``: one gain on the IRI per section of the nominal quarter-car's
+    uncalibrated estimate (:func:`roadest.calibration.calibrate_iri_gain`)."""
+    if not recs:
+        raise CLIError(f"no section of --reference-iri {args.reference_iri} matched the recordings")
+    car, car_label, _ = c.read_car(None)
+    est, ref, speeds, left_out = [], [], [], 0
+    for (path, rec), table in zip(recs, tables):
+        name = drive.default_estimator(rec.sensors)
+        c.say(quiet, f"estimating {path} with {name!r} on {car_label} (uncalibrated) ...")
+        try:
+            rep = drive.drive_report(
+                rec, name, car, label=path, **drive.confined_options(name, rec.sensors)
+            )
+        except ValueError as exc:
+            raise CLIError(str(exc)) from None
+        for start, end, value in table:
+            piece = next(
+                (e for e in rep.estimates
+                 if (e.k0 + e.report.start) * rep.dx <= start and end <= (e.k0 + e.report.stop - 1) * rep.dx),
+                None,
+            )  # fmt: skip
+            if piece is None:
+                left_out += 1
+                continue
+            xs = (piece.k0 + np.arange(piece.report.start, piece.report.stop)) * rep.dx
+            road = piece.elevation[piece.report]
+            est.append(float(calibration.section_iri(xs, road, [(start, end)])[0]))
+            ref.append(float(value))
+            speeds.append(piece.stretch.mean_speed)
+    if not est:
+        raise CLIError(
+            f"no section of --reference-iri {args.reference_iri} lies inside an estimated stretch "
+            f"of the recordings ({drive.recording.MARGIN_M:g} m are left out at each end of each)"
+        )
+    try:
+        g = calibration.calibrate_iri_gain(est, ref)
+    except ValueError as exc:
+        raise CLIError(str(exc)) from None
+    gain = calibration.IriGain(g, (min(speeds), max(speeds)), name, "", len(est))
+    err = 100 * np.abs(g * np.array(est) / np.maximum(np.array(ref), 1e-12) - 1)
+    record = drive.calibration_record(gain, args.out)
+    record.update(
+        model="gain",
+        reference_iri=args.reference_iri,
+        sections_left_out=left_out,
+        residual_mean_pct=float(np.mean(err)),
+        drives=[{"recording": p, "sections": ids} for p, ids in matched],
+    )
+    lines = [
+        f"IRI gain fitted on {len(est)} section pass(es) of {args.reference_iri}: {g:.4g} (at "
+        f"{min(speeds):.3g} to {max(speeds):.3g} m/s; after it the sections' IRI is off by "
+        f"{np.mean(err):.1f} % in the mean)",
+        f"  NOTE: {drive.IRI_GAIN_NOTE}",
+    ]
+    if left_out:
+        lines.append(f"  {left_out} section pass(es) left out: not inside an estimated stretch")
+    return {"calibration": gain, "record": record}, lines, []
+
+
 def _fields_of(parameters) -> set[str]:
     """The HalfCar fields the fit's parameters set (``a`` sets ``b``; the phone ``x_phone``)."""
     out = set()
@@ -424,6 +491,8 @@ def run(args) -> int:
         raise CLIError("--channel chooses an ERD channel of --reference; --reference-iri has none")
     if args.reference and (args.iri_property != "iri_m_per_km" or args.iri_model != "speed"):
         raise CLIError("--iri-property and --iri-model go with --reference-iri, not --reference")
+    if args.reference_iri and args.iri_model == "gain" and args.car:
+        raise CLIError("--iri-model gain corrects the nominal quarter-car's estimate; --car is for the half-car models")  # fmt: skip
     fit = _iri_fit if args.reference_iri else _profile_fit
     result, lines, failures = fit(args, quiet)
     record = result["record"]
