@@ -454,8 +454,8 @@ def check_car_condition(car: Mapping, nominal: vehicle.QuarterCar, raw: Mapping,
     """A condition's ``car`` part: the quarter-car's departures (:func:`roadest.study.conditions.
     true_car`), or a half-car (``model: halfcar``): its fields valid (:func:`roadest.study.
     halfcars.half_car`), no quarter-car field, ``dt`` within a tenth of the fastest mode of
-    its most extreme variation, and, if a study runs it, every estimator able to run on ``a1``
-    alone."""
+    its most extreme variation and geometry (:func:`roadest.study.halfcars.stiffest`), and, if
+    a study runs it, every estimator able to run on ``a1`` alone."""
     from . import estimators, halfcar
     from .study import conditions as cond
     from .study import halfcars
@@ -479,11 +479,7 @@ def check_car_condition(car: Mapping, nominal: vehicle.QuarterCar, raw: Mapping,
         raise ConfigError(f"{key}: {exc}") from None
     pmax = max(to_float(v) for sp in raw["studies"].values() for v in sp["variations_pct"])
     lo, hi = (1 - pmax / 100, 1 + pmax / 100) if raw["distribution"] == "uniform" else FACTOR_BOUNDS
-    stiff = base.replace(
-        m_body=base.m_body * lo, i_pitch=base.i_pitch * lo,
-        k_front=base.k_front * hi, k_rear=base.k_rear * hi,
-    )  # fmt: skip
-    limit = halfcar.max_stable_dt(stiff)
+    limit = halfcar.max_stable_dt(halfcars.stiffest(base, lo, hi))
     if raw["dt"] > limit:
         raise ConfigError(
             f"dt = {raw['dt']} s: must be <= {limit:.3g} s for {key} (a tenth of the fastest mode"

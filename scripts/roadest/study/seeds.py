@@ -23,7 +23,7 @@ DISTRIBUTIONS = ("uniform", "normal")
 FACTOR_BOUNDS = (0.05, 1.95)
 """A varied parameter stays within these multiples of its nominal value (``normal`` draws are
 clipped to it; see :func:`variation_factors`)."""
-STAGE_IDS = {"roads": 1, "vehicle": 2, "noise": 3, "events": 4, "reference": 5}
+STAGE_IDS = {"roads": 1, "vehicle": 2, "noise": 3, "events": 4, "reference": 5, "geometry": 6}
 """Stage identifiers in the seed keys (never reorder: they fix the random numbers)."""
 SENSOR_IDS = {s: i for i, s in enumerate(SENSORS)}
 """Sensor identifiers in the noise's seed keys (a1 0, a2 1, deflection 2)."""
