@@ -62,6 +62,27 @@ ESTATE_TRUE = halfcar.HalfCar(
 )  # fmt: skip
 
 
+REAL_CAR_DOC = Path(__file__).resolve().parents[1] / "docs" / "real-car.md"
+
+
+def _doc_row(row: str) -> list[tuple[float, float]]:
+    """The (mean, worst) % at 10, 15 and 20 m/s of ``row`` (its first column up to `` (``) in
+    docs/real-car.md's "Measured" table."""
+    lines = REAL_CAR_DOC.read_text().splitlines()
+    start = lines.index("| car | 10 m/s | 15 m/s | 20 m/s |")
+    for ln in lines[start + 2 :]:
+        cells = [c.strip().strip("*") for c in ln.strip("|").split("|")]
+        if cells[0].split(" (")[0] == row:
+            return [tuple(float(v) for v in c.split(" / ")) for c in cells[1:]]
+    raise AssertionError(f"no row {row!r} in docs/real-car.md's Measured table")
+
+
+def _assert_doc_row(row: str, measured) -> None:
+    """The docs quote what the test measures, to their rounding (0.05 points)."""
+    for (qm, qw), (m, w), v in zip(_doc_row(row), measured, SURVEY_SPEEDS):
+        assert abs(100 * m - qm) <= 0.06 and abs(100 * w - qw) <= 0.06, (row, v, 100 * m, 100 * w)
+
+
 def _record(car, prof, x0, speed, length, rng):
     t = np.arange(int(length / speed / DT_SIM)) * DT_SIM
     res = halfcar.simulate(car, prof, DX, x0 + speed * t, DT_SIM)
@@ -123,13 +144,17 @@ def _survey_errors(c, car, seed):
     return out
 
 
-def _assert_survey_target(label, c, car, seed):
-    """The target at every survey speed: IRI per 100 m within 10 % mean, 20 % worst."""
-    for v, (e, u) in _survey_errors(c, car, seed=seed).items():
+def _assert_survey_target(label, c, car, seed, allowed=(0.10, 0.20)):
+    """The target at every survey speed: IRI per 100 m within 10 % mean, 20 % worst (or the
+    tighter ``allowed`` (mean, worst), a few times what was measured); returns the errors."""
+    out = _survey_errors(c, car, seed=seed)
+    for v, (e, u) in out.items():
         print(f"{label} {v:4.0f} m/s: calibrated mean {100 * e.mean():.1f} % max "
               f"{100 * e.max():.1f} % | uncalibrated mean {100 * u.mean():.1f} % max "
               f"{100 * u.max():.1f} %")  # fmt: skip
         assert e.mean() < 0.10 and e.max() < 0.20, (label, v)
+        assert e.mean() < allowed[0] and e.max() < allowed[1], (label, v)
+    return out
 
 
 def test_calibration_recovers_known_parameters():
@@ -169,7 +194,11 @@ def test_iri_target_other_roads_and_speeds(sedan_calibration, sedan_survey):
         print(f"sedan {v:4.0f} m/s: calibrated mean {100 * e.mean():.1f} % max "
               f"{100 * e.max():.1f} % | uncalibrated wiener(PAPER_CAR) mean "
               f"{100 * u.mean():.1f} % max {100 * u.max():.1f} %")  # fmt: skip
-        assert e.mean() < 0.10 and e.max() < 0.20, v  # measured mean <= 1.5 %, max <= 2.4 %
+        assert e.mean() < 0.10 and e.max() < 0.20, v  # the target
+        assert e.mean() < 0.04 and e.max() < 0.07, v  # measured mean <= 1.7 %, max <= 2.8 %
+    # docs/real-car.md's Measured table quotes these (12 sections per speed: 3 roads x 4)
+    _assert_doc_row("sedan, calibrated", [(e.mean(), e.max()) for e, _ in sedan_survey.values()])
+    _assert_doc_row("sedan, uncalibrated", [(u.mean(), u.max()) for _, u in sedan_survey.values()])
 
 
 def test_iri_target_holds_for_an_suv():
@@ -177,7 +206,10 @@ def test_iri_target_holds_for_an_suv():
     c = cal.calibrate(drives, prof, DX, _nominal_for(SUV_TRUE))
     print(f"\nSUV fit: R^2 {np.round(c.r2, 4)}, on bound {c.on_bound}")
     assert c.on_bound == () and min(c.r2) > 0.99
-    _assert_survey_target("SUV", c, SUV_TRUE, seed=12)  # measured mean <= 1.2 %, max <= 2.1 %
+    out = _assert_survey_target("SUV", c, SUV_TRUE, seed=12, allowed=(0.04, 0.07))
+    # measured mean <= 1.2 %, max <= 2.1 %; the docs' Measured table quotes them
+    _assert_doc_row("SUV, calibrated", [(e.mean(), e.max()) for e, _ in out.values()])
+    _assert_doc_row("SUV, uncalibrated", [(u.mean(), u.max()) for _, u in out.values()])
 
 
 def test_calibration_finds_the_front_wheel_when_the_rear_axle_dominates():
@@ -222,7 +254,7 @@ def test_iri_gain_from_reference_sections(sedan_calibration, sedan_survey):
     assert g == pytest.approx(np.linalg.lstsq(est[:, None], ref, rcond=None)[0][0], rel=1e-12)
     physical = sedan_survey
     rng = np.random.default_rng(11)
-    worst_gain = {}
+    worst_gain, gained = {}, []
     for v in SURVEY_SPEEDS:
         before, after = [], []
         for road_class in "BCD":
@@ -236,6 +268,7 @@ def test_iri_gain_from_reference_sections(sedan_calibration, sedan_survey):
             after.append(g * e / r - 1.0)
         b, a_ = np.abs(np.concatenate(before)), np.abs(np.concatenate(after))
         worst_gain[v] = a_.max()
+        gained.append((a_.mean(), a_.max()))
         print(f"IRI gain {g:.3f} (fitted at {v_ref:.0f} m/s) at {v:4.0f} m/s: mean "
               f"{100 * b.mean():.1f} -> {100 * a_.mean():.1f} %, max {100 * b.max():.1f} -> "
               f"{100 * a_.max():.1f} % (physical calibration: max "
@@ -244,7 +277,8 @@ def test_iri_gain_from_reference_sections(sedan_calibration, sedan_survey):
             assert a_.mean() < 0.5 * b.mean()  # measured 19.3 -> 2.5 %
     # away from its speed a gain does not carry over as the physical model does
     worst_physical = max(e.max() for e, _ in physical.values())
-    assert max(worst_gain.values()) > 2 * worst_physical  # measured 45 % against 2.4 %
+    assert max(worst_gain.values()) > 2 * worst_physical  # measured 45 % against 2.8 %
+    _assert_doc_row("sedan, IRI gain fitted at 15 m/s", gained)
 
 
 def test_calibration_yaml_round_trip(tmp_path, sedan_calibration):
@@ -352,7 +386,8 @@ def test_iri_target_with_a_varying_speed(sedan_calibration, swing_drives):
     print(
         f"\nspeed 10 to 20 m/s: IRI per 100 m mean {100 * e.mean():.1f} % max {100 * e.max():.1f} %"
     )
-    assert e.mean() < 0.10 and e.max() < 0.20  # measured mean 1.1 %, max 1.8 %
+    assert e.mean() < 0.10 and e.max() < 0.20  # the target
+    assert e.mean() < 0.04 and e.max() < 0.06  # measured mean 1.2 %, max 1.9 %
 
 
 def test_blocks_beat_one_speed_on_a_varying_speed(sedan_calibration, swing_drives, monkeypatch):
@@ -376,7 +411,7 @@ def test_blocks_beat_one_speed_on_a_varying_speed(sedan_calibration, swing_drive
     one = rms_error()
     print(f"\nprofile error 0.1-1 cycles/m: blocks {np.round(100 * blocks, 1)} %, one speed "
           f"{np.round(100 * one, 1)} %")  # fmt: skip
-    assert np.all(blocks < 0.7 * one)  # measured 3.3-4.3 % against 6.9-9.6 %
+    assert np.all(blocks < 0.7 * one)  # measured 3.5-4.5 % against 7.0-9.7 %
 
 
 def test_rate_halving_leaves_iri_unchanged(sedan_calibration, swing_drives):
