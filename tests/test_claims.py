@@ -85,6 +85,13 @@ def _results() -> dict:
     return report_results.read_results(path)
 
 
+def table9_iri(name: str) -> dict[str, float]:
+    """Table 9's mean |IRI error| (%) of estimator ``name`` per condition, from docs/results.md."""
+    df = _results()[report_results.REALISM_IRI]
+    row = df.loc[next(i for i in df.index if i.split(" (")[0] == name)]
+    return {c: float(v) for c, v in row.items() if v != "-"}
+
+
 def table9(name: str) -> dict[str, tuple[float, float]]:
     """Table 9's ``(mean, max)`` of estimator ``name`` per condition, from docs/results.md."""
     df = _results()[report_results.REALISM_ERROR]
@@ -324,27 +331,58 @@ def test_the_worked_example_prints_what_the_guide_shows(tmp_path, monkeypatch, c
         assert quoted.group(0) in text, (quoted.group(0), text)
 
 
-@pytest.mark.heavy
-@pytest.mark.parametrize("cond", ["phone_dashboard", "phone_floor"])
-def test_table9_calibrated_row(cond):
-    """Pins Table 9's ``calibrated`` row (docs/results.md) on the half-car conditions: the mean band
-    error of the cell's first 12 samples, each calibrated on its own reference drives (the
-    study's: :func:`roadest.study.references.references`), within 3 standard errors of
-    the generated mean of all 500 (measured here 14.1 and 21.7 %, standard errors 1.4 and 5.2)."""
+N_CALIBRATED = 100
+"""Samples ``calibrated``'s Table 9 means are pinned on (the first ones of each half-car cell;
+each is calibrated on its own reference drives, about 0.08 CPU s)."""
+WORST_CALIBRATED = {"phone_dashboard": 310, "phone_floor": 315}
+"""The sample holding ``calibrated``'s max band error in each half-car cell of Table 9, found
+by running all 500 samples of the cell (the study's errors table)."""
+
+
+def _calibrated_scores(cond, samples):
+    """``calibrated``'s band errors and |IRI errors| (%) on some samples (indices, or a count:
+    the first ones) of a half-car cell,
+    each calibrated on its own reference drives (:func:`roadest.study.references.references`)
+    and scored as the errors stage scores them (:func:`roadest.metrics.sample_errors`)."""
+    from roadest import truth as _truth
     from roadest.study import jobs, references, settings
 
-    quoted_mean, _ = table9("calibrated")[cond]
-    n = 12
-    obs, true, _, dt, speed, _ = study_samples(cond, n)
+    samples = np.arange(samples) if np.ndim(samples) == 0 else np.asarray(samples)
+    obs, true, _, dt, speed, _ = study_samples(cond, samples)
     rjob = jobs.ResponsesJob.of(settings.responses_settings(CFG, "C", cond, "mkc", 60, 54, 0))
     noisy = settings.noisy_settings(CFG, "C", cond, "mkc", 60, 54, 9.5, 0)
-    ref = references.references(rjob, dict(jobs.NoisyJob.of(noisy).recorder), 9.5, np.arange(n))
+    ref = references.references(rjob, dict(jobs.NoisyJob.of(noisy).recorder), 9.5, samples)
     road = estimators.estimate(
         "calibrated", {"a1": obs["a1"]}, dt, speed, CFG.nominal_car, reference=ref
     )
-    err = metrics.relative_error(true, road, dt, speed, margin_m=CFG.margin_m)
-    print(cond, np.round(err, 1))
-    _assert_mean_pinned(err, quoted_mean, f"calibrated {cond}")
+    band, margin = CFG.band_cycles_per_m, CFG.margin_m
+    summ = _truth.summary(true, dt, speed, band, margin)
+    scores = metrics.sample_errors(true, road, dt, speed, band, margin, summ)
+    return scores["relative_error"], np.abs(scores["iri_error"])
+
+
+@pytest.mark.heavy
+@pytest.mark.parametrize("cond", ["phone_dashboard", "phone_floor"])
+def test_table9_calibrated_row(cond):
+    """Pins Table 9's ``calibrated`` rows (docs/results.md) on the half-car conditions, band error
+    and mean |IRI error|: the means of the cell's first 100 samples within 3 standard errors
+    (their spread) and the quoted rounding of the quoted means of all 500, the band error's
+    max at most the quoted max, and the sample holding the quoted max (WORST_CALIBRATED)
+    reproducing it to its rounding: that pin fails on any change that moves its error by more
+    than 0.06 points, the means' on a change of a few standard errors (measured on these
+    samples: band 14.55 % (standard error 0.47) and 20.22 % (0.98), |IRI| 2.29 % (0.22) and
+    2.96 % (0.27), against the quoted 14.1 / 19.9 % and 2.3 / 3.1 %; the worst samples 31.48
+    and 63.19 %, each reproduced exactly)."""
+    quoted = {"band": table9("calibrated")[cond], "iri": table9_iri("calibrated")[cond]}
+    band, iri = _calibrated_scores(cond, N_CALIBRATED)
+    print(f"\n{cond}: band {band.mean():.2f} (SE {band.std(ddof=1) / np.sqrt(band.size):.2f}), "
+          f"max {band.max():.1f}; |IRI| {iri.mean():.2f} (SE "
+          f"{iri.std(ddof=1) / np.sqrt(iri.size):.2f}), max {iri.max():.1f}")  # fmt: skip
+    _assert_mean_pinned(band, quoted["band"][0], f"calibrated {cond} band")
+    _assert_mean_pinned(iri, quoted["iri"], f"calibrated {cond} IRI")
+    assert band.max() <= quoted["band"][1] + 0.05
+    worst, _ = _calibrated_scores(cond, [WORST_CALIBRATED[cond]])
+    assert worst[0] == pytest.approx(quoted["band"][1], abs=0.06)
 
 
 # ---------------------------------------------------------------------------- the README
