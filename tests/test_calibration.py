@@ -224,7 +224,7 @@ def test_calibration_finds_the_front_wheel_when_the_rear_axle_dominates():
           f"on bound {c.on_bound}")  # fmt: skip
     assert np.allclose(c.offsets_m, OFFSET, atol=0.1) and c.on_bound == ()  # measured 0.02 m
     assert min(c.r2) > 0.99  # measured 0.995; 0.88 and the gain on its bound from the alignment
-    _assert_survey_target("estate", c, ESTATE_TRUE, seed=13)  # measured <= 3.8 / 4.6 %
+    _assert_survey_target("estate", c, ESTATE_TRUE, seed=13, allowed=(0.08, 0.10))  # <= 3.8 / 4.6 %
 
 
 def test_a_phone_without_a_holder_is_fitted_on_a_rigid_mount():
@@ -235,7 +235,7 @@ def test_a_phone_without_a_holder_is_fitted_on_a_rigid_mount():
     c = cal.calibrate(drives, prof, DX, _nominal_for(car))
     assert c.car.holder_hz is None and c.on_bound == ()
     assert min(c.r2) > 0.999  # measured 0.9992
-    _assert_survey_target("floor", c, car, seed=14)  # measured mean <= 1.8 %, max <= 2.9 %
+    _assert_survey_target("floor", c, car, seed=14, allowed=(0.05, 0.08))  # <= 1.8 / 2.9 %
 
 
 def test_iri_gain_from_reference_sections(sedan_calibration, sedan_survey):

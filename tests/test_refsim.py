@@ -63,9 +63,9 @@ def _rel(a, ref):
 @pytest.mark.parametrize(
     "change, low, high",
     [
-        ({"lever": 0.06, "sensor_offset": 0.03}, 0.5, 3.0),  # measured 139 %
-        ({"c_tyre_front": 700.0, "c_tyre_rear": 700.0}, 0.1, 0.6),  # measured 29 %
-        ({"rebound_ratio": 3.0}, 0.05, 0.4),  # measured 16 %
+        ({"lever": 0.06, "sensor_offset": 0.03}, 1.0, 2.0),  # measured 139 %
+        ({"c_tyre_front": 700.0, "c_tyre_rear": 700.0}, 0.2, 0.4),  # measured 29 %
+        ({"rebound_ratio": 3.0}, 0.1, 0.25),  # measured 16 %
         ({"rock_hz": 5.0}, 0.0, 0.01),  # decoupled without a lever: measured 0.3 %
     ],
 )
