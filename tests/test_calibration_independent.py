@@ -15,7 +15,7 @@ import pytest
 
 from conftest import experiment
 
-pytestmark = pytest.mark.heavy  # about 40 CPU s: eight calibrations and their surveys
+pytestmark = pytest.mark.heavy  # 27 CPU s (50 on a loaded machine): ten calibrations, surveys
 
 ic = experiment("independent_calibration")
 
@@ -58,6 +58,9 @@ MISSES = {
     "damper_1to3": "measured 40 to 56 % mean: the coherence drops below 0.9 under 5 to 7.5 Hz "
     "(the damper's rectified low frequencies), so the inversion keeps only 5 to 16 Hz and "
     "loses the body's band",
+    "gps_calibration": "measured 57 to 63 % mean (fit R^2 0.02 / 0.43): with the distance "
+    "from GPS speed (0.5 % scale error, 0.2 m/s noise) the calibration drives no longer "
+    "register on the reference profile",
     "profiler_distance": "measured 45 to 51 % mean (fit R^2 0.59 / 0.78): a 0.2 % distance "
     "error on the reference profile is 0.9 m by the end of a 450 m drive, beyond the fit's "
     "0.5 m offset correction and with no scale to fit",
