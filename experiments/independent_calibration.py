@@ -52,16 +52,23 @@ DEPARTURES = {
     "gps_calibration": {"gps": ("reference", "survey")},
     "profiler_noise": {"profiler": {"noise_m": 0.4e-3, "scale": 0.0}},
     "profiler_distance": {"profiler": {"noise_m": 0.0, "scale": 0.002}},
+    "damper_1to1.5": {"car": {"rebound_ratio": 1.5}},
+    "damper_1to2": {"car": {"rebound_ratio": 2.0}},
+    "gps_calibration_good": {
+        "gps": ("reference", "survey"),
+        "gps_error": {"scale": 0.0, "speed_noise": 0.05},
+    },
+    "profiler_distance_0.05": {"profiler": {"noise_m": 0.0, "scale": 0.0005}},
 }
 DEPARTURES["all"] = {
-    "car": {k: v for d in DEPARTURES.values() for k, v in d.get("car", {}).items()},
+    "car": {**ROCKING, "c_tyre_front": 700.0, "c_tyre_rear": 700.0, "rebound_ratio": 3.0},
     "causal": True, "swing": True, "gps": ("reference", "survey"),
     "profiler": {"noise_m": 0.4e-3, "scale": 0.002},
 }  # fmt: skip
 """What each departure changes (``car``: :class:`refsim.Car` fields; ``causal``: the logger's
 anti-alias filter causal, not zero-phase; ``swing``: the calibration drives' speed swings;
 ``gps``: the drives (survey, or calibration and survey) whose distance comes from GPS speed
-(:data:`GPS`); ``profiler``: the reference profile measured with elevation noise (m) and a
+(:data:`GPS`, or ``gps_error``); ``profiler``: the reference profile measured with elevation noise (m) and a
 distance meter's relative error)."""
 GPS = {"scale": 0.005, "speed_noise": 0.2}
 """A phone's GPS speed: 0.5 % scale error and 0.2 m/s of white noise at 1 Hz fixes."""
@@ -114,7 +121,8 @@ def _recorded(car, kind, seed, k, v, dep, rng):
     rec = rec + NOISE * rng.standard_normal(rec.size)
     step = int(round(FS / RATE_HZ))
     tr, xr = t[::step], x[::step]
-    d = refsim.gps_distance(tr, xr, rng, **GPS) if kind in dep.get("gps", ()) else xr - xr[0]
+    gps = dep.get("gps_error", GPS)
+    d = refsim.gps_distance(tr, xr, rng, **gps) if kind in dep.get("gps", ()) else xr - xr[0]
     return rec, 1.0 / RATE_HZ, d
 
 
