@@ -22,7 +22,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from conftest import ROOT, SNAKEMAKE, TINY, copy_project
+from conftest import ROOT, SNAKEMAKE, TINY, copy_run
 
 DIST = "example-roadest-estimators"
 
@@ -157,8 +157,11 @@ print(json.dumps({"errors": estimators.PLUGIN_ERRORS, "msg": msg, "wiener": "wie
 
 
 @pytest.mark.slow
-def test_the_plugin_runs_through_the_tiny_study(site, tmp_path):
-    wd = copy_project(tmp_path / "wd")
+def test_the_plugin_runs_through_the_tiny_study(site, tiny_run, tmp_path):
+    """On a copy of the finished tiny run: the simulation stages and wiener's estimates are
+    up to date (their settings do not depend on the other estimators), so the run computes
+    the plug-in's estimators, the scores and the tables."""
+    wd = copy_run(tiny_run[0], tmp_path / "wd")
     cfg = yaml.safe_load((ROOT / TINY).read_text())
     cfg["estimators"] = ["wiener", "wheel_balance", "probe", "probe_oracle"]
     # the plug-in needs a2 and the deflection, which a half-car condition does not record

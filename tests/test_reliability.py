@@ -5,9 +5,9 @@
    (common.smk calls ``roadest.config.validate``), whose line tests/test_config.py checks for
    every bad config; here a dry run checks the workflow's side for one config of each kind of
    check (:data:`WORKFLOW_BAD`).
-2. Faults: a tiny run interrupted by SIGINT, and one killed by SIGKILL (the whole process
-   group) in the middle of the estimates stage, both resume with the Makefile's ``tables``
-   recipe and end with table CSVs byte-identical to an uninterrupted run.
+2. Faults: a tiny run interrupted by SIGINT in the middle of the estimates stage, restarted
+   and killed by SIGKILL (the whole process group) further on, resumes with the Makefile's
+   ``tables`` recipe and ends with table CSVs byte-identical to an uninterrupted run.
 3. Reproducibility: those resumed runs are byte-identical to the clean one; a change of
    ``shard_size`` (and of the job order: -j1 against -j2) leaves every sample unchanged.
 4. Integrity: a truncated file, an artifact of another stage, or a complete shard of
@@ -218,11 +218,10 @@ def test_a_bad_config_stops_a_real_run_before_any_job(tmp_path):
 # ---- 2. faults, and 3. reproducibility of the resumed runs ------------------------------
 
 
-def interrupt_and_resume(tmp_path_factory, sig, name):
-    """Start the tiny run, wait for the first finished estimates artifact, signal the whole
-    process group, then resume with the Makefile's tables recipe."""
-    wd = with_makefile(copy_project(tmp_path_factory.mktemp(name)))
-    log = open(wd / "interrupted.log", "w")  # noqa: SIM115 (closed in the finally below)
+def interrupt(wd: Path, sig, after: int, name: str) -> dict:
+    """Run the tiny study in ``wd`` until it has more than ``after`` finished estimates
+    artifacts, then signal its whole process group; what it left."""
+    log = open(wd / f"{name}.log", "w")  # noqa: SIM115 (closed in the finally below)
     # A shell that starts a background job without job control sets SIGINT to "ignore", and
     # the ignore is inherited (CI may run us so); give Snakemake the default disposition back.
     proc = subprocess.Popen(
@@ -237,8 +236,8 @@ def interrupt_and_resume(tmp_path_factory, sig, name):
     est = wd / "results/data/estimates"
     deadline = time.monotonic() + 600
     try:
-        while not (est.exists() and any(est.rglob("*.parquet"))):
-            assert proc.poll() is None, "the run ended before any estimate was written"
+        while not (est.exists() and len(list(est.rglob("*.parquet"))) > after):
+            assert proc.poll() is None, f"the run ended before estimate {after + 1} was written"
             assert time.monotonic() < deadline
             time.sleep(0.05)
         os.killpg(proc.pid, sig)
@@ -248,39 +247,36 @@ def interrupt_and_resume(tmp_path_factory, sig, name):
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
         log.close()
-    state = {
+    locks = wd / ".snakemake/locks"
+    return {
         "rc": rc,
         "estimates_done": len(list(est.rglob("*.parquet"))),
-        "lock": list((wd / ".snakemake/locks").glob("*"))
-        if (wd / ".snakemake/locks").exists()
-        else [],
+        "lock": list(locks.glob("*")) if locks.exists() else [],
         "artifacts_readable": read_all_artifacts(wd),  # every final-named file is complete
-        "log": (wd / "interrupted.log").read_text(),
+        "log": (wd / f"{name}.log").read_text(),
     }
-    if sig == signal.SIGKILL:  # a plain re-run meets the stale lock (and runs nothing)
-        state["plain_rerun"] = smk(wd, *PROFILE, "--configfile", TINY, "-j2", "tables")
-    state["resume"] = make_tables(wd)
-    return wd, state
 
 
 @pytest.fixture(scope="session")
-def sigint_run(tmp_path_factory):
-    return interrupt_and_resume(tmp_path_factory, signal.SIGINT, "sigint")
+def interrupted_run(tmp_path_factory):
+    """One tiny run interrupted twice in its estimates stage, by SIGINT, then (restarted) by
+    SIGKILL of the whole process group, then resumed with the Makefile's tables recipe: one
+    run for both faults (each resume starts from what the fault before it left)."""
+    wd = with_makefile(copy_project(tmp_path_factory.mktemp("interrupted")))
+    sigint = interrupt(wd, signal.SIGINT, 0, "sigint")
+    sigkill = interrupt(wd, signal.SIGKILL, sigint["estimates_done"], "sigkill")
+    # a plain re-run meets the stale lock (and runs nothing)
+    sigkill["plain_rerun"] = smk(wd, *PROFILE, "--configfile", TINY, "-j2", "tables")
+    return wd, sigint, sigkill, make_tables(wd)
 
 
-@pytest.fixture(scope="session")
-def sigkill_run(tmp_path_factory):
-    return interrupt_and_resume(tmp_path_factory, signal.SIGKILL, "sigkill")
-
-
-def check_resumed(wd, state, tiny_run):
+def check_resumed(wd, state, res, tiny_run):
     clean_wd, _ = tiny_run
     cfg = load(ROOT / TINY)
     assert state["rc"] != 0, state["log"][-2000:]
     assert (
         1 <= state["estimates_done"] < n_estimates_artifacts(cfg)
     )  # stopped inside the estimates stage
-    res = state["resume"]
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     assert csv_bytes(wd) == csv_bytes(clean_wd)
     from roadest import artifact_files
@@ -298,20 +294,21 @@ def check_resumed(wd, state, tiny_run):
 
 
 @pytest.mark.slow
-def test_sigint_in_the_estimates_stage_resumes_to_identical_tables(sigint_run, tiny_run):
-    wd, state = sigint_run
+def test_sigint_in_the_estimates_stage_resumes_to_identical_tables(interrupted_run, tiny_run):
+    wd, state, _, resume = interrupted_run
     assert not state["lock"]  # Snakemake released its lock on SIGINT
-    check_resumed(wd, state, tiny_run)
+    check_resumed(wd, state, resume, tiny_run)
 
 
 @pytest.mark.slow
-def test_sigkill_in_the_estimates_stage_resumes_to_identical_tables(sigkill_run, tiny_run):
-    wd, state = sigkill_run
+def test_sigkill_in_the_estimates_stage_resumes_to_identical_tables(interrupted_run, tiny_run):
+    wd, sigint, state, resume = interrupted_run
     assert state["rc"] == -signal.SIGKILL
+    assert state["estimates_done"] > sigint["estimates_done"]  # the restart went on
     assert state["lock"]  # a killed Snakemake leaves its lock behind ...
     plain = state["plain_rerun"].stdout + state["plain_rerun"].stderr
     assert state["plain_rerun"].returncode != 0 and "cannot be locked" in plain, plain
-    check_resumed(wd, state, tiny_run)  # ... which make tables removes safely (flock)
+    check_resumed(wd, state, resume, tiny_run)  # ... which make tables removes safely (flock)
 
 
 # ---- 4. integrity: a planted bad file is never taken as done ----------------------------
