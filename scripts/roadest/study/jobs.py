@@ -58,6 +58,24 @@ def from_settings(cls, settings: Mapping, **given):
     return cls(**out)
 
 
+class _AtSpeed:
+    """A job at one speed, ``speed_kmh`` (km/h)."""
+
+    @property
+    def speed(self) -> float:
+        """Speed, m/s."""
+        return self.speed_kmh * KMH
+
+
+class _OfCell(_AtSpeed):
+    """A job of one cell, at its speed."""
+
+    @property
+    def speed_kmh(self) -> float:
+        """The cell's speed, km/h."""
+        return self.cell.speed_kmh
+
+
 @dataclasses.dataclass(frozen=True)
 class Samples:
     """A shard's samples: indices ``[start, stop)`` of shard ``shard``."""
@@ -106,7 +124,7 @@ class RoadsJob:
 
 
 @dataclasses.dataclass(frozen=True)
-class ResponsesJob:
+class ResponsesJob(_AtSpeed):
     """The clean responses of one (road, condition, parameter set, variation, speed)."""
 
     road_class: str
@@ -128,14 +146,9 @@ class ResponsesJob:
         """The job of :func:`roadest.study.settings.responses_settings`."""
         return from_settings(cls, s, car=_part(s, "car"))
 
-    @property
-    def speed(self) -> float:
-        """Speed, m/s."""
-        return self.speed_kmh * KMH
-
 
 @dataclasses.dataclass(frozen=True)
-class TruthJob:
+class TruthJob(_AtSpeed):
     """The true road of one (class, condition, speed) on the recorded time grid."""
 
     speed_kmh: float
@@ -151,11 +164,6 @@ class TruthJob:
         """The job of :func:`roadest.study.settings.truth_settings`."""
         band = tuple(float(b) for b in s["band_cycles_per_m"])
         return from_settings(cls, s, band=band)
-
-    @property
-    def speed(self) -> float:
-        """Speed, m/s."""
-        return self.speed_kmh * KMH
 
 
 @dataclasses.dataclass(frozen=True)
@@ -187,7 +195,7 @@ def _cell(s: Mapping) -> Cell:
 
 
 @dataclasses.dataclass(frozen=True)
-class EstimatesJob:
+class EstimatesJob(_OfCell):
     """Every estimator to run on one cell's shard."""
 
     cell: Cell
@@ -205,14 +213,9 @@ class EstimatesJob:
         s = estimates[names[0]]
         return from_settings(cls, s, cell=_cell(s), estimators=names)
 
-    @property
-    def speed(self) -> float:
-        """Speed, m/s."""
-        return self.cell.speed_kmh * KMH
-
 
 @dataclasses.dataclass(frozen=True)
-class ErrorsJob:
+class ErrorsJob(_OfCell):
     """Every estimator to score on one cell's shard, and how."""
 
     cell: Cell
@@ -230,8 +233,3 @@ class ErrorsJob:
         s = errors[names[0]]
         band = tuple(float(b) for b in s["band_cycles_per_m"])
         return from_settings(cls, s, cell=_cell(s), estimators=names, band=band)
-
-    @property
-    def speed(self) -> float:
-        """Speed, m/s."""
-        return self.cell.speed_kmh * KMH
