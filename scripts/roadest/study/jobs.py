@@ -119,8 +119,7 @@ class RoadsJob:
     @classmethod
     def of(cls, s: Mapping) -> RoadsJob:
         """The job of :func:`roadest.study.settings.roads_settings`."""
-        band = tuple(float(b) for b in s.get("band_cycles_per_m", BAND))
-        return from_settings(cls, s, road=_part(s, "road"), band=band)
+        return from_settings(cls, s, road=_part(s, "road"), band=_band(s, BAND))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -162,8 +161,7 @@ class TruthJob(_AtSpeed):
     @classmethod
     def of(cls, s: Mapping) -> TruthJob:
         """The job of :func:`roadest.study.settings.truth_settings`."""
-        band = tuple(float(b) for b in s["band_cycles_per_m"])
-        return from_settings(cls, s, band=band)
+        return from_settings(cls, s, band=_band(s))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -184,6 +182,18 @@ class NoisyJob:
         the same in every condition: the cell's condition is not in its seed key)."""
         cell = Cell(s["road_class"], s["param"], s["var_pct"], s["speed_kmh"], s["snr_db"])
         return from_settings(cls, s, cell=cell, recorder=_part(s, "recorder"))
+
+
+def _band(s: Mapping, default=None) -> tuple[float, float]:
+    """The band a stage's settings name (``band_cycles_per_m``, cycles/m)."""
+    return tuple(float(b) for b in s.get("band_cycles_per_m", default))
+
+
+def _of_cell(cls, by_estimator: Mapping, **given):
+    """A job of every estimator of one cell's shard from their settings (name -> mapping),
+    read from the first (the cell's fields are the same in each)."""
+    s = next(iter(by_estimator.values()))
+    return from_settings(cls, s, cell=_cell(s), estimators=tuple(by_estimator), **given)
 
 
 def _cell(s: Mapping) -> Cell:
@@ -209,9 +219,7 @@ class EstimatesJob(_OfCell):
     def of(cls, estimates: Mapping) -> EstimatesJob:
         """The job of the estimates settings of every estimator (name -> the mapping of
         :func:`roadest.study.settings.estimates_settings`)."""
-        names = tuple(estimates)
-        s = estimates[names[0]]
-        return from_settings(cls, s, cell=_cell(s), estimators=names)
+        return _of_cell(cls, estimates)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -229,7 +237,4 @@ class ErrorsJob(_OfCell):
     def of(cls, errors: Mapping) -> ErrorsJob:
         """The job of the errors settings of every estimator (name -> the mapping of
         :func:`roadest.study.settings.errors_settings`)."""
-        names = tuple(errors)
-        s = errors[names[0]]
-        band = tuple(float(b) for b in s["band_cycles_per_m"])
-        return from_settings(cls, s, cell=_cell(s), estimators=names, band=band)
+        return _of_cell(cls, errors, band=_band(next(iter(errors.values()))))
