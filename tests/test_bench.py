@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 import pytest
 
 from roadest import artifact_files, config
@@ -44,10 +45,10 @@ def _tsv(path: Path, s: float, rss, cpu) -> None:
 
 
 def _estimator(results_: Path, cell: str, name: str, cpu: float, rows: int, steps: int, t: float):
-    """An estimates artifact and its examples artifact, modified at ``t``."""
+    """An estimates artifact, its examples artifact and the scoring's CPU in an errors
+    artifact beside them; the estimates modified at ``t``."""
     rel = f"{cell}/estimator~{name}/shard~0.parquet"
-    meta = {"stage": "estimates", "compute_cpu_s": cpu, "scoring_cpu_s": cpu / 4,
-            "speed_kmh": 54.0, "dt": 1e-3}  # fmt: skip
+    meta = {"stage": "estimates", "compute_cpu_s": cpu, "speed_kmh": 54.0, "dt": 1e-3}
     frame = {"sample": np.arange(rows), "shard": np.zeros(rows, int)}
     path = results_ / "data" / "estimates" / rel
     artifact_files.write_artifact(frame, str(path), meta)
@@ -57,6 +58,12 @@ def _estimator(results_: Path, cell: str, name: str, cpu: float, rows: int, step
         {**meta, "stage": "examples"},
         series={"road": np.zeros((1, steps))},
     )
+    errors = {  # the columns an errors artifact must hold, blank
+        k: np.full(rows, "x") if pa.types.is_string(t) else np.zeros(rows, t.to_pandas_dtype())
+        for k, t in artifact_files.ERRORS_COLUMNS.items()
+    }
+    errors_meta = {"stage": "errors", "scoring_cpu_s": cpu / 4}
+    artifact_files.write_artifact(errors, str(results_ / "data" / "errors" / rel), errors_meta)
     os.utime(path, (t, t))
 
 
@@ -157,10 +164,11 @@ def test_estimates_jobs_overhead(results_dir):
     jobs = analysis.estimates_jobs(b, arts, computed, exact_cpu={PAPER: 8.0})
     # no record for the paper job: every estimator it wrote counts
     assert jobs.loc[PAPER, "compute_s"] == pytest.approx(4.25)
-    assert jobs.loc[PAPER, "overhead_s"] == pytest.approx(7.25 - 4.25)
+    assert jobs.loc[PAPER, "scoring_s"] == pytest.approx(4.25 / 4)
+    assert jobs.loc[PAPER, "overhead_s"] == pytest.approx(7.25 - 4.25 - 4.25 / 4)
     # the events job computed ica only: wiener's artifact is an older run's
     assert jobs.loc[EVENTS, "computed"] == "ica"
-    assert jobs.loc[EVENTS, "overhead_s"] == pytest.approx(5.5 - 3.0)
+    assert jobs.loc[EVENTS, "overhead_s"] == pytest.approx(5.5 - 3.0 - 3.0 / 4)
     assert jobs.loc[PAPER, "cpu_exact"] == 8.0 and np.isnan(jobs.loc[EVENTS, "cpu_exact"])
     # per-sample figures: 1 ms (ica) x 10 samples x 3000 / 1500 steps = 0.02 s
     model = analysis.modelled_compute(jobs, {"ica": 1.0, "wiener": 0.5}, 1500)
@@ -361,10 +369,11 @@ def test_render_states_each_figure_beside_its_target(results_dir, tmp_path):
                     "5. Scale", "6. The `roadest` command"):  # fmt: skip
         assert f"## {heading}" in text
     assert "**Warning: the 1-minute load average was 1.50" in text
-    # overhead medians: cpu_time 7.25 and 5.5 minus 4.25 and 3.0 -> 2.75 s
+    # overheads: cpu_time 7.25 and 5.5 minus compute 4.25 and 3.0 and scoring a quarter of
+    # it: 1.9375 and 1.75 s, median 1.84 s
     assert (
-        "| overhead: `cpu_time` - `compute_cpu_s` | 2.75 s | 3.00 s | median <= 0.5 s (**missed**) |"
-        in text
+        "| overhead: `cpu_time` - `compute_cpu_s` - `scoring_cpu_s` | 1.84 s | 1.94 s |"
+        " median <= 0.5 s (**missed**) |" in text
     )
     assert "| wall time, median of 3 | 2.5 s | <= 3.0 s (met) |" in text
     assert (

@@ -339,7 +339,11 @@ def test_stage_sources_follow_the_imports():
     scoring = {
         s for s in sources.STAGES if "scripts/roadest/metrics.py" in sources.stage_sources(root, s)
     }
-    assert scoring == {"errors", "tables", "figures", "results"}  # the estimators never score
+    assert scoring == {"estimates", "tables", "figures", "results"}
+    for e in estimators.NAMES:  # the estimators never score: their digests leave it out
+        mods = (estimators.info(e).module,)
+        assert "scripts/roadest/metrics.py" not in sources.part_sources(root, "estimating", mods)
+    assert "scripts/roadest/metrics.py" in sources.part_sources(root, "scoring")
     config = {
         s for s in sources.STAGES if "scripts/roadest/config.py" in sources.stage_sources(root, s)
     }

@@ -215,7 +215,7 @@ def test_the_plugin_runs_through_the_tiny_study(site, tiny_run, tmp_path):
 
     keys = ["road_class", "condition", "param", "var_pct", "speed_kmh", "snr_db"]
     cells = errors[keys].drop_duplicates()
-    want = {"estimates": len(cells), "errors": len(cells), "errors_table": 1, "tables": 1}
+    want = {"estimates": len(cells), "errors_table": 1, "tables": 1}
     assert plan() == {}
     module = site / "example_wheel_balance.py"
     text = module.read_text()

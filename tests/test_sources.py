@@ -18,7 +18,6 @@ pytestmark = pytest.mark.slow
 LIB = "scripts/roadest"
 STUDY = {"roads", "responses", "truth", "noisy", "estimates", "estimates_extra"}
 """The rules that simulate or estimate (the study's jobs)."""
-SCORING = {"errors", "errors_extra"}
 AFTER = {"errors_table", "tables", "figures", "all"}
 """The rules downstream of every score (they gather, or draw, every cell)."""
 REPORT = {"tables", "figures", "all"}
@@ -106,8 +105,11 @@ def test_the_report_reruns_the_tables_and_figures_only(run, rel):
 
 
 def test_metrics_reruns_the_scoring_only(run):
+    """Every cell's estimates jobs, which score the stored estimates again and estimate
+    nothing (the estimators' code digests leave the scoring out: tests/test_workflow.py runs
+    it), then the tables and figures; no simulation."""
     jobs = after_edit(run, f"{LIB}/metrics.py")
-    assert "errors" in rules(jobs) and not rules(jobs) & STUDY
+    assert rules(jobs) == {"estimates", "estimates_extra"} | AFTER
 
 
 def test_halfcar_reruns_the_half_car_cells_from_their_responses_on(run):
@@ -117,24 +119,22 @@ def test_halfcar_reruns_the_half_car_cells_from_their_responses_on(run):
     assert half and not rules(jobs) & {"roads", "truth"}
     assert {w["cond"] for r, w in jobs if r == "responses"} == half
     for r, w in jobs:
-        if r in {"responses", "noisy", "estimates", "errors"}:
+        if r in {"responses", "noisy", "estimates"}:
             assert w["cond"] in half, (r, w)
-        if r in {"estimates_extra", "errors_extra"}:
+        if r == "estimates_extra":
             assert w["estimator"] == "calibrated", (r, w)
 
 
 def test_an_estimator_reruns_its_estimates_only(run):
     """One estimator's module: the estimates jobs (one per cell's shard; the job recomputes
-    that estimator only, tests/test_workflow.py) and the scores after them."""
+    and re-scores that estimator only, tests/test_workflow.py) and the tables after them."""
     jobs = after_edit(run, f"{LIB}/estimators/adaptive.py")
-    assert rules(jobs) == {"estimates", "errors"} | AFTER
+    assert rules(jobs) == {"estimates"} | AFTER
 
 
 def test_an_edit_of_the_band_confinement_reruns_only_what_calibrates_from_it(run):
     """The calibration runs the band and grid functions of :mod:`roadest.confinement`: its
     estimator's jobs re-run, no simulation and no other estimator."""
     jobs = after_edit(run, f"{LIB}/confinement.py")
-    assert rules(jobs) == {"estimates_extra", "errors_extra"} | AFTER
-    assert {w["estimator"] for r, w in jobs if r in {"estimates_extra", "errors_extra"}} == {
-        "calibrated"
-    }
+    assert rules(jobs) == {"estimates_extra"} | AFTER
+    assert {w["estimator"] for r, w in jobs if r == "estimates_extra"} == {"calibrated"}

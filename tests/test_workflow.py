@@ -75,14 +75,13 @@ def expected_jobs(cfg, cells=None):
         "truth": len({(c[0], cond(c, "truth"), c[3]) for c in cells}) * shards,
         # clean cells with the ideal recorder observe the responses
         "noisy": len([c for c in cells if c[4] != math.inf or recorder(c)]) * shards,
-        # one job per cell and shard runs every estimator, and one scores them all
+        # one job per cell and shard runs and scores every estimator
         "estimates": len(cells) * shards,
-        "errors": len(cells) * shards,
         "errors_table": 1,
         "tables": 1,
     }
     if extra:  # one more job per cell and shard where a study adds an estimator
-        jobs["estimates_extra"] = jobs["errors_extra"] = len({c for c, _ in extra}) * shards
+        jobs["estimates_extra"] = len({c for c, _ in extra}) * shards
     return jobs
 
 
@@ -280,12 +279,14 @@ def test_one_more_snr_replans_only_the_new_cells(tiny_run, tmp_path):
 
 
 @pytest.mark.slow
-def test_editing_one_estimator_recomputes_only_it(tiny_run):
+def test_editing_one_estimator_recomputes_only_it_and_the_metrics_rescore_only(tiny_run):
     """Snakemake 9 checks an input that looks newer against its stored checksum, so a bare
-    ``touch`` re-plans nothing (nothing changed). An edit of an estimator's module re-plans
-    every cell's estimates job (one job runs all of a cell's estimators), and each recomputes
-    the estimators of that module only: the others' artifacts keep their bytes (Snakemake
-    touches every output of a job that ran, so their times change)."""
+    ``touch`` re-plans nothing (nothing changed). An edit of an estimator's module and one of
+    the metrics re-plan every cell's estimates job (one job runs and scores all of a cell's
+    estimators). Each job recomputes the estimators of that module only: the others'
+    estimates and examples keep their bytes (Snakemake touches every output of a job that
+    ran, so their times change), and every estimator's errors are scored again, from the
+    stored estimates for the others (the same numbers: both edits are comments)."""
     wd, _ = tiny_run
     cfg = load(wd / TINY)
     from roadest import estimators
@@ -303,37 +304,40 @@ def test_editing_one_estimator_recomputes_only_it(tiny_run):
     # estimator it defines is recomputed (ica.py defines ica and ica_oracle).
     names = settings.run_estimators(cfg["estimators"])
     name = next(e for e in names if not any(imports(o, source_of(e).stem) for o in names if o != e))
-    source = source_of(name)
+    source, metrics = source_of(name), wd / "scripts/roadest/metrics.py"
     mine = {e for e in names if source_of(e) == source}
     data = wd / "results/data"
     before = {f: f.read_bytes() for f in data.rglob("*.parquet")}
-    text, st = source.read_text(), source.stat()
+    saved = {f: (f.read_text(), f.stat()) for f in (source, metrics)}
     try:
         os.utime(source)  # a bare touch: newer than every output, the same content
         assert planned(wd, TINY) == {}
-        source.write_text(text + "\n# edited by test_workflow\n")
-        jobs = planned(wd, TINY)
-        want = expected_jobs(cfg)
-        del want["roads"], want["responses"], want["truth"], want["noisy"]
+        source.write_text(saved[source][0] + "\n# edited by test_workflow\n")
+        every = expected_jobs(cfg)  # every cell's estimates, then the tables
+        del every["roads"], every["responses"], every["truth"], every["noisy"]
+        want = dict(every)
         if not mine & {e for _, e in extra_cells(cfg, study_cells(cfg))}:
-            for rule in ("estimates_extra", "errors_extra"):  # the extra estimators' jobs
-                want.pop(rule, None)
-        assert jobs == want
+            want.pop("estimates_extra", None)  # the extra estimators' jobs
+        assert planned(wd, TINY) == want
+        metrics.write_text(saved[metrics][0] + "\n# edited by test_workflow\n")
+        assert planned(wd, TINY) == every
         smk(wd, "--profile", "profiles/default", "--configfile", TINY, "-j2", "tables")
     finally:
-        source.write_text(text)
-        os.utime(source, (st.st_atime, st.st_mtime))
+        for f, (text, st) in saved.items():
+            f.write_text(text)
+            os.utime(f, (st.st_atime, st.st_mtime))
     after = {f: f.read_bytes() for f in data.rglob("*.parquet")}
     assert set(after) == set(before)
     changed = {f for f in after if after[f] != before[f]}
     recomputed = {f for f in after if any(f"estimator~{e}/" in str(f) for e in mine)}
-    assert changed == recomputed, sorted(map(str, changed ^ recomputed))[:4]
-    # the edit was a comment: the recomputed errors are the same numbers
-    for f in (f for f in recomputed if "/errors/" in str(f)):
+    rescored = {f for f in after if "/errors/" in str(f)}
+    assert changed == recomputed | rescored, sorted(map(str, changed ^ (recomputed | rescored)))[:4]
+    for f in rescored:  # the edits were comments: the errors are the same numbers
         old = pd.read_parquet(io.BytesIO(before[f]))
         pd.testing.assert_frame_equal(pd.read_parquet(f), old, check_exact=True)
-    # and with the source restored, its next run recomputes them again (nothing else)
-    assert planned(wd, TINY) == want
+    # and with the sources restored, the next run recomputes that estimator again and
+    # re-scores every estimator
+    assert planned(wd, TINY) == every
 
 
 @pytest.mark.slow

@@ -36,7 +36,8 @@ def estimates_jobs(
     -------
     pandas.DataFrame
         Indexed by job: ``cond``, ``cpu_time`` (benchmark file, CPU s), ``compute_s`` (sum of
-        ``compute_cpu_s`` of the estimators it computed), ``overhead_s`` (their difference),
+        ``compute_cpu_s`` of the estimators it computed), ``scoring_s`` (sum of their
+        ``scoring_cpu_s``), ``overhead_s`` (the CPU less both),
         ``rows`` (samples), ``steps``, ``computed`` (the estimators, comma-separated),
         ``n_computed``; with ``exact_cpu`` also ``cpu_exact`` and ``overhead_exact_s``.
     """
@@ -52,15 +53,17 @@ def estimates_jobs(
             "cond": b["cond"],
             "cpu_time": b["cpu_time"],
             "compute_s": float(done["compute_cpu_s"].sum()),
+            "scoring_s": float(done["scoring_cpu_s"].fillna(0.0).sum()),
             "rows": int(arts["rows"].max()) if len(arts) else 0,
             "steps": float(arts["steps"].max()) if len(arts) else np.nan,
             "computed": ",".join(sorted(done["estimator"])),
             "n_computed": len(done),
         }
-        row["overhead_s"] = row["cpu_time"] - row["compute_s"]
+        work = row["compute_s"] + row["scoring_s"]
+        row["overhead_s"] = row["cpu_time"] - work
         if exact_cpu is not None:
             row["cpu_exact"] = exact_cpu.get(job, np.nan)
-            row["overhead_exact_s"] = row["cpu_exact"] - row["compute_s"]
+            row["overhead_exact_s"] = row["cpu_exact"] - work
         rows.append(row)
     return pd.DataFrame(rows).set_index("job") if rows else pd.DataFrame()
 

@@ -119,7 +119,7 @@ def read_estimate_artifacts(results: str | Path) -> pd.DataFrame:
         Columns ``job`` (the :func:`job_key` of the estimates job that writes it: its path
         without ``estimator~``), ``estimator``, ``cond``, ``compute_cpu_s`` and
         ``scoring_cpu_s`` (CPU s the estimator and its scoring took in the job that made the
-        artifact), ``rows`` (samples), ``steps`` (time steps of the estimated road, from the
+        artifact; the scoring's from the errors artifact beside it), ``rows`` (samples), ``steps`` (time steps of the estimated road, from the
         examples artifact beside it; NaN without one), ``speed_kmh``, ``dt`` (s) and
         ``mtime`` (the artifact's modification time, s since the epoch).
     """
@@ -140,6 +140,8 @@ def _artifact_row(p: Path, data: Path) -> dict:
     keys = path_keys(rel.parts)
     job = [x for x in rel.with_suffix("").parts if not x.startswith("estimator~")]
     example = data / "examples" / rel.relative_to("estimates")
+    errors = data / "errors" / rel.relative_to("estimates")
+    scored = artifact_files.read_meta(str(errors)) if errors.exists() else {}
     steps = np.nan
     if example.exists():
         road = pq.read_table(example, columns=["road"]).column("road")
@@ -150,7 +152,7 @@ def _artifact_row(p: Path, data: Path) -> dict:
         "estimator": keys.get("estimator", meta.get("estimator", "")),
         "cond": keys.get("cond", ""),
         "compute_cpu_s": float(meta.get("compute_cpu_s", np.nan)),
-        "scoring_cpu_s": float(meta.get("scoring_cpu_s", np.nan)),
+        "scoring_cpu_s": float(scored.get("scoring_cpu_s", np.nan)),
         "rows": int(meta.get("rows", pq.read_metadata(p).num_rows)),
         "steps": steps,
         "speed_kmh": float(meta.get("speed_kmh", np.nan)),

@@ -83,10 +83,9 @@ PATHS["errors"] = PATHS["examples"] = PATHS["estimates"]
 JOB_PATHS = {
     **PATHS,
     "estimates": PATHS["estimates"].replace("estimator~{estimator}/", ""),
-    "errors": PATHS["errors"].replace("estimator~{estimator}/", ""),
 }
-"""The path of each stage's jobs (their logs and benchmarks): one estimates job and one errors
-job per cell's shard run and score every estimator."""
+"""The path of each stage's jobs (their logs and benchmarks): one estimates job per cell's
+shard runs and scores every estimator."""
 
 
 def data(stage):
@@ -170,14 +169,13 @@ def responses_sources(w):
     return sources.stage_sources(ROOT, "responses", (model,) if model else ())
 
 
-SCORING_CODE = sources.stage_code(
-    ROOT, "errors"
-)  # the errors stage's source files' digest
+SCORING_CODE = sources.part_code(ROOT, "scoring")  # the scoring's source files' digest
 
 
 def estimator_code(estimator):
-    """The digest of the files an estimator's estimates run: its stage's and its own."""
-    return sources.stage_code(ROOT, "estimates", estimator_modules([estimator]))
+    """The digest of the files an estimator's estimates run: the estimating part of its
+    stage and its own modules."""
+    return sources.part_code(ROOT, "estimating", estimator_modules([estimator]))
 
 
 def upstream(stage, w):

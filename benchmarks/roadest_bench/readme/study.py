@@ -34,20 +34,25 @@ def _overhead_rows(jobs: pd.DataFrame) -> list[tuple[str, tuple[float, float], s
     lim = TARGETS["overhead_median_s"]
     o, x = _stat(jobs, "overhead_s"), _stat(jobs, "overhead_model_s")
     rows = [
-        ("overhead: `cpu_time` - `compute_cpu_s`", o, f"median <= {lim} s ({ok(o[0], lim)})"),
+        (
+            "overhead: `cpu_time` - `compute_cpu_s` - `scoring_cpu_s`",
+            o,
+            f"median <= {lim} s ({ok(o[0], lim)})",
+        ),
         ("overhead: `cpu_time` - section 4's per-sample figures", x, "cross-check"),
     ]
     exact = _has_exact(jobs)
     if exact:
         e = _stat(jobs, "overhead_exact_s")
         rows += [
-            ("overhead: exact job CPU - `compute_cpu_s`", e, f"median <= {lim} s ({ok(e[0], lim)})"),
+            ("overhead: exact job CPU - `compute_cpu_s` - `scoring_cpu_s`", e, f"median <= {lim} s ({ok(e[0], lim)})"),
             ("overhead: exact job CPU - section 4's per-sample figures",
              _stat(jobs, "overhead_exact_model_s"), "cross-check"),
         ]  # fmt: skip
     rows += [
         ("job CPU, `cpu_time` (benchmark file)", _stat(jobs, "cpu_time"), ""),
         ("estimators' compute, sum of `compute_cpu_s`", _stat(jobs, "compute_s"), ""),
+        ("their scoring, sum of `scoring_cpu_s`", _stat(jobs, "scoring_s"), ""),
         ("estimators' compute from section 4", _stat(jobs, "model_s"), ""),
     ]
     if exact:
@@ -74,9 +79,9 @@ def with_model(jobs: pd.DataFrame, est: list[dict]) -> pd.DataFrame:
     exact CPU ``overhead_exact_model_s`` and ``missed_s``)."""
     ref_steps = est[0]["steps"] if est else 0
     jobs = jobs.assign(model_s=modelled_compute(jobs, workflow_ms(est), ref_steps))
-    jobs["overhead_model_s"] = jobs["cpu_time"] - jobs["model_s"]
+    jobs["overhead_model_s"] = jobs["cpu_time"] - jobs["model_s"] - jobs["scoring_s"]
     if _has_exact(jobs):
-        jobs["overhead_exact_model_s"] = jobs["cpu_exact"] - jobs["model_s"]
+        jobs["overhead_exact_model_s"] = jobs["cpu_exact"] - jobs["model_s"] - jobs["scoring_s"]
         jobs["missed_s"] = jobs["cpu_exact"] - jobs["cpu_time"]
     return jobs
 
@@ -88,10 +93,11 @@ def overhead_lines(study: dict, est: list[dict]) -> list[str]:
     lines = [
         "## 1. Overhead per estimates job",
         "",
-        f"Each of the {len(jobs)} estimates jobs (one per cell's shard) runs every estimator."
-        " Its overhead is its CPU minus its estimators' compute: the job's `cpu_time` (its"
-        " Snakemake benchmark file) minus the sum of `roadest.compute_cpu_s` (process time"
-        " inside the job, in each estimates artifact's metadata) of the estimators it computed"
+        f"Each of the {len(jobs)} estimates jobs (one per cell's shard) runs and scores every"
+        " estimator. Its overhead is its CPU minus its estimators' compute and scoring: the"
+        " job's `cpu_time` (its Snakemake benchmark file) minus the sums of"
+        " `roadest.compute_cpu_s` and `roadest.scoring_cpu_s` (process time inside the job,"
+        " in each estimates and errors artifact's metadata) of the estimators it computed"
         " (those whose artifacts it wrote after it began, by its job record"
         " `results/logs/<job>.json`). Cross-check: the same job CPU minus the per-sample"
         " CPU of section 4 x the job's samples x its time steps / the batch's"

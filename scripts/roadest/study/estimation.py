@@ -1,7 +1,8 @@
 """The estimation of one cell's shard: every estimator in turn on blocks of samples, each
 block shown to every estimator once (an oracle also gets the true road), fits reused between
 estimators (``fit_from``), a failing block retried sample by sample and a failing sample
-flagged, and the CPU time of each estimator (scoring is :mod:`roadest.study.scoring`)."""
+flagged, and the CPU time of each estimator (the same job then scores them,
+:mod:`roadest.study.scoring`)."""
 
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ FAILURES = (ArithmeticError, np.linalg.LinAlgError, RuntimeError, ValueError)
 PARTS = ("estimating",)
 """The parts of :func:`estimate_shard` whose CPU time it measures, s."""
 ROAD_DTYPE = np.float32
-"""The estimated roads as stored (what the errors stage scores)."""
+"""The estimated roads as stored (and as scored)."""
 
 
 @dataclasses.dataclass
@@ -225,9 +226,12 @@ def artifacts(
     }
 
 
-def read_inputs(job: EstimatesJob, todo, inputs, upstream, settings, paths) -> tuple:
+def read_inputs(
+    job: EstimatesJob, todo, inputs, upstream, settings, paths, *, true_road: bool = False
+) -> tuple:
     """What the estimates job reads: the observed signals the estimators to run use, the
-    true road for the oracles among them, the samples and the stored fits an estimator reuses.
+    true road for the oracles among them (or for the scoring, ``true_road``), the samples
+    and the stored fits an estimator reuses.
 
     Parameters
     ----------
@@ -245,13 +249,16 @@ def read_inputs(job: EstimatesJob, todo, inputs, upstream, settings, paths) -> t
         Estimator -> its estimates settings (its ``hash``, which a stored fit must carry).
     paths : mapping
         Estimator -> ``{"estimates": path, ...}``, where the fits reused are stored.
+    true_road : bool
+        Read the true road even if no oracle is to run.
 
     Returns
     -------
     observed : dict
         Sensor -> ``(samples, steps)`` float32 (read-only views).
     true : ndarray or None
-        The true road on the recorded grid, float32, m, if an oracle is to run.
+        The true road on the recorded grid, float32, m, if an oracle is to run or
+        ``true_road``.
     samples : dict
         The observed artifact's columns.
     fits : dict
@@ -274,8 +281,8 @@ def read_inputs(job: EstimatesJob, todo, inputs, upstream, settings, paths) -> t
     used = tuple(k for k in job.sensors if any(k in estimators.get(e).uses for e in todo))
     keys, stage = ("dt", "speed_kmh"), "responses" if clean else "noisy"
     obs = read("observed", stage, keys + (() if clean else ("snr_db",)), series=used)
-    oracle = any(estimators.get(e).oracle for e in todo)
-    truth = read("truth", "truth", keys, series=("road",) if oracle else ())
+    road = true_road or any(estimators.get(e).oracle for e in todo)
+    truth = read("truth", "truth", keys, series=("road",) if road else ())
     stored = {  # the fits an estimator to run reuses, from one that is up to date
         src: artifact_files.read_artifact(
             paths[src]["estimates"], n, {"config_hash": settings[src]["hash"]}
@@ -287,7 +294,7 @@ def read_inputs(job: EstimatesJob, todo, inputs, upstream, settings, paths) -> t
         raise ValueError(f"{inputs['observed']}, {inputs['truth']}: not the same samples")
     observed = {k: obs.series(k, np.float32) for k in used}
     fits = {k: stored_fits(a.columns()) for k, a in stored.items()}
-    true = truth.series("road", np.float32) if oracle else None
+    true = truth.series("road", np.float32) if road else None
     return observed, true, obs.columns(), fits
 
 

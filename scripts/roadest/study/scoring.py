@@ -1,6 +1,7 @@
-"""The scoring of one cell's shard: every estimator's stored estimates against the true road,
-per sample (:func:`roadest.metrics.sample_errors`: every metric, IRI and ISO class), the true
-road's band-pass computed once per block, and the errors artifact of each estimator."""
+"""The scoring of one cell's shard, in its estimates job: every estimator's estimated roads
+(just computed, or stored) against the true road, per sample
+(:func:`roadest.metrics.sample_errors`: every metric, IRI and ISO class), the true road's
+band-pass computed once per block, and the errors artifact of each estimator."""
 
 from __future__ import annotations
 
@@ -124,28 +125,50 @@ def artifact(
     return cols, meta | {"scoring_cpu_s": cpu_s}
 
 
-def read_inputs(job: ErrorsJob, todo, inputs: dict, upstream: dict, estimates: dict) -> tuple:
-    """What the errors job reads: the stored estimates of the estimators to score, the true
-    road with its summary, and the true cars.
+def to_score(paths: dict, errors: dict, estimated) -> list[str]:
+    """The estimators (in the order of ``paths``) to score: those just estimated
+    (``estimated``) and those whose errors are not up to date.
+
+    Parameters
+    ----------
+    paths : dict
+        Estimator -> its errors artifact's path.
+    errors : dict
+        Estimator -> its errors' settings (their ``hash``).
+    estimated : collection of str
+        The estimators the job has estimated again.
+    """
+    return [
+        e for e in paths if e in estimated or not artifact_files.up_to_date(paths[e], errors[e]["hash"])
+    ]  # fmt: skip
+
+
+def read_inputs(
+    job: ErrorsJob, stored, inputs: dict, upstream: dict, estimates: dict, true=None
+) -> tuple:
+    """What the scoring reads: the true road with its summary, the true cars, and the stored
+    estimates of the estimators it scores without estimating them again.
 
     Parameters
     ----------
     job : ErrorsJob
-    todo : sequence of str
-        The estimators to score.
+    stored : sequence of str
+        The estimators whose stored estimates are scored.
     inputs : mapping
         ``truth`` and ``responses`` -> artifact path, and ``estimates`` -> estimator -> path.
     upstream : mapping
         ``truth`` and ``responses`` -> the settings of the stage that wrote the artifact.
     estimates : mapping
         Estimator -> its estimates settings (the ``hash`` its artifact must carry).
+    true : ndarray, optional
+        The true road, float32, m, when the estimation has read it already (not read again).
 
     Returns
     -------
     roads : dict
-        Estimator -> its estimated roads, float32, m.
+        Estimator of ``stored`` -> its estimated roads, float32, m.
     columns : dict
-        Estimator -> its estimates' columns (sample, shard, flag, converged).
+        Estimator of ``stored`` -> its estimates' columns (sample, shard, flag, converged).
     true : ndarray
         The true road, float32, m.
     cars, truth : dict
@@ -163,7 +186,8 @@ def read_inputs(job: ErrorsJob, todo, inputs: dict, upstream: dict, estimates: d
         meta = {"config_hash": s["hash"], **{k: s[k] for k in grid + tuple(keys)}}
         return artifact_files.read_artifact(inputs[key], n, meta, stage=stage, only=True, **kw)
 
-    truth = read("truth", "truth", ("dt", "speed_kmh", "band_cycles_per_m", "margin_m"), series=("road",))  # fmt: skip
+    road = ("road",) if true is None else ()
+    truth = read("truth", "truth", ("dt", "speed_kmh", "band_cycles_per_m", "margin_m"), series=road)  # fmt: skip
     resp = read("responses", "responses", ("speed_kmh",))
     arts = {
         e: artifact_files.read_artifact(
@@ -174,11 +198,12 @@ def read_inputs(job: ErrorsJob, todo, inputs: dict, upstream: dict, estimates: d
             series=("road",),
             only=True,
         )  # fmt: skip
-        for e in todo
+        for e in stored
     }
     sample = truth.columns()["sample"]
     if any(not np.array_equal(a.columns()["sample"], sample) for a in (resp, *arts.values())):
         raise ValueError(f"{inputs['truth']}, {inputs['responses']} and the estimates: not the same samples")  # fmt: skip
     roads = {e: a.series("road", np.float32) for e, a in arts.items()}
     columns = {e: a.columns() for e, a in arts.items()}
-    return roads, columns, truth.series("road", np.float32), resp.columns(), truth.columns()
+    true = truth.series("road", np.float32) if true is None else true
+    return roads, columns, true, resp.columns(), truth.columns()

@@ -243,7 +243,7 @@ def errors_settings(
 ) -> dict:  # fmt: skip
     """Settings of the errors (every metric, IRI and class per sample) of one estimator's
     estimates of one cell's shard (``code`` as in :func:`estimates_settings`; ``scoring_code``
-    the digest of the source files the errors stage runs)."""
+    the digest of the source files the scoring runs, :data:`roadest.study.sources.PARTS`)."""
     up = estimates_settings(cfg, road, cond, param, var, speed, snr, estimator, shard, code)
     keep = ("road_class", "condition", "param", "var_pct", "speed_kmh", "snr_db", "dt")
     keep += ("estimator", "oracle", "responses_hash")

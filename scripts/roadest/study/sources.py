@@ -6,7 +6,8 @@ stages that run it, and nothing else. The files are found by following the impor
 syntax trees of a checkout's files (``root``: the workflow's base directory, whose
 ``scripts/`` holds the adapters and the library; nothing is imported to find them). The
 digest of an estimator's files enters its estimates' settings, so a job that runs every
-estimator of a cell recomputes only those whose code changed.
+estimator of a cell recomputes only those whose code changed, and the digest of the scoring
+code enters the errors' settings, so a scoring edit re-scores without estimating again.
 """
 
 from __future__ import annotations
@@ -25,13 +26,15 @@ STAGES = (
     "truth",
     "noisy",
     "estimates",
-    "errors",
     "errors_table",
     "tables",
     "figures",
     "results",
 )
 """The workflow's stages; stage ``x`` runs the adapter ``scripts/make_x.py``."""
+PARTS = {"estimating": "roadest.study.estimation", "scoring": "roadest.study.scoring"}
+"""The two parts of the estimates stage, each its own digest: an estimator's estimates carry
+the estimating part's (with the estimator's own modules), its errors the scoring part's."""
 
 
 @functools.cache
@@ -138,3 +141,18 @@ def code_digest(root: str, files: tuple[str, ...]) -> str:
 def stage_code(root: str, stage: str, modules: tuple[str, ...] = ()) -> str:
     """The digest of the files a stage runs (:func:`stage_sources`)."""
     return code_digest(root, stage_sources(root, stage, tuple(modules)))
+
+
+@functools.cache
+def part_sources(root: str, part: str, modules: tuple[str, ...] = ()) -> tuple[str, ...]:
+    """The source files one part of the estimates stage runs (:data:`PARTS`): the stage's
+    adapter, the part's module and ``modules`` (an estimator's), with what they import."""
+    if part not in PARTS:
+        raise ValueError(f"part must be one of {', '.join(PARTS)}, got {part!r}")
+    files = {*closure(root, PARTS[part], *modules), "scripts/make_estimates.py"}
+    return tuple(sorted(files))
+
+
+def part_code(root: str, part: str, modules: tuple[str, ...] = ()) -> str:
+    """The digest of the files a part of the estimates stage runs (:func:`part_sources`)."""
+    return code_digest(root, part_sources(root, part, tuple(modules)))
