@@ -343,7 +343,7 @@ def _calibrated_scores(cond, samples):
     """``calibrated``'s band errors and |IRI errors| (%) on some samples (indices, or a count:
     the first ones) of a half-car cell,
     each calibrated on its own reference drives (:func:`roadest.study.reference_inputs.references`)
-    and scored as the errors stage scores them (:func:`roadest.metrics.sample_errors`)."""
+    and scored as the estimates job scores them (:func:`roadest.metrics.sample_errors`)."""
     from roadest import truth as _truth
     from roadest.study import jobs, reference_inputs, settings
 

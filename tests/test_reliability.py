@@ -41,7 +41,7 @@ import yaml
 
 import roadest.config
 from bad_configs import BAD
-from conftest import ROOT, SNAKEMAKE, TINY, copy_project, project_env, smk, study_cells
+from conftest import ROOT, SNAKEMAKE, TINY, copy_project, copy_run, project_env, smk, study_cells
 
 PROFILE = ("--profile", "profiles/default")
 TABLE_CSVS = [f"results/tables/table{n}.csv" for n in range(3, 9)]
@@ -258,11 +258,19 @@ def interrupt(wd: Path, sig, after: int, name: str) -> dict:
 
 
 @pytest.fixture(scope="session")
-def interrupted_run(tmp_path_factory):
+def interrupted_run(tiny_run, tmp_path_factory):
     """One tiny run interrupted twice in its estimates stage, by SIGINT, then (restarted) by
     SIGKILL of the whole process group, then resumed with the Makefile's tables recipe: one
-    run for both faults (each resume starts from what the fault before it left)."""
-    wd = with_makefile(copy_project(tmp_path_factory.mktemp("interrupted")))
+    run for both faults (each resume starts from what the fault before it left). It starts
+    from a copy of the finished tiny run without the estimates stage's outputs and the
+    tables: the simulated signals it would make again are the same bytes (the run from
+    clean stores them), so only the stage where the faults fall is run."""
+    wd = tmp_path_factory.mktemp("interrupted") / "run"
+    copy_run(tiny_run[0], wd)
+    for stage in ("estimates", "examples", "errors"):
+        shutil.rmtree(wd / "results/data" / stage)
+    shutil.rmtree(wd / "results/tables")
+    with_makefile(wd)
     sigint = interrupt(wd, signal.SIGINT, 0, "sigint")
     sigkill = interrupt(wd, signal.SIGKILL, sigint["estimates_done"], "sigkill")
     # a plain re-run meets the stale lock (and runs nothing)
