@@ -1,4 +1,4 @@
-# SLURM clusters (snakemake-executor-plugin-slurm, pinned in environment.txt):
+# SLURM clusters (snakemake-executor-plugin-slurm: `.venv/bin/pip install -r environment-slurm.txt`):
 #   snakemake --profile profiles/slurm tables
 # Set your account and partition below (or via SBATCH defaults); each rule's resources
 # are sized from measurements of the default study (results/benchmarks/).
