@@ -130,16 +130,89 @@ def steady_gains(
     return K, J
 
 
-def _smooth(
-    a1: np.ndarray, Phi: np.ndarray, C: np.ndarray, K: np.ndarray, J: np.ndarray
+MODAL_BLOCK = 32
+"""Time steps per block of :func:`_modal_filter` (fastest of 16 to 96 on the benchmark batch)."""
+MAX_AMPLIFICATION = 1e13
+"""Largest ``cond(V) cond(W) max|1 / (1 - mu lambda)|`` of a sample's modal form; a sample above
+it is smoothed by the plain recursion (docs/modules.md: the study's cars reach 10^11.7)."""
+
+
+def _powers(lam: np.ndarray, p: int) -> np.ndarray:
+    """``lam ** [0, 1, ..., p - 1]`` along a new last axis (a running product)."""
+    out = np.empty((*lam.shape, p), dtype=complex)
+    out[..., 0] = 1.0
+    out[..., 1:] = lam[..., None]
+    return np.cumprod(out, axis=-1, out=out)
+
+
+def _modal_filter(
+    y: np.ndarray, lam: np.ndarray, coef: np.ndarray, block: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """``out_k = Re sum_i coef_i z_ik`` with ``z_ik = lam_i z_i(k-1) + y_k``, ``z_i(-1) = 0``.
+
+    Blocked: inside a block of ``block`` steps the output is the FIR of the block's inputs
+    with the kernel ``Re sum_i coef_i lam_i^d`` (one matrix product per sample); the modes'
+    states are carried from block to block by ``lam^block``.
+
+    Parameters
+    ----------
+    y : ndarray
+        Inputs, ``(samples, n)``, real.
+    lam, coef : ndarray
+        Poles (``|lam| <= 1``) and output weights, ``(samples, modes)``, complex.
+    block : int
+        Steps per block.
+
+    Returns
+    -------
+    out : ndarray
+        ``(samples, n)``.
+    last : ndarray
+        The modes' last states ``z_i(n-1)``, ``(samples, modes)``.
+    """
+    ns, n = y.shape
+    m = lam.shape[1]
+    nb = -(-n // block)
+    pad = nb * block - n  # leading zeros: the zero initial state is kept
+    Y = np.zeros((ns, nb * block))
+    Y[:, pad:] = y
+    Y = Y.reshape(ns, nb, block)
+    pw = _powers(lam, block + 1)  # lam^0 .. lam^block
+    kernel = np.einsum("si,sid->sd", coef, pw[:, :, :block]).real
+    lag = np.arange(block)[:, None] - np.arange(block)[None, :]
+    toeplitz = np.where(lag >= 0, kernel[:, np.maximum(lag, 0)], 0.0)  # [s, l, q] = h[l - q]
+    out = Y @ np.swapaxes(toeplitz, 1, 2)
+    tail = pw[:, :, block - 1 :: -1]  # lam^(block - 1 - q)
+    ends = Y @ np.concatenate([tail.real, tail.imag], axis=1).transpose(0, 2, 1)
+    ends = ends[..., :m] + 1j * ends[..., m:]  # each block's end state from its own inputs
+    states = np.empty((ns, nb, m), dtype=complex)
+    state = np.zeros((ns, m), dtype=complex)
+    step = pw[:, :, block]
+    for b in range(nb):
+        state = step * state + ends[:, b]
+        states[:, b] = state
+    gain = coef[:, :, None] * pw[:, :, 1:]  # coef lam^(l + 1): a carried state's output
+    before = states[:, :-1]
+    out[:, 1:] += before.real @ gain.real - before.imag @ gain.imag
+    return out.reshape(ns, -1)[:, pad:], states[:, -1]
+
+
+def _power_sum(g: np.ndarray, lam: np.ndarray, n: int, block: int) -> np.ndarray:
+    """``Re sum_i g_i lam_i^k`` for ``k = 0 .. n - 1``, ``(samples, n)`` (blocked powers)."""
+    nb = -(-n // block)
+    low = _powers(lam, block + 1)
+    high = g[:, :, None] * _powers(low[:, :, block], nb)
+    low = low[:, :, :block]
+    out = np.swapaxes(high.real, 1, 2) @ low.real - np.swapaxes(high.imag, 1, 2) @ low.imag
+    return out.reshape(g.shape[0], -1)[:, :n]
+
+
+def _smooth_recursive(
+    a1: np.ndarray, F: np.ndarray, K: np.ndarray, J: np.ndarray, M: np.ndarray, row: np.ndarray
 ) -> np.ndarray:
-    """Steady-state filter and RTS pass over a batch; smoothed states ``(n, samples, d)``."""
-    d = Phi.shape[0]
+    """The filter and RTS recursions step by step (vectorised over samples); ``row``-projected
+    smoothed states ``(samples, n)``."""
     n = a1.shape[-1]
-    F = (
-        np.eye(d)[None] - K[:, :, None] * C[None, None, :]
-    ) @ Phi  # x_{k|k} = F x_{k-1|k-1} + K y_k
-    M = np.eye(d)[None] - J @ Phi  # x_{k|N} = J x_{k+1|N} + M x_{k|k}
     xf = np.einsum("ks,si->ksi", a1.T, K)  # K y_k; becomes x_{k|k} (zero initial state)
     for k in range(1, n):
         xf[k] += np.einsum("sij,sj->si", F, xf[k - 1])
@@ -147,7 +220,69 @@ def _smooth(
     xs[-1] = xf[-1]
     for k in range(n - 2, -1, -1):
         xs[k] += np.einsum("sij,sj->si", J, xs[k + 1])
-    return xs
+    return (xs @ row).T
+
+
+def _smooth(
+    a1: np.ndarray,
+    Phi: np.ndarray,
+    C: np.ndarray,
+    K: np.ndarray,
+    J: np.ndarray,
+    row: np.ndarray,
+    *,
+    block: int = MODAL_BLOCK,
+    max_amplification: float = MAX_AMPLIFICATION,
+) -> np.ndarray:
+    """Steady-state filter and RTS pass over a batch: ``row . x_{k|N}``, ``(samples, n)``.
+
+    The filter ``x_{k|k} = F x_{k-1|k-1} + K y_k`` (``F = (I - K C) Phi``, zero initial
+    state) and the smoother ``x_{k|N} = J x_{k+1|N} + M x_{k|k}`` (``M = I - J Phi``,
+    ``x_{N|N}`` at the end) are solved in the modal bases of ``F`` and ``J``, where
+    ``row . x_{k|N}`` is a causal and an anticausal sum of first-order modes of ``y`` and a
+    decaying term from the last state (docs/modules.md); both sums by
+    :func:`_modal_filter`. A sample whose modal form amplifies rounding by more than
+    ``max_amplification`` (``cond(V) cond(W) max|1 / (1 - mu_j lambda_i)|``), or whose gains
+    are not finite, takes the plain recursion.
+    """
+    d = Phi.shape[0]
+    ns, n = a1.shape
+    F = (np.eye(d)[None] - K[:, :, None] * C[None, None, :]) @ Phi
+    M = np.eye(d)[None] - J @ Phi
+    out = np.empty((ns, n))
+    modal = np.isfinite(F).all(axis=(1, 2)) & np.isfinite(J).all(axis=(1, 2))
+    if modal.any():
+        lam, V = np.linalg.eig(F[modal])
+        mu, W = np.linalg.eig(J[modal])
+        D = 1.0 / (1.0 - mu[:, :, None] * lam[:, None, :])  # [s, j, i]
+        amp = np.linalg.cond(V) * np.linalg.cond(W) * np.abs(D).max(axis=(1, 2))
+        fine = amp <= max_amplification  # also False for nan (singular bases)
+        modal[modal] = fine
+        lam, V, mu, W, D = lam[fine], V[fine], mu[fine], W[fine], D[fine]
+    if modal.any():
+        y = a1[modal]
+        Wi = np.linalg.inv(W)
+        b = np.einsum("sij,sj->si", np.linalg.inv(V), K[modal])  # input weights of the modes
+        G = Wi @ M[modal] @ V  # the smoother's modal input from the filter's modes
+        E = Wi @ J[modal] @ Phi @ V  # x_{N|N} - M x_{N|N} in the same bases
+        w = row @ W  # output weights of the smoother's modes
+        GD = G * D
+        alpha = lam * np.einsum("sj,sji->si", w, GD)
+        beta = w * np.einsum("sji,si->sj", GD, b)
+        causal, last = _modal_filter(y, lam, alpha * b, block)
+        last = b * last  # the filter's modes at the last step
+        gamma = w * (
+            np.einsum("sji,si->sj", E, last) - mu * np.einsum("sji,si->sj", GD, lam * last)
+        )
+        smooth = _modal_filter(y[:, ::-1], mu, beta, block)[0]
+        smooth += _power_sum(gamma, mu, n, block)
+        smooth = smooth[:, ::-1]
+        smooth[:, 1:] += causal[:, :-1]
+        out[modal] = smooth
+    if not modal.all():
+        rest = ~modal
+        out[rest] = _smooth_recursive(a1[rest], F[rest], K[rest], J[rest], M[rest], row)
+    return out
 
 
 def kalman_road(
@@ -214,10 +349,12 @@ def kalman_road(
     C = C * sd
     ns, n = a1.shape
     K, J = steady_gains(Phi, gd[:, None, None] * Q1[None], C, R)
+    row = np.zeros(5)
+    row[4] = sd[4]  # the road state, unscaled
     road = np.empty_like(a1, dtype=float)
     for lo in range(0, ns, chunk):
         sl = slice(lo, lo + chunk)
-        road[sl] = sd[4] * _smooth(a1[sl], Phi, C, K[sl], J[sl])[:, :, 4].T
+        road[sl] = _smooth(a1[sl], Phi, C, K[sl], J[sl], row)
     return road, {"gd_n0": gd, "noise_std": np.sqrt(R)}
 
 
