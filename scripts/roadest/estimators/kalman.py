@@ -132,9 +132,12 @@ def steady_gains(
 
 MODAL_BLOCK = 32
 """Time steps per block of :func:`_modal_filter` (fastest of 16 to 96 on the benchmark batch)."""
-MAX_AMPLIFICATION = 1e13
-"""Largest ``cond(V) cond(W) max|1 / (1 - mu lambda)|`` of a sample's modal form; a sample above
-it is smoothed by the plain recursion (docs/modules.md: the study's cars reach 10^11.7)."""
+MAX_BASIS_COND = 1e9
+"""Largest ``cond(V) cond(W)`` (eigenvector bases of ``F`` and ``J``) a sample is smoothed with
+in modal form; the plain recursion takes the others (the study's cars reach 10^7.6)."""
+MAX_MODE_GAIN = 1e6
+"""Largest ``|1 / (1 - mu_j lambda_i)|`` (a causal-anticausal pair of slow modes) in modal
+form (the study's cars reach 10^4.6)."""
 
 
 def _powers(lam: np.ndarray, p: int) -> np.ndarray:
@@ -232,7 +235,8 @@ def _smooth(
     row: np.ndarray,
     *,
     block: int = MODAL_BLOCK,
-    max_amplification: float = MAX_AMPLIFICATION,
+    max_cond: float = MAX_BASIS_COND,
+    max_gain: float = MAX_MODE_GAIN,
 ) -> np.ndarray:
     """Steady-state filter and RTS pass over a batch: ``row . x_{k|N}``, ``(samples, n)``.
 
@@ -241,9 +245,9 @@ def _smooth(
     ``x_{N|N}`` at the end) are solved in the modal bases of ``F`` and ``J``, where
     ``row . x_{k|N}`` is a causal and an anticausal sum of first-order modes of ``y`` and a
     decaying term from the last state (docs/modules.md); both sums by
-    :func:`_modal_filter`. A sample whose modal form amplifies rounding by more than
-    ``max_amplification`` (``cond(V) cond(W) max|1 / (1 - mu_j lambda_i)|``), or whose gains
-    are not finite, takes the plain recursion.
+    :func:`_modal_filter`. A sample whose bases have ``cond(V) cond(W) > max_cond``, or a
+    pair of modes ``|1 / (1 - mu_j lambda_i)| > max_gain``, or gains that are not finite,
+    takes the plain recursion (:func:`_smooth_recursive`).
     """
     d = Phi.shape[0]
     ns, n = a1.shape
@@ -255,8 +259,8 @@ def _smooth(
         lam, V = np.linalg.eig(F[modal])
         mu, W = np.linalg.eig(J[modal])
         D = 1.0 / (1.0 - mu[:, :, None] * lam[:, None, :])  # [s, j, i]
-        amp = np.linalg.cond(V) * np.linalg.cond(W) * np.abs(D).max(axis=(1, 2))
-        fine = amp <= max_amplification  # also False for nan (singular bases)
+        cond = np.linalg.cond(V) * np.linalg.cond(W)
+        fine = (cond <= max_cond) & (np.abs(D).max(axis=(1, 2)) <= max_gain)  # False for nan
         modal[modal] = fine
         lam, V, mu, W, D = lam[fine], V[fine], mu[fine], W[fine], D[fine]
     if modal.any():
