@@ -184,10 +184,12 @@ def _modal_filter(
     kernel = np.einsum("si,sid->sd", coef, pw[:, :, :block]).real
     lag = np.arange(block)[:, None] - np.arange(block)[None, :]
     toeplitz = np.where(lag >= 0, kernel[:, np.maximum(lag, 0)], 0.0)  # [s, l, q] = h[l - q]
-    out = Y @ np.swapaxes(toeplitz, 1, 2)
     tail = pw[:, :, block - 1 :: -1]  # lam^(block - 1 - q)
-    ends = Y @ np.concatenate([tail.real, tail.imag], axis=1).transpose(0, 2, 1)
-    ends = ends[..., :m] + 1j * ends[..., m:]  # each block's end state from its own inputs
+    # One product per sample: the blocks' outputs from their own inputs, and their end states.
+    weights = np.concatenate([toeplitz, tail.real, tail.imag], axis=1)
+    out = Y @ np.swapaxes(weights, 1, 2)
+    ends = out[..., block : block + m] + 1j * out[..., block + m :]
+    out = out[..., :block]
     states = np.empty((ns, nb, m), dtype=complex)
     state = np.zeros((ns, m), dtype=complex)
     step = pw[:, :, block]
@@ -195,8 +197,8 @@ def _modal_filter(
         state = step * state + ends[:, b]
         states[:, b] = state
     gain = coef[:, :, None] * pw[:, :, 1:]  # coef lam^(l + 1): a carried state's output
-    before = states[:, :-1]
-    out[:, 1:] += before.real @ gain.real - before.imag @ gain.imag
+    before = np.concatenate([states[:, :-1].real, states[:, :-1].imag], axis=2)
+    out[:, 1:] += before @ np.concatenate([gain.real, -gain.imag], axis=1)
     return out.reshape(ns, -1)[:, pad:], states[:, -1]
 
 
