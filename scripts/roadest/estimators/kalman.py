@@ -325,7 +325,7 @@ def kalman_road(
     fit_band : (float, float)
         Spatial band of the road-level fit, cycles/m.
     chunk : int
-        Samples per pass of the time loop (memory ~ 80 chunk n bytes).
+        Samples per pass of the smoother (memory at most ~ 80 chunk n bytes).
 
     Returns
     -------
