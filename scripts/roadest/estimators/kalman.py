@@ -325,7 +325,8 @@ def kalman_road(
     fit_band : (float, float)
         Spatial band of the road-level fit, cycles/m.
     chunk : int
-        Samples per pass of the smoother (memory at most ~ 80 chunk n bytes).
+        Samples per pass of the smoother (memory ~ 60 chunk n bytes, ~ 100 where samples
+        take the step-by-step recursion).
 
     Returns
     -------
