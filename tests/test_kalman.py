@@ -143,6 +143,9 @@ def test_ill_conditioned_samples_take_the_recursion(monkeypatch):
     every = kalman_mod._smooth(y, Phi, C, K, J, row, max_cond=1.0)
     assert rows == [3]
     assert rel_err(every, ref).max() < 1e-13  # measured 1.8e-14
+    rows.clear()
+    kalman_mod._smooth(y, Phi, C, K, J, row, max_gain=1.0)  # every sample has slow modes
+    assert rows == [3]
 
 
 def test_kalman_road_equals_the_plain_recursion_path(monkeypatch):
