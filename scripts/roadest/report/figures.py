@@ -18,6 +18,8 @@ import matplotlib.lines
 import matplotlib.patches
 import numpy as np
 import pandas as pd
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.backends.backend_pdf import FigureCanvasPdf
 from matplotlib.figure import Figure
 
 from .. import iso8608, metrics
@@ -62,6 +64,8 @@ STYLE = {
     "savefig.dpi": 150,
 }
 """rcParams of every figure (font sizes, grid, resolution)."""
+_CANVASES = {"png": FigureCanvasAgg, "pdf": FigureCanvasPdf}
+"""The canvas that writes each format of :func:`save_figure`."""
 
 
 def _colors(names: Sequence[str]) -> dict[str, tuple]:
@@ -357,16 +361,27 @@ _BOX_STYLE = {
 """The boxes of the error distribution: quartiles, whiskers at 5 and 95 %, a white mean dot."""
 
 
-def _boxes(ax, rows: pd.DataFrame, metric: str, ests: list, g: int, width: float, colors) -> None:
-    """One box per estimator of a cell's ``rows`` (non-flagged), around group ``g``."""
+def _boxes(rows: pd.DataFrame, metric: str, ests: list, g: int, width: float) -> list[tuple]:
+    """``(values, position, estimator)`` of each box of group ``g``: one per estimator with
+    rows in the cell's ``rows`` (non-flagged)."""
+    boxes = []
     for j, est in enumerate(ests):
         v = rows.loc[rows["estimator"] == est, metric].astype(float).to_numpy()
-        if len(v) == 0:
-            continue
-        position = g + (j - (len(ests) - 1) / 2) * width
-        bp = ax.boxplot(v, positions=[position], widths=width * 0.85, **_BOX_STYLE)
-        for box in bp["boxes"]:
-            box.set(facecolor=colors[est], alpha=0.75)
+        if len(v):
+            boxes.append((v, g + (j - (len(ests) - 1) / 2) * width, est))
+    return boxes
+
+
+def _draw_boxes(ax, boxes: list[tuple], width: float, colors) -> None:
+    """Draw ``boxes`` (:func:`_boxes`) on ``ax`` in one :meth:`~matplotlib.axes.Axes.boxplot`
+    call (each box's artists in the order of one call per box), each in its estimator's
+    colour."""
+    if not boxes:
+        return
+    values, positions, ests = zip(*boxes)
+    bp = ax.boxplot(list(values), positions=list(positions), widths=width * 0.85, **_BOX_STYLE)
+    for box, est in zip(bp["boxes"], ests):
+        box.set(facecolor=colors[est], alpha=0.75)
 
 
 def _box_legend(ests, oracle_of, colors) -> list:
@@ -433,9 +448,11 @@ def fig_error_distribution(
     for ax, fval in zip(axes, facets):
         sub_cells = cells[cells[facet] == fval] if facet else cells
         groups = sub_cells.drop_duplicates(group_keys)[group_keys].to_dict("records")
+        boxes = []
         for g, group in enumerate(groups):
             rows = cell_rows(ok, {**group, **({facet: fval} if facet else {})})
-            _boxes(ax, rows, metric, ests, g, width, colors)
+            boxes += _boxes(rows, metric, ests, g, width)
+        _draw_boxes(ax, boxes, width, colors)
         ax.set_xticks(range(len(groups)))
         ax.set_xticklabels(["\n".join(format_key(k, grp[k]) for k in group_keys) for grp in groups])
         ax.set_xlim(-0.6, len(groups) - 0.4)
@@ -460,14 +477,26 @@ def fig_error_distribution(
 
 
 def save_figure(fig: Figure, stem: str) -> list[str]:
-    """Save ``fig`` as ``stem``.png and ``stem``.pdf (written to a temporary name, then renamed)."""
+    """Save ``fig`` as ``stem``.png and ``stem``.pdf (written to a temporary name, then renamed).
+
+    Each format's canvas draws the figure once, laying it out (the figure's layout engine)
+    in that draw: the files :meth:`~matplotlib.figure.Figure.savefig` writes, without the
+    extra draw savefig makes to lay a figure out before drawing it.
+    """
     os.makedirs(os.path.dirname(stem) or ".", exist_ok=True)
+    canvas, dpi = fig.canvas, fig.dpi
     paths = []
-    for ext in ("png", "pdf"):
-        path = f"{stem}.{ext}"
-        with matplotlib.rc_context(STYLE), atomic_path(path) as tmp:
-            fig.savefig(tmp, format=ext)
-        paths.append(path)
+    try:
+        with matplotlib.rc_context(STYLE):
+            for ext, canvas_class in _CANVASES.items():
+                path = f"{stem}.{ext}"
+                fig.set_dpi(matplotlib.rcParams["savefig.dpi"])  # the PDF canvas sets 72
+                with atomic_path(path) as tmp:
+                    getattr(canvas_class(fig), f"print_{ext}")(tmp)
+                paths.append(path)
+    finally:
+        fig.set_canvas(canvas)
+        fig.set_dpi(dpi)
     return paths
 
 
