@@ -750,12 +750,12 @@ def figure_samples(paths, classes, estimators, band, margin_m: float) -> dict:
         )
         out["roads"][road] = (roads.meta["dx_m"], roads.series("road"))
         obs = artifact_files.read_artifact(paths[f"observed_{road}"], series=("a1",), only=True)
-        dt, a1 = obs.meta["dt"], obs.series("a1")[0]
+        dt, a1 = obs.meta["dt"], _first(obs, "a1")
         out["observed"][road] = (np.arange(a1.size) * dt, a1)
         truth = artifact_files.read_artifact(
             paths[f"truth_{road}"], stage="truth", series=("road",), only=True
         )
-        true, speed = truth.series("road")[0], truth.meta["speed_kmh"] * KMH
+        true, speed = _first(truth, "road"), truth.meta["speed_kmh"] * KMH
         x = np.arange(true.size) * speed * dt
         keep = (x >= margin_m) & (x <= x[-1] - margin_m)
         band_true = metrics.bandpass(true, dt, speed, band)  # what the metric compares
@@ -763,10 +763,15 @@ def figure_samples(paths, classes, estimators, band, margin_m: float) -> dict:
             est = artifact_files.read_artifact(
                 paths[f"examples_{road}_{e}"], stage="examples", series=("road",), only=True
             )
-            band_est = metrics.bandpass(est.series("road")[0], dt, speed, band)
+            band_est = metrics.bandpass(_first(est, "road"), dt, speed, band)
             out["profiles"][(road, e)] = (x[keep], band_true[keep], band_est[keep])
     out["profiles_note"] = (
         f"First sample of each road, band-limited to {band[0]:g}-{band[1]:g} cycles/m"
         " (the metric's band), central window"
     )
     return out
+
+
+def _first(artifact, name: str) -> np.ndarray:
+    """Sample 0 of an artifact's series ``name`` as float64 (the other rows are not converted)."""
+    return np.asarray(artifact.series(name, dtype=np.float32)[0], dtype=float)
