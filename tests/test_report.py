@@ -462,6 +462,26 @@ def test_write_figures(synthetic, samples, tmp_path):
         assert pathlib.Path(p).stat().st_size > 5000
 
 
+@pytest.mark.heavy
+def test_save_figure_writes_what_savefig_writes(samples, tmp_path, monkeypatch):
+    """save_figure's one draw per format (laid out in that draw) against matplotlib's own
+    Figure.savefig under the report's style: the same PNG and PDF bytes, for a figure that
+    constrained layout arranges (shared axes, a legend outside the axes, a title above)."""
+    import matplotlib
+
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "0")  # the PDF's creation date, else the clock
+    fig = report.fig_profiles(samples["profiles"], "a note above the panels")
+    paths = report.save_figure(fig, str(tmp_path / "ours"))
+    assert paths == [str(tmp_path / f"ours.{ext}") for ext in ("png", "pdf")]
+    for ext in ("png", "pdf"):
+        with matplotlib.rc_context(report.STYLE):
+            fig.savefig(tmp_path / f"reference.{ext}", format=ext)
+        ours, reference = (
+            pathlib.Path(tmp_path / f"{s}.{ext}").read_bytes() for s in ("ours", "reference")
+        )
+        assert ours == reference, ext
+
+
 def test_figures_label_oracles_and_units(synthetic, samples):
     errors, _ = synthetic
     fig = report.fig_profiles(samples["profiles"])
@@ -494,6 +514,21 @@ def test_figures_label_oracles_and_units(synthetic, samples):
     assert len(fig.axes) == 3 and all(ax.get_ylabel() == "relative_error (%)" for ax in fig.axes)
     legend = [t.get_text() for t in fig.legends[0].get_texts()]
     assert legend == ["wiener", "ica_oracle " + report.ORACLE_LABEL]
+    # each box spans the quartiles (numpy) of its cell's non-flagged values, boxes ordered by
+    # cell then estimator, in the panel of the cell's parameter
+    _, expected = synthetic
+    cells = report.study_cells(STUDIES["uncertainty"])
+    for ax, param in zip(fig.axes, ("m", "k", "c")):
+        boxes = list(ax.patches)
+        want = [
+            np.percentile(expected[(tuple(cell), est)]["values"], [25, 75])
+            for cell in cells[cells["param"] == param].itertuples(index=False)
+            for est, _ in ESTIMATORS
+        ]
+        assert len(boxes) == len(want) == 18
+        for box, (q1, q3) in zip(boxes, want):
+            y = box.get_path().vertices[:, 1]
+            np.testing.assert_allclose([y.min(), y.max()], [q1, q3], rtol=1e-12)
 
 
 # --------------------------------------------------------------------------- realism (Table 9)
