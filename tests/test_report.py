@@ -465,21 +465,21 @@ def test_write_figures(synthetic, samples, tmp_path):
 @pytest.mark.heavy
 def test_save_figure_writes_what_savefig_writes(samples, tmp_path, monkeypatch):
     """save_figure's one draw per format (laid out in that draw) against matplotlib's own
-    Figure.savefig under the report's style: the same PNG and PDF bytes, for a figure that
+    Figure.savefig under the report's style, PNG then PDF, each on a new figure (a layout's
+    last bits depend on the layouts before it): the same bytes, for a figure that
     constrained layout arranges (shared axes, a legend outside the axes, a title above)."""
     import matplotlib
 
     monkeypatch.setenv("SOURCE_DATE_EPOCH", "0")  # the PDF's creation date, else the clock
-    fig = report.fig_profiles(samples["profiles"], "a note above the panels")
-    paths = report.save_figure(fig, str(tmp_path / "ours"))
+    one_road = {k: v for k, v in samples["profiles"].items() if k[0] == "A"}  # two panels
+    paths = report.save_figure(report.fig_profiles(one_road, "a note"), str(tmp_path / "ours"))
     assert paths == [str(tmp_path / f"ours.{ext}") for ext in ("png", "pdf")]
+    reference = report.fig_profiles(one_road, "a note")
     for ext in ("png", "pdf"):
         with matplotlib.rc_context(report.STYLE):
-            fig.savefig(tmp_path / f"reference.{ext}", format=ext)
-        ours, reference = (
-            pathlib.Path(tmp_path / f"{s}.{ext}").read_bytes() for s in ("ours", "reference")
-        )
-        assert ours == reference, ext
+            reference.savefig(tmp_path / f"reference.{ext}", format=ext)
+        ours, theirs = ((tmp_path / f"{s}.{ext}").read_bytes() for s in ("ours", "reference"))
+        assert ours == theirs, ext
 
 
 def test_figures_label_oracles_and_units(synthetic, samples):

@@ -481,7 +481,8 @@ def save_figure(fig: Figure, stem: str) -> list[str]:
 
     Each format's canvas draws the figure once, laying it out (the figure's layout engine)
     in that draw: the files :meth:`~matplotlib.figure.Figure.savefig` writes, without the
-    extra draw savefig makes to lay a figure out before drawing it.
+    extra draw savefig makes to lay a figure out before drawing it. As in savefig, the
+    figure is at the saving resolution while each format is drawn, at its own otherwise.
     """
     os.makedirs(os.path.dirname(stem) or ".", exist_ok=True)
     canvas, dpi = fig.canvas, fig.dpi
@@ -490,13 +491,15 @@ def save_figure(fig: Figure, stem: str) -> list[str]:
         with matplotlib.rc_context(STYLE):
             for ext, canvas_class in _CANVASES.items():
                 path = f"{stem}.{ext}"
-                fig.set_dpi(matplotlib.rcParams["savefig.dpi"])  # the PDF canvas sets 72
-                with atomic_path(path) as tmp:
-                    getattr(canvas_class(fig), f"print_{ext}")(tmp)
+                fig.set_dpi(matplotlib.rcParams["savefig.dpi"])
+                try:
+                    with atomic_path(path) as tmp:
+                        getattr(canvas_class(fig), f"print_{ext}")(tmp)
+                finally:
+                    fig.set_dpi(dpi)  # the PDF canvas leaves 72
                 paths.append(path)
     finally:
         fig.set_canvas(canvas)
-        fig.set_dpi(dpi)
     return paths
 
 
