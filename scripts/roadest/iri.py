@@ -5,6 +5,8 @@ docs/modules.md (roadest.iri) has the model, the reasoning and the measurements.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import scipy.linalg
 import scipy.signal
@@ -82,11 +84,14 @@ def base_intervals(dx: float) -> int:
     return max(1, int(round(BASE_M / dx)))
 
 
-def _modal_sections(dx: float) -> list[tuple[np.ndarray, np.ndarray]]:
+@functools.lru_cache(maxsize=64)
+def _modal_sections(dx: float) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
     """The recursion from slope input to ``z1 - z3`` as parallel real second-order filters.
 
     ``ST = V diag(lambda) V^-1``; each complex-conjugate pair of modes (the golden car has two:
-    body and wheel hop) contributes ``2 Re(g / (1 - lambda q^-1))``, a real biquad.
+    body and wheel hop) contributes ``2 Re(g / (1 - lambda q^-1))``, a real biquad. Cached
+    per ``dx`` (read-only arrays): a calibration from section IRIs asks for the same interval
+    hundreds of times, and the matrix exponential is most of a short section's cost.
     """
     ST, PR = transition(dx)
     _, _, c = golden_car()
@@ -99,8 +104,9 @@ def _modal_sections(dx: float) -> list[tuple[np.ndarray, np.ndarray]]:
     for j in upper:
         b = np.array([2.0 * g[j].real, -2.0 * (g[j] * np.conj(lam[j])).real])
         a = np.array([1.0, -2.0 * lam[j].real, abs(lam[j]) ** 2])
+        b.flags.writeable = a.flags.writeable = False
         sections.append((b, a))
-    return sections
+    return tuple(sections)
 
 
 def rectified_slope(profile, dx: float) -> np.ndarray:
