@@ -34,13 +34,18 @@ report: $(STAMP)
 unlock: $(STAMP)
 	$(SNAKEMAKE) --unlock
 
+# One BLAS thread per test process (and per Snakemake job the tests start): the workers fill
+# the cores already, and OpenBLAS's extra threads, spinning while they wait for a core, took
+# 7 to 100 times the CPU of a fit's small SVDs on a loaded 2-core machine.
+TEST_ENV := OPENBLAS_NUM_THREADS=1
+
 # Every test, on two pytest-xdist workers (the session's tiny run is made once, tests/conftest.py).
 test: $(STAMP)
-	$(BIN)/python -m pytest -n $(JOBS) --dist loadgroup
+	$(TEST_ENV) $(BIN)/python -m pytest -n $(JOBS) --dist loadgroup
 
 # The edit loop: lint, and the tests that run no workflow and no long simulation.
 check: lint
-	$(BIN)/python -m pytest -n $(JOBS) -m "not slow and not heavy" -q
+	$(TEST_ENV) $(BIN)/python -m pytest -n $(JOBS) -m "not slow and not heavy" -q
 
 lint: $(STAMP)
 	$(BIN)/ruff check scripts tests benchmarks docs experiments workflow/survey/scripts
