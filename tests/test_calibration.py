@@ -118,28 +118,44 @@ def sedan_calibration():
 
 
 @pytest.fixture(scope="module")
-def sedan_survey(sedan_calibration):
-    return _survey_errors(sedan_calibration[0], SEDAN_TRUE, seed=11)
+def sedan_survey_drives():
+    return _survey_drives(SEDAN_TRUE, seed=11)
 
 
-def _survey_errors(c, car, seed):
-    """Relative IRI errors per 100 m section, calibrated and uncalibrated, per survey speed,
-    over classes B, C and D (new seeds)."""
+@pytest.fixture(scope="module")
+def sedan_survey(sedan_calibration, sedan_survey_drives):
+    return _survey_errors(sedan_calibration[0], sedan_survey_drives)
+
+
+def _survey_drives(car, seed):
+    """Survey drives over classes B, C and D (new seeds), per survey speed: ``(accel, dt,
+    true IRI per 100 m section, IRI per section of wiener on the paper's car)``."""
     rng = np.random.default_rng(seed)
     out = {}
     for v in SURVEY_SPEEDS:
-        errs, uncal = [], []
+        out[v] = []
         for road_class in "BCD":
             prof = iso8608.taper(iso8608.profile(road_class, 500.0, DX, rng), DX, 5.0)
             x0 = 20.0
             acc, dt = _record(car, prof, x0, v, 460.0, rng)
             xt = np.arange(prof.size) * DX - x0
             ref = cal.section_iri(xt[xt >= 0], prof[xt >= 0], SECTIONS)
-            x, est = cal.estimate_profile(c, acc, dt, speed=v)
-            errs.append(cal.section_iri(x, est, SECTIONS) / ref - 1.0)
             road_u = estimators.estimate("wiener", {"a1": acc}, dt, v, vehicle.PAPER_CAR)
             xu = np.arange(acc.size) * dt * v
-            uncal.append(cal.section_iri(xu, road_u, SECTIONS) / ref - 1.0)
+            out[v].append((acc, dt, ref, cal.section_iri(xu, road_u, SECTIONS)))
+    return out
+
+
+def _survey_errors(c, drives):
+    """Relative IRI errors per 100 m section, calibrated and uncalibrated, per survey speed,
+    of the drives of :func:`_survey_drives`."""
+    out = {}
+    for v, runs in drives.items():
+        errs, uncal = [], []
+        for acc, dt, ref, est_u in runs:
+            x, est = cal.estimate_profile(c, acc, dt, speed=v)
+            errs.append(cal.section_iri(x, est, SECTIONS) / ref - 1.0)
+            uncal.append(est_u / ref - 1.0)
         out[v] = (np.abs(np.concatenate(errs)), np.abs(np.concatenate(uncal)))
     return out
 
@@ -147,7 +163,7 @@ def _survey_errors(c, car, seed):
 def _assert_survey_target(label, c, car, seed, allowed=(0.10, 0.20)):
     """The target at every survey speed: IRI per 100 m within 10 % mean, 20 % worst (or the
     tighter ``allowed`` (mean, worst), a few times what was measured); returns the errors."""
-    out = _survey_errors(c, car, seed=seed)
+    out = _survey_errors(c, _survey_drives(car, seed=seed))
     for v, (e, u) in out.items():
         print(f"{label} {v:4.0f} m/s: calibrated mean {100 * e.mean():.1f} % max "
               f"{100 * e.max():.1f} % | uncalibrated mean {100 * u.mean():.1f} % max "
@@ -238,9 +254,10 @@ def test_a_phone_without_a_holder_is_fitted_on_a_rigid_mount():
     _assert_survey_target("floor", c, car, seed=14, allowed=(0.05, 0.08))  # <= 1.8 / 2.9 %
 
 
-def test_iri_gain_from_reference_sections(sedan_calibration, sedan_survey):
+def test_iri_gain_from_reference_sections(sedan_calibration, sedan_survey, sedan_survey_drives):
     # A reference IRI per section only: one gain on the uncalibrated IRI, fitted at 15 m/s on
-    # the reference road, then applied on other roads at 10, 15 and 20 m/s.
+    # the reference road, then applied on other roads at 10, 15 and 20 m/s (the survey drives
+    # of the physical calibration's test, wiener's IRI per section on them made there).
     _, _, prof, _ = sedan_calibration
     rng = np.random.default_rng(21)
     v_ref = 15.0
@@ -253,17 +270,10 @@ def test_iri_gain_from_reference_sections(sedan_calibration, sedan_survey):
     g = cal.calibrate_iri_gain(est, ref)
     assert g == pytest.approx(np.linalg.lstsq(est[:, None], ref, rcond=None)[0][0], rel=1e-12)
     physical = sedan_survey
-    rng = np.random.default_rng(11)
     worst_gain, gained = {}, []
     for v in SURVEY_SPEEDS:
         before, after = [], []
-        for road_class in "BCD":
-            p = iso8608.taper(iso8608.profile(road_class, 500.0, DX, rng), DX, 5.0)
-            a, dtl = _record(SEDAN_TRUE, p, 20.0, v, 460.0, rng)
-            xr = np.arange(p.size) * DX - 20.0
-            r = cal.section_iri(xr[xr >= 0], p[xr >= 0], SECTIONS)
-            u = estimators.estimate("wiener", {"a1": a}, dtl, v, vehicle.PAPER_CAR)
-            e = cal.section_iri(np.arange(a.size) * dtl * v, u, SECTIONS)
+        for _, _, r, e in sedan_survey_drives[v]:
             before.append(e / r - 1.0)
             after.append(g * e / r - 1.0)
         b, a_ = np.abs(np.concatenate(before)), np.abs(np.concatenate(after))
