@@ -33,9 +33,17 @@ PINNED = {
 """(mean, worst) allowed per departure that meets the target, at every survey speed."""
 
 
+@pytest.fixture(scope="module")
+def run():
+    """``ic.run``, shared by the module's tests so that pytest-xdist keeps them on one worker
+    (tests/conftest.py): a car's drives are simulated once per process and shared by the
+    departures that keep the car (seven of the ten keep the default one)."""
+    return ic.run
+
+
 @pytest.fixture(scope="module", params=list(PINNED))
-def outcome(request):
-    return ic.run(request.param)
+def outcome(request, run):
+    return run(request.param)
 
 
 def _report(o):
@@ -73,8 +81,8 @@ MISSES = {
     [pytest.param(d, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=r))
      for d, r in MISSES.items()],
 )  # fmt: skip
-def test_a_departure_that_misses_the_target(departure):
-    o = ic.run(departure)
+def test_a_departure_that_misses_the_target(departure, run):
+    o = run(departure)
     print(f"\n{departure}: IRI per 100 m mean / worst {_report(o)}")
     for v in ic.SURVEY_SPEEDS:
         assert o.mean(v) < TARGET_MEAN and o.worst(v) < TARGET_WORST, (departure, v)
