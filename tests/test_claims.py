@@ -109,6 +109,17 @@ WORST = {
 samples of the cell (a re-run that moves the max elsewhere fails the test on it)."""
 
 
+@functools.cache
+def _pinned_samples(cond: str) -> tuple:
+    """:func:`study_samples` of the cell's first :data:`N_PIN` samples, drawn once per process
+    (its arrays read-only): Table 9's adaptive row, its model inversions and the logger's
+    oracle bound pin the same cells' samples."""
+    out = study_samples(cond, N_PIN)
+    for a in (*out[0].values(), out[1], *out[5].values()):
+        a.flags.writeable = False
+    return out
+
+
 def _scored(name, obs, true, dt, speed):
     est = estimators.get(name)
     road, info = estimators.estimate_with_info(
@@ -132,7 +143,7 @@ def test_table9_adaptive_row(cond):
     samples, the max on the sample that holds it (to the rounding: the float32 storage of
     the study moves errors by < 1e-5 point)."""
     quoted_mean, quoted_max = table9("adaptive")[cond]
-    obs, true, _, dt, speed, _ = study_samples(cond, N_PIN)
+    obs, true, _, dt, speed, _ = _pinned_samples(cond)
     err, flag = _scored("adaptive", obs, true, dt, speed)
     _assert_mean_pinned(err[~flag], quoted_mean, cond)
     assert err[~flag].max() <= quoted_max + 0.05  # a subset of the samples of the max
@@ -147,7 +158,7 @@ def test_table9_model_inversions_and_icas(cond):
     paper's and the 100 Hz logger's cells (first 40 samples; ICA's flagged samples left out,
     as the table does; the ICAs on the first 20), and so the README's "about 100 %" of the
     ICAs on road data, not a sinusoid."""
-    obs, true, _, dt, speed, _ = study_samples(cond, N_PIN)
+    obs, true, _, dt, speed, _ = _pinned_samples(cond)
     for name in ("wiener", "kalman", "ica", "ica_oracle"):
         rows = slice(None) if name in ("wiener", "kalman") else slice(20)  # FastICA's cost
         sub = {k: v[rows] for k, v in obs.items()}
@@ -163,7 +174,10 @@ def test_table9_model_inversions_and_icas(cond):
 def _oracle(cond, samples):
     """ORACLE: roadest.estimators.wiener.oracle_bound given the samples' true car, class C's
     true spectrum, the true noise PSDs, the logger's filter and the damper's true force."""
-    obs, true, car, dt, speed, rec = study_samples(cond, samples)
+    pinned = np.ndim(samples) == 0 and samples == N_PIN
+    obs, true, car, dt, speed, rec = (
+        _pinned_samples(cond) if pinned else study_samples(cond, samples)
+    )
     N = {k: 2 * dt * noise.noise_std(v, 9.5) ** 2 for k, v in rec.items()}
     spec = conditions.spec_of(CFG.conditions, cond)
     gain = force = None
