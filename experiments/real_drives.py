@@ -253,8 +253,14 @@ def paired_segments(a: dict, b: dict, tol_m: float = 1.0) -> list[tuple[float, f
     return pairs
 
 
-def rate_halved(export: Path, work: Path, original: dict | None = None) -> dict:
+def rate_halved(
+    export: Path, work: Path, original: dict | None = None, half: dict | None = None
+) -> dict:
     """The IRI per 100 m of the export at its rate and averaged in pairs of rows.
+
+    ``original`` and ``half``, when given, are the reports of the export and of
+    :func:`halved_csv`'s copy of it (``run_cli(["estimate", ...])``), made once for several
+    comparisons.
 
     Returns
     -------
@@ -264,7 +270,7 @@ def rate_halved(export: Path, work: Path, original: dict | None = None) -> dict:
         (the whole drive's IRI, halved against original).
     """
     original = original or run_cli(["estimate", export])
-    half = run_cli(["estimate", halved_csv(export, work / f"{Path(export).stem}_half.csv")])
+    half = half or run_cli(["estimate", halved_csv(export, work / f"{Path(export).stem}_half.csv")])
     return compared(original, half)
 
 
@@ -296,20 +302,28 @@ def pair_mean_csv(export: Path, dest: Path) -> Path:
     return dest
 
 
-def pair_gain(export: Path, work: Path, original: dict | None = None) -> dict:
+def _paired(export: Path, work: Path) -> dict:
+    """The report of :func:`pair_mean_csv`'s copy of the export."""
+    return run_cli(["estimate", pair_mean_csv(export, work / f"{Path(export).stem}_pair.csv")])
+
+
+def pair_gain(
+    export: Path, work: Path, original: dict | None = None, paired: dict | None = None
+) -> dict:
     """The IRI per 100 m of the export with only the pair-mean's gain applied (module
-    docstring, ``pair gain``), against the export's; keys as :func:`rate_halved`."""
+    docstring, ``pair gain``), against the export's; keys as :func:`rate_halved`, whose
+    ``original`` this takes, and ``paired`` the report of :func:`pair_mean_csv`'s copy."""
     original = original or run_cli(["estimate", export])
-    paired = run_cli(["estimate", pair_mean_csv(export, work / f"{Path(export).stem}_pair.csv")])
-    return compared(original, paired)
+    return compared(original, paired or _paired(export, work))
 
 
-def rate_alone(export: Path, work: Path) -> dict:
+def rate_alone(
+    export: Path, work: Path, paired: dict | None = None, half: dict | None = None
+) -> dict:
     """The export averaged in pairs of rows at half the rate (:func:`halved_csv`) against the
     same means at the original rate (:func:`pair_mean_csv`): module docstring, ``rate
-    alone``; keys as :func:`rate_halved`."""
-    paired = run_cli(["estimate", pair_mean_csv(export, work / f"{Path(export).stem}_pair.csv")])
-    return rate_halved(export, work, paired)
+    alone``; keys, ``paired`` and ``half`` as :func:`pair_gain` and :func:`rate_halved`."""
+    return rate_halved(export, work, paired or _paired(export, work), half)
 
 
 def car_check(report: dict, car: vehicle.QuarterCar = vehicle.PAPER_CAR) -> list[dict]:

@@ -107,12 +107,28 @@ def test_the_two_passes_recordings_differ_as_their_iri_does(tmp_path):
 
 
 @pytest.fixture(scope="module")
-def halved(tmp_path_factory, default_reports):
+def rate_reports(tmp_path_factory, default_reports):
+    """Per copy: its folder, and the reports (``roadest estimate --json``) of the export, of
+    the export averaged in pairs of rows at half the rate (rd.halved_csv) and at its own rate
+    (rd.pair_mean_csv), each made once for the comparisons below."""
     out = {}
     for run in ("q1_00", "q2_01", "test_00"):
-        rep = default_reports.get(run)
-        out[run] = rd.rate_halved(DATA / f"{run}.zip", tmp_path_factory.mktemp(run), rep)
+        e, work = DATA / f"{run}.zip", tmp_path_factory.mktemp(run)
+        out[run] = {
+            "work": work,
+            "original": default_reports.get(run) or rd.run_cli(["estimate", e]),
+            "half": rd.run_cli(["estimate", rd.halved_csv(e, work / f"{run}_half.csv")]),
+            "paired": rd.run_cli(["estimate", rd.pair_mean_csv(e, work / f"{run}_pair.csv")]),
+        }
     return out
+
+
+@pytest.fixture(scope="module")
+def halved(rate_reports):
+    return {
+        run: rd.rate_halved(DATA / f"{run}.zip", r["work"], r["original"], r["half"])
+        for run, r in rate_reports.items()
+    }
 
 
 # mean |IRI(49.8 Hz) - IRI(99.6 Hz)| / IRI per 100 m segment, %: measured / tolerance
@@ -142,15 +158,15 @@ def test_rate_halved_q1_00_target(halved):
 
 
 @pytest.mark.parametrize("run", ["q1_00", "q2_01", "test_00"])
-def test_rate_alone_leaves_the_iri_as_it_is(tmp_path, run):
+def test_rate_alone_leaves_the_iri_as_it_is(rate_reports, run):
     # The two-sample means at 49.8 Hz against the same means at 99.6 Hz (one recording at
     # two rates): measured 0.7 % (q1_00), 0.2 % (q2_01), 0.1 % (test_00) mean per 100 m; the
     # pair means at 99.6 Hz against the export: 5.4 %, 0.9 %, 0.6 % (what is left of the
     # rate-halved difference lies in the recordings, not in the rate)
-    e = DATA / f"{run}.zip"
-    alone = rd.rate_alone(e, tmp_path)
+    e, r = DATA / f"{run}.zip", rate_reports[run]
+    alone = rd.rate_alone(e, r["work"], r["paired"], r["half"])
     assert alone["mean_pct"] <= 2.0
-    gain = rd.pair_gain(e, tmp_path)
+    gain = rd.pair_gain(e, r["work"], r["original"], r["paired"])
     assert alone["mean_pct"] < gain["mean_pct"]
 
 
