@@ -298,10 +298,11 @@ def shifted_r(a: dict, b: dict) -> dict:
     return out
 
 
-def repeat_case(export: Path, work: Path) -> dict:
+def repeat_case(export: Path, work: Path, street: dict | None = None) -> dict:
     """The same-street measurement of ``export`` with, per section and pass, the recording's
-    own measures (module docstring)."""
-    s = rd.same_street(export, work)
+    own measures (module docstring); ``street``, when given, is ``rd.same_street(export,
+    work)`` already made in ``work``."""
+    s = street or rd.same_street(export, work)
     secs = sections.read_sections(work / "network.geojson")
     line = line_xy(secs)
     per, along = [], []

@@ -37,12 +37,15 @@ def default_reports():
 
 
 @pytest.fixture(scope="module")
-def street(tmp_path_factory):
+def street_folders(tmp_path_factory):
+    """Where :func:`street` cuts each run's passes and writes their reports."""
+    return {run: tmp_path_factory.mktemp(f"street_{run}") for run in ("q1_00", "q2_01")}
+
+
+@pytest.fixture(scope="module")
+def street(street_folders):
     """Both passes of q1_00 and q2_01 over the street each drives twice, per section."""
-    return {
-        run: rd.same_street(DATA / f"{run}.zip", tmp_path_factory.mktemp(run))
-        for run in ("q1_00", "q2_01")
-    }
+    return {run: rd.same_street(DATA / f"{run}.zip", w) for run, w in street_folders.items()}
 
 
 def test_every_run_uses_the_phone_default(default_reports):
@@ -87,16 +90,17 @@ def test_same_street_iri_per_section_target(street, run):
     assert street[run]["mad_pct"] <= 7.0
 
 
-def test_the_two_passes_recordings_differ_as_their_iri_does(tmp_path):
+def test_the_two_passes_recordings_differ_as_their_iri_does(street, street_folders):
     """Why the same street is not within 7 %: on q2_01 the return pass drives the other way
     in the other lane, and the recording itself (the phone's vertical acceleration in the
     road's band, scaled to speed: experiments/real_repeat.py's ``proxy``) differs between
     the passes by about as much as the IRI (measured 24.5 % and 24.4 % per section), where
-    the same wheel path driven back gives under 1 % (the simulated floor: 0.8 % proxy)."""
+    the same wheel path driven back gives under 1 % (the simulated floor: 0.8 % proxy). The
+    passes are :func:`street`'s, cut and estimated there."""
     import numpy as np
 
     rr = experiment("real_repeat")
-    case = rr.repeat_case(DATA / "q2_01.zip", tmp_path)
+    case = rr.repeat_case(DATA / "q2_01.zip", street_folders["q2_01"], street["q2_01"])
     headings = [np.median([case["per"][k][i]["heading"] for i in case["both"]]) for k in (0, 1)]
     assert abs(headings[0]) < 20.0 and abs(abs(headings[1]) - 180.0) < 20.0, headings
     proxy_pct = case["differ"]["proxy"][0]
