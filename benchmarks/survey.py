@@ -443,6 +443,7 @@ def main(argv=None) -> dict:
         for mode in ("calibrated", "uncalibrated"):
             paths = [r["matches"][mode] for r in done]
             if mode == "calibrated":
+                # the last point (all the drives) is the survey's own aggregation
                 for n in sorted({max(1, len(done) // f) for f in (8, 4, 2, 1)}):
                     c = time.process_time()
                     found = {
@@ -453,13 +454,16 @@ def main(argv=None) -> dict:
                     drives = {d: {"car": "x", "calibrated": True} for d in found}
                     aggregate.network_table(net, found, drives)
                     c_table = time.process_time() - c - c_read
-                    stages.network_table(WORLD["net"], paths[:n], str(w / f"scale-{n}"))
+                    stem = f"sections-{mode}" if n == len(done) else f"scale-{n}"
+                    stages.network_table(WORLD["net"], paths[:n], str(w / stem))
                     c_all = time.process_time() - c - c_read - c_table
                     scaling.append({"drives": n, "read_s": round(c_read, 3), "table_s": round(c_table, 3),
                                     "stage_s": round(c_all, 3)})  # fmt: skip
-            c = time.process_time()
-            stages.network_table(WORLD["net"], paths, str(w / f"sections-{mode}"))
-            cpu[f"aggregate_{mode}"] = time.process_time() - c
+                cpu[f"aggregate_{mode}"] = c_all
+            else:
+                c = time.process_time()
+                stages.network_table(WORLD["net"], paths, str(w / f"sections-{mode}"))
+                cpu[f"aggregate_{mode}"] = time.process_time() - c
             t = scored(pd.read_csv(w / f"sections-{mode}.csv"), truth)
             results[mode] = summary(t)
             passes = all_passes({r["id"]: r["matches"][mode] for r in done}, lengths)
