@@ -8,6 +8,7 @@ state-space equations held over each 1 ms step (scipy.signal.cont2discrete, sosf
 scipy.signal.decimate to 100 Hz as a phone would log it.
 """
 
+import functools
 import warnings
 
 import numpy as np
@@ -66,17 +67,25 @@ STARTS = ((0.5, 1.2, 0.3), (1.7, 1.2, 0.3))
 16 seeds of each case the fit ended where the full grid's did (measured m1 difference 0)."""
 
 
+@functools.cache
+def _pooled_fit(factors, speeds, seed):
+    """The car ``factors`` times the nominal's (m1, k1, c1), and the pooled fit of two 30 s
+    windows of it at each of ``speeds``: made once per process (seed 3 at 10, 15 and 20 m/s
+    is both tests' below)."""
+    car = [getattr(NOM, k) * x for k, x in zip(("m1", "k1", "c1"), factors)]
+    with warnings.catch_warnings():  # ss2zpk's numerator has leading zeros (D = 0)
+        warnings.simplefilter("ignore", signal.BadCoefficients)
+        rows, vs = _windows(car, speeds, 2, 30.0, seed=seed)
+    return car, rp.fit_windows(rows, 0.01, vs, smooth=1.0, starts=STARTS)
+
+
 @pytest.mark.parametrize("factors", [(1.0, 1.0, 1.0), (1.4, 1.4, 1.4)])
 def test_pooled_speeds_recover_the_car(factors):
     """Two 30 s windows at each of 10, 15, 20 m/s; the second car has the nominal's body
     frequency and damping ratio, only m1 (against the fixed m2, k2) differs. Measured over
     seeds 0 to 15 (nominal car; 1.4 times): m1 rms error 10 and 13 % (max 21 and 28 %), body
     frequency 3.4 and 3.2 % (max 6.8 %), damping ratio 5.3 and 5.5 % (max 14 %)."""
-    car = [getattr(NOM, k) * x for k, x in zip(("m1", "k1", "c1"), factors)]
-    with warnings.catch_warnings():  # ss2zpk's numerator has leading zeros (D = 0)
-        warnings.simplefilter("ignore", signal.BadCoefficients)
-        rows, vs = _windows(car, (10.0, 15.0, 20.0), 2, 30.0, seed=3)
-    got = rp.fit_windows(rows, 0.01, vs, smooth=1.0, starts=STARTS)
+    car, got = _pooled_fit(factors, (10.0, 15.0, 20.0), 3)
     fb = np.sqrt(car[1] / car[0]) / (2 * np.pi)
     zeta = car[2] / (2 * np.sqrt(car[1] * car[0]))
     assert not got["on bound"]
@@ -92,15 +101,11 @@ def test_speeds_tell_the_car_from_the_road_where_one_speed_does_not(factors):
     15 and 20 m/s, over 8 seeds: at one speed the road's shape absorbs the car (its twin,
     docs/adaptive.md). Measured m1 rms error, pooled against one speed: 11.5 against 45.8 %
     (nominal car), 14.1 against 33.5 % (1.4 times)."""
-    car = [getattr(NOM, k) * x for k, x in zip(("m1", "k1", "c1"), factors)]
     rms = {}
     for speeds in ((10.0, 15.0, 20.0), (15.0, 15.0, 15.0)):
         err = []
         for seed in range(8):
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", signal.BadCoefficients)
-                rows, vs = _windows(car, speeds, 2, 30.0, seed=seed)
-            got = rp.fit_windows(rows, 0.01, vs, smooth=1.0, starts=STARTS)
+            car, got = _pooled_fit(factors, speeds, seed)
             err.append(got["m1"] / car[0] - 1)
         rms[speeds[0]] = np.sqrt(np.mean(np.square(err)))
     assert rms[10.0] < 0.25  # measured 0.115 and 0.141
