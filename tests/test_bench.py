@@ -157,6 +157,23 @@ def test_computed_estimators_by_the_artifacts_times(results_dir):
     assert computed == {EVENTS: ["ica"]}  # the paper job has no record: left out
 
 
+def test_an_extra_estimators_artifacts_are_not_the_estimates_jobs():
+    """calibrated's artifact lies under the estimates job's key (its path without
+    ``estimator~``), but rule estimates_extra made it: not counted in the estimates job."""
+    extra_job = "estimates_extra/" + CELL.format(cond="paper") + "/estimator~calibrated/shard~0"
+    bench = pd.DataFrame(
+        {"rule": ["estimates", "estimates_extra"], "cond": ["paper"] * 2, "cpu_time": [6.0, 40.0]},
+        index=[PAPER, extra_job],
+    )
+    arts = pd.DataFrame(
+        {"job": [PAPER] * 2, "estimator": ["wiener", "calibrated"], "compute_cpu_s": [1.0, 35.0],
+         "scoring_cpu_s": [0.5, 0.25], "rows": [10, 10], "steps": [3000, 3000]}
+    )  # fmt: skip
+    assert analysis.extra_estimators(bench) == {PAPER: {"calibrated"}}
+    jobs = analysis.estimates_jobs(bench, arts)
+    assert jobs.loc[PAPER, "computed"] == "wiener" and jobs.loc[PAPER, "overhead_s"] == 4.5
+
+
 def test_estimates_jobs_overhead(results_dir):
     b = results.read_benchmarks(results_dir)
     arts = results.read_estimate_artifacts(results_dir)

@@ -11,6 +11,18 @@ import pandas as pd
 from .settings import NONLINEAR
 
 
+def extra_estimators(bench: pd.DataFrame) -> dict[str, set[str]]:
+    """Estimates job -> the estimators that jobs of rule ``estimates_extra`` run on its cell's
+    shard (their artifacts lie beside the estimates job's, under the same job key)."""
+    out: dict[str, set[str]] = {}
+    for job in bench.index[bench["rule"] == "estimates_extra"]:
+        parts = job.split("/")[1:]
+        name = [p.split("~", 1)[1] for p in parts if p.startswith("estimator~")]
+        key = "/".join(["estimates", *(p for p in parts if not p.startswith("estimator~"))])
+        out.setdefault(key, set()).update(name)
+    return out
+
+
 def estimates_jobs(
     bench: pd.DataFrame,
     artifacts: pd.DataFrame,
@@ -31,6 +43,8 @@ def estimates_jobs(
         every estimator whose artifact it wrote (so in a run from clean: all).
     exact_cpu : mapping, optional
         Job -> its process's CPU s from the exit hook (:func:`~roadest_bench.proclog.job_cpu`).
+        The artifacts of an estimator a job of rule ``estimates_extra`` makes on the same
+        shard (:func:`extra_estimators`) are not the estimates job's.
 
     Returns
     -------
@@ -43,9 +57,12 @@ def estimates_jobs(
     """
     est = bench[bench["rule"] == "estimates"]
     computed = computed or {}
+    extra = extra_estimators(bench)
     rows = []
     for job, b in est.iterrows():
-        arts = artifacts[artifacts["job"] == job]
+        arts = artifacts[
+            (artifacts["job"] == job) & ~artifacts["estimator"].isin(extra.get(job, ()))
+        ]
         names = computed.get(job)
         done = arts if names is None else arts[arts["estimator"].isin(names)]
         row = {
