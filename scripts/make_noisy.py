@@ -13,7 +13,7 @@ def main(snakemake):
     s, up = snakemake.params.settings, snakemake.params.responses
     job = jobs.NoisyJob.of(s)
     with _adapter.logged(snakemake, "noisy") as log:
-        resp = _adapter.read_upstream(
+        resp = jobs.read_upstream(
             snakemake.input.responses, up, job.samples.n, "responses", ("dt", "speed_kmh"),
             series=job.sensors, only=True,
         )  # fmt: skip

@@ -11,6 +11,7 @@ import os
 import time
 
 from .. import artifact_files
+from .jobs import read_upstream
 
 
 class JobLog(logging.LoggerAdapter):
@@ -84,22 +85,6 @@ def check_written(outputs, written, what: str) -> None:
     missing = sorted(set(map(os.path.abspath, outputs)) - set(map(os.path.abspath, written)))
     if missing:
         raise ValueError(f"{what} did not write {missing}")
-
-
-def expected(settings: dict, keys) -> dict:
-    """The subset of a stage's settings an artifact's metadata must match."""
-    return {k: settings[k] for k in keys}
-
-
-GRID_KEYS = ("sample_start", "sample_stop", "shard")
-"""Metadata every artifact carries about its samples."""
-
-
-def read_upstream(path: str, settings: dict, n: int, stage: str, keys=(), **kw):
-    """An upstream artifact of ``n`` samples, checked against its stage's ``settings`` (its
-    digest, :data:`GRID_KEYS` and ``keys``); ``kw`` as :func:`roadest.artifact_files.read_artifact`."""
-    meta = {"config_hash": settings["hash"], **expected(settings, GRID_KEYS + tuple(keys))}
-    return artifact_files.read_artifact(path, n, meta, stage=stage, **kw)
 
 
 def read_roads(snakemake, n: int):

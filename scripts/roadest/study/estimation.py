@@ -15,7 +15,7 @@ import numpy as np
 
 from .. import artifact_files, estimators
 from .design import REFERENCES_MODULE, block_rows
-from .jobs import EstimatesJob, NoisyJob, ResponsesJob
+from .jobs import EstimatesJob, NoisyJob, ResponsesJob, read_upstream
 
 LOG = logging.getLogger("roadest.study")
 FAILURES = (ArithmeticError, np.linalg.LinAlgError, RuntimeError, ValueError)
@@ -270,12 +270,10 @@ def read_inputs(
         An artifact's metadata does not match its stage's settings, or the artifacts do
         not hold the same samples.
     """
-    n, grid = job.samples.n, ("sample_start", "sample_stop", "shard")
+    n = job.samples.n
 
     def read(key, stage, keys, **kw):
-        s = upstream[key]
-        meta = {"config_hash": s["hash"], **{k: s[k] for k in grid + tuple(keys)}}
-        return artifact_files.read_artifact(inputs[key], n, meta, stage=stage, only=True, **kw)
+        return read_upstream(inputs[key], upstream[key], n, stage, keys, only=True, **kw)
 
     clean = "snr_db" not in upstream["observed"]  # the responses: a clean cell, ideal recorder
     used = tuple(k for k in job.sensors if any(k in estimators.get(e).uses for e in todo))

@@ -18,6 +18,18 @@ from ..units import BAND, KMH
 from ..vehicle import QuarterCar
 from .design import Cell, thawed
 
+GRID_KEYS = ("sample_start", "sample_stop", "shard")
+"""Metadata every artifact carries about its samples."""
+
+
+def read_upstream(path: str, settings: Mapping, n: int, stage: str, keys=(), **kw):
+    """An upstream artifact of ``n`` samples, checked against its stage's ``settings`` (its
+    digest, :data:`GRID_KEYS` and ``keys``); ``kw`` as :func:`roadest.artifact_files.read_artifact`."""
+    from .. import artifact_files
+
+    meta = {"config_hash": settings["hash"], **{k: settings[k] for k in GRID_KEYS + tuple(keys)}}
+    return artifact_files.read_artifact(path, n, meta, stage=stage, **kw)
+
 
 def _part(settings: Mapping, part: str) -> Mapping:
     """One part (road, car, recorder) of a settings' condition spec, read-only."""

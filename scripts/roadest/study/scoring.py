@@ -11,7 +11,7 @@ import numpy as np
 
 from .. import artifact_files, metrics
 from .design import block_rows
-from .jobs import ErrorsJob
+from .jobs import ErrorsJob, read_upstream
 
 UNITS = {
     "relative_error": "%",
@@ -179,12 +179,10 @@ def read_inputs(
     ValueError
         An artifact's metadata does not match its settings, or they hold other samples.
     """
-    n, grid = job.samples.n, ("sample_start", "sample_stop", "shard")
+    n = job.samples.n
 
     def read(key, stage, keys, **kw):
-        s = upstream[key]
-        meta = {"config_hash": s["hash"], **{k: s[k] for k in grid + tuple(keys)}}
-        return artifact_files.read_artifact(inputs[key], n, meta, stage=stage, only=True, **kw)
+        return read_upstream(inputs[key], upstream[key], n, stage, keys, only=True, **kw)
 
     road = ("road",) if true is None else ()
     truth = read("truth", "truth", ("dt", "speed_kmh", "band_cycles_per_m", "margin_m"), series=road)  # fmt: skip

@@ -138,11 +138,6 @@ def code_digest(root: str, files: tuple[str, ...]) -> str:
     return h.hexdigest()[:16]
 
 
-def stage_code(root: str, stage: str, modules: tuple[str, ...] = ()) -> str:
-    """The digest of the files a stage runs (:func:`stage_sources`)."""
-    return code_digest(root, stage_sources(root, stage, tuple(modules)))
-
-
 @functools.cache
 def part_sources(root: str, part: str, modules: tuple[str, ...] = ()) -> tuple[str, ...]:
     """The source files one part of the estimates stage runs (:data:`PARTS`): the stage's
