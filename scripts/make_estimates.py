@@ -25,8 +25,7 @@ def main(snakemake):
     paths = {e: {"estimates": a, "examples": b, "errors": c} for e, a, b, c in files}
     with _adapter.logged(snakemake, "estimates") as log:
         todo = estimation.to_estimate(paths, p.settings)
-        errors = {e: paths[e]["errors"] for e in paths}
-        score = scoring.to_score(errors, p.scoring, todo)
+        score = scoring.to_score({e: f["errors"] for e, f in paths.items()}, p.scoring, todo)
         log.info("to estimate: %s; to score: %s; up to date: %s", todo, score, [e for e in paths if e not in score])  # fmt: skip
         if not score:
             return
@@ -53,9 +52,9 @@ def main(snakemake):
             inputs = {"truth": i.truth, "responses": i.responses, "estimates": {e: paths[e]["estimates"] for e in stored}}  # fmt: skip
             upstream = {"truth": p.truth, "responses": p.responses}
             roads, columns, true, cars, truth = scoring.read_inputs(ejob, stored, inputs, upstream, p.settings, true)  # fmt: skip
-        roads |= {e: results[e].road for e in score if e in results}
-        columns |= {e: results[e].columns for e in score if e in results}
-        scores, cpu = scoring.score_shard(ejob, {e: roads[e] for e in score}, true, truth)
+        roads |= {e: r.road for e, r in results.items()}  # every estimator of score
+        columns |= {e: r.columns for e, r in results.items()}
+        scores, cpu = scoring.score_shard(ejob, roads, true, truth)
         log.parts |= cpu
         with log.part("writing"):
             for e in score:
