@@ -5,6 +5,8 @@
 #   snakemake --report results/report.html
 from snakemake.utils import min_version
 
+import roadest.scheduling
+
 min_version("9.0")
 
 
@@ -37,6 +39,16 @@ include: "workflow/rules/errors.smk"
 include: "workflow/rules/tables.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/report.smk"
+
+
+# End the scheduler's pending wake-ups, so that the run exits when its last job does
+# (roadest.scheduling: the profile's long rate-limit timespan).
+onsuccess:
+    roadest.scheduling.end_waits()
+
+
+onerror:
+    roadest.scheduling.end_waits()
 
 
 rule all:

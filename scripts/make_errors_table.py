@@ -29,4 +29,4 @@ def main(snakemake):
         log.info("%d rows from %d shards", table.num_rows, len(tables))
 
 
-main(snakemake)  # noqa: F821
+_adapter.run(main, snakemake)  # noqa: F821

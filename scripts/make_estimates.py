@@ -65,4 +65,4 @@ def main(snakemake):
         log.info("CPU s: reading %.3f, estimating %.3f, scoring %.3f, writing %.3f", *c.values())  # fmt: skip
 
 
-main(snakemake)  # noqa: F821
+_adapter.run(main, snakemake)  # noqa: F821

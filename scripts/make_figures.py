@@ -23,4 +23,4 @@ def main(snakemake):
         log.info("%d figure files", len(written))
 
 
-main(snakemake)  # noqa: F821
+_adapter.run(main, snakemake)  # noqa: F821

@@ -26,4 +26,4 @@ def main(snakemake):
         log.info("%d samples, sensors %s at %s dB", job.samples.n, list(job.sensors), s["snr_db"])
 
 
-main(snakemake)  # noqa: F821
+_adapter.run(main, snakemake)  # noqa: F821

@@ -28,4 +28,4 @@ def main(snakemake):
         log.info("%d responses of %d steps; %d bounded draws", len(samples), steps, bounded.sum())
 
 
-main(snakemake)  # noqa: F821
+_adapter.run(main, snakemake)  # noqa: F821

@@ -18,4 +18,4 @@ def main(snakemake):
         log.info("%s from %d rows", snakemake.output[0], len(errors))
 
 
-main(snakemake)  # noqa: F821
+_adapter.run(main, snakemake)  # noqa: F821

@@ -25,4 +25,4 @@ def main(snakemake):
         log.info("%d profiles of %d points (%s)", *road.shape, job.condition)
 
 
-main(snakemake)  # noqa: F821
+_adapter.run(main, snakemake)  # noqa: F821

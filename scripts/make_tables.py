@@ -24,4 +24,4 @@ def main(snakemake):
         log.info("%d tables from %d rows", len(written), len(errors))
 
 
-main(snakemake)  # noqa: F821
+_adapter.run(main, snakemake)  # noqa: F821

@@ -27,4 +27,4 @@ def main(snakemake):
         log.info("%d true roads of %d steps; mean IRI %.2f m/km", *road_t.shape, mean_iri)
 
 
-main(snakemake)  # noqa: F821
+_adapter.run(main, snakemake)  # noqa: F821

@@ -35,6 +35,7 @@ PLACED = {
     "roadest.metrics": "core",
     "roadest.truth": "core",
     "roadest.artifact_files": "core",
+    "roadest.scheduling": "core",
     "roadest.spectral": "core",
     "roadest.geo": "core",
     "roadest.conditioning": "core",

@@ -15,6 +15,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+from .. import scheduling
 from ._common import CLIError
 
 ENV = "ROADEST_SURVEY_WORKFLOW"
@@ -67,6 +68,8 @@ def command(
            "--config", f"survey={Path(config).resolve()}", "--rerun-incomplete"]  # fmt: skip
     if profile:
         cmd += ["--profile", profile]
+    else:  # the local run's rate limit (roadest.scheduling)
+        cmd += ["--max-jobs-per-timespan", scheduling.RATE_LIMIT]
     if dry_run:
         cmd.append("-n")
     return cmd

@@ -8,6 +8,7 @@ import contextlib
 import json
 import logging
 import os
+import sys
 import time
 
 from .. import artifact_files
@@ -78,6 +79,24 @@ def logged(snakemake, name: str):
         timings = {"stage": name, "wildcards": wildcards, "startup_cpu_s": startup}
         timings |= {"wall_s": wall, "cpu_s": cpu, "parts_cpu_s": log.parts, "ok": ok}
         write_json(timings_path(snakemake.log[0]), timings)
+
+
+def run(main, snakemake) -> None:
+    """Run an adapter's ``main(snakemake)``, then end the job's process at once.
+
+    Once ``main`` returns, the job's outputs, log and timings are written and closed
+    (:func:`logged`, :func:`roadest.artifact_files.write_artifact`): what the interpreter
+    would do next is tear down every module of numpy, scipy, scikit-learn and pyarrow and
+    free the job's arrays, work nobody reads (about 0.4 CPU s per job measured here, a tenth
+    of a median estimates job's CPU). So the logging is shut down, the standard streams are
+    flushed and the process exits with status 0 without it (``os._exit``). An exception in
+    ``main`` propagates as usual: its traceback, and a non-zero exit status.
+    """
+    main(snakemake)
+    logging.shutdown()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
 
 
 def check_written(outputs, written, what: str) -> None:
