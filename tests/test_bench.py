@@ -235,15 +235,17 @@ def test_read_proclog_and_job_cpu(tmp_path):
     assert proclog.read_proclog(tmp_path / "absent.jsonl").empty
 
 
-def test_hook_records_the_reaped_childs_cpu(tmp_path):
+@pytest.mark.parametrize("end", ["", "import os, sys\nsys.stdout.flush()\nos._exit(0)\n"])
+def test_hook_records_the_reaped_childs_cpu(tmp_path, end):
     """The hook's os.waitpid wrapper records a child's CPU as the OS accounts it: checked
-    against the CPU time the child measures for itself."""
+    against the CPU time the child measures for itself; a child that ends by ``os._exit``
+    (as the jobs' adapters do) records itself too."""
     hook = tmp_path / "hook"
     hook.mkdir()
     shutil.copy2(bench_settings.HOOK, hook / "sitecustomize.py")
     child = "import time\nblock = bytearray(80 * 2**20)\n"  # 80 MB, touched (zeroed)
     child += "t = time.process_time()\nwhile time.process_time() - t < 0.2: pass\n"
-    child += "print(time.process_time())"
+    child += "print(time.process_time())\n" + end
     parent = textwrap.dedent(f"""
         import subprocess, sys
         out = subprocess.run([sys.executable, "-c", {child!r}], capture_output=True, text=True)

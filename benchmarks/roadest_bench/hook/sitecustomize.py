@@ -6,7 +6,9 @@ Every such process appends one JSON line at exit to the file named by the enviro
 variable ``ROADEST_BENCH_PROCLOG``: its own CPU time and peak memory (``VmHWM``), its
 Snakemake job's log paths (a script job), and the CPU time of every child it reaped
 (``os.waitpid`` is wrapped to call ``os.wait4``, which returns the child's rusage: the child's
-whole life and its descendants'). Without the variable it does nothing.
+whole life and its descendants'). A process that ends by ``os._exit`` (a job's adapter does,
+once its outputs are written: ``roadest.study.adapter.run``) skips the exit handlers, so
+``os._exit`` is wrapped to append the record first. Without the variable it does nothing.
 """
 
 import atexit
@@ -72,6 +74,16 @@ def _record():
         os.close(fd)
 
 
+_EXIT = os._exit
+
+
+def _exit_recorded(status):
+    """``os._exit`` that appends this process's record first."""
+    _record()
+    _EXIT(status)
+
+
 if _PATH:
     os.waitpid = _waitpid_rusage
+    os._exit = _exit_recorded
     atexit.register(_record)
