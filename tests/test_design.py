@@ -320,6 +320,43 @@ def test_stage_settings_do_not_depend_on_key_order():
     assert json.dumps(settings.estimates_settings(a, *keys))  # plain JSON: lists, dicts
 
 
+def test_import_statements_are_every_import_of_the_tree_and_kept_between_runs(
+    tmp_path, monkeypatch
+):
+    """The import statements of every library file and adapter, against an independent walk
+    of the whole syntax tree (``ast.walk``); saved, then loaded in place of a parse."""
+    import ast
+
+    files = sorted((ROOT / "scripts").rglob("*.py"))
+    assert len(files) > 50
+    for f in files:
+        want = sorted(
+            [-1, "", [a.name for a in n.names]]
+            if isinstance(n, ast.Import)
+            else [n.level, n.module or "", [a.name for a in n.names]]
+            for n in ast.walk(ast.parse(f.read_bytes()))
+            if isinstance(n, ast.Import | ast.ImportFrom)
+        )
+        assert sorted(sources.import_statements(f.read_bytes(), str(f))) == want, f
+    saved = tmp_path / ".snakemake" / "imports.json"
+    sources.save_parsed(saved)
+    monkeypatch.setattr(sources, "_PARSED", {})
+    assert sources.load_parsed(saved) >= len(files) - 5  # (identical files share a digest)
+
+    def no_parse(*a, **k):
+        raise AssertionError("parsed again")
+
+    monkeypatch.setattr(sources.ast, "parse", no_parse)
+    deferred = ROOT / "scripts" / "roadest" / "estimators" / "ica.py"  # deferred imports
+    assert [0, "sklearn.decomposition", ["FastICA"]] in sources.import_statements(
+        deferred.read_bytes()
+    )
+    with pytest.raises(AssertionError, match="parsed again"):
+        sources.import_statements(b"import roadest.iri\n")  # a content never seen
+    saved.write_text("{not json")
+    assert sources.load_parsed(saved) == 0 and sources.load_parsed(tmp_path / "none") == 0
+
+
 @pytest.mark.heavy
 def test_stage_sources_follow_the_imports():
     """The files a stage runs, found from the sources' syntax trees, checked here against

@@ -4,6 +4,7 @@
 # the tests use them too; the library sources each stage runs are found in this checkout's
 # files by roadest.study.sources.
 
+import atexit
 import os
 import re
 import sys
@@ -28,6 +29,13 @@ import roadest.study.conditions  # noqa: E402
 import roadest.study.design as design  # noqa: E402
 import roadest.study.settings as settings  # noqa: E402
 import roadest.study.sources as sources  # noqa: E402
+
+# The sources' import statements, kept between runs: a file is parsed again only when its
+# content changes (roadest.study.sources.import_statements). Saved at exit, when the DAG's
+# input functions (a half-car condition's responses) have asked for theirs too.
+PARSED_IMPORTS = Path(".snakemake", "roadest-imports.json")
+sources.load_parsed(PARSED_IMPORTS)
+atexit.register(sources.save_parsed, PARSED_IMPORTS)
 
 for _key, _value in design.JOB_ENVIRONMENT.items():  # a user's own settings win
     os.environ.setdefault(_key, _value)

@@ -16,6 +16,8 @@ import ast
 import functools
 import hashlib
 import importlib.util
+import json
+import os
 from pathlib import Path
 
 NO_FOLLOW = frozenset({"roadest", "roadest.estimators._modules"})
@@ -59,28 +61,85 @@ def _statements(body):
                 yield from _statements(inner)
 
 
+_PARSED: dict[str, list] = {}
+"""SHA-256 of a file's bytes -> its import statements (:func:`import_statements`), filled
+as files are parsed and by :func:`load_parsed`."""
+_USED: set[str] = set()  # the keys of _PARSED this process asked for
+
+
+def import_statements(source: bytes, filename: str = "<source>") -> list:
+    """The import statements of a Python source, from its syntax tree, deferred ones included:
+    ``[level, module, names]`` per statement, ``level`` -1 for ``import a, b`` (``names``
+    the imported modules, ``module`` empty), else the relative level of ``from module import
+    names`` (0 for an absolute import). The result depends on the bytes alone, so it is kept
+    per digest of them: a file is parsed again only when its content changes."""
+    key = hashlib.sha256(source).hexdigest()
+    _USED.add(key)
+    found = _PARSED.get(key)
+    if found is None:
+        found = []
+        for node in _statements(ast.parse(source, filename).body):
+            if isinstance(node, ast.Import):
+                found.append([-1, "", [a.name for a in node.names]])
+            elif isinstance(node, ast.ImportFrom):
+                found.append([node.level, node.module or "", [a.name for a in node.names]])
+        _PARSED[key] = found
+    return found
+
+
+def load_parsed(path: str | Path) -> int:
+    """Add the import statements saved by :func:`save_parsed` in ``path`` to what
+    :func:`import_statements` knows; a missing or unreadable file adds nothing. Returns the
+    number of files' statements loaded."""
+    try:
+        saved = json.loads(Path(path).read_text())
+        entries = {k: v for k, v in saved.items() if isinstance(k, str) and isinstance(v, list)}
+    except (OSError, ValueError, AttributeError):
+        return 0
+    _PARSED.update(entries)
+    return len(entries)
+
+
+def save_parsed(path: str | Path) -> None:
+    """Save the import statements of the files this process asked for
+    (:func:`import_statements`) to ``path``, for :func:`load_parsed` in the next process
+    (the workflow keeps them in ``.snakemake/``: a no-op run parses no file again). Written
+    under a temporary name and renamed; nothing is written when the file holds them already."""
+    keep = {k: _PARSED[k] for k in sorted(_USED) if k in _PARSED}
+    path = Path(path)
+    try:
+        if json.loads(path.read_text()) == keep:
+            return
+    except (OSError, ValueError):
+        pass
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(keep))
+    os.replace(tmp, path)
+
+
 @functools.cache
 def imports_of(root: str, mod: str, path: Path) -> frozenset[str]:
     """roadest modules imported by module ``mod`` (its file ``path``), from its syntax tree,
     deferred imports included."""
     package = mod if path.name == "__init__.py" else mod.rpartition(".")[0]
     found = set()
-    for node in _statements(ast.parse(path.read_text(), str(path)).body):
-        if isinstance(node, ast.Import):
-            found |= {a.name for a in node.names if a.name.split(".")[0] == "roadest"}
-        elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = package.split(".")
-                base = base[: len(base) - node.level + 1]
-                base = ".".join(base + ([node.module] if node.module else []))
-            else:
-                base = node.module or ""
-            if base.split(".")[0] != "roadest":
-                continue
-            found.add(base)
-            for a in node.names:
-                if module_path(root, f"{base}.{a.name}") is not None:
-                    found.add(f"{base}.{a.name}")
+    for level, module, names in import_statements(path.read_bytes(), str(path)):
+        if level < 0:
+            found |= {n for n in names if n.split(".")[0] == "roadest"}
+            continue
+        if level:
+            base = package.split(".")
+            base = base[: len(base) - level + 1]
+            base = ".".join(base + ([module] if module else []))
+        else:
+            base = module
+        if base.split(".")[0] != "roadest":
+            continue
+        found.add(base)
+        for name in names:
+            if module_path(root, f"{base}.{name}") is not None:
+                found.add(f"{base}.{name}")
     return frozenset(found)
 
 
