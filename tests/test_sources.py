@@ -85,6 +85,8 @@ NOTHING = [
     f"{LIB}/stretches.py",
     f"{LIB}/segments.py",
     f"{LIB}/survey/__init__.py",
+    f"{LIB}/scheduling.py",  # the workflow's hooks, no stage runs it
+    f"{LIB}/study/sources.py",  # the workflow's own: no stage runs it
     "workflow/report/table3.rst",
     "workflow/report/fig4_observed.rst",
 ]
