@@ -17,7 +17,6 @@ import functools
 import hashlib
 import importlib.util
 import json
-import os
 from pathlib import Path
 
 NO_FOLLOW = frozenset({"roadest", "roadest.estimators._modules"})
@@ -112,10 +111,11 @@ def save_parsed(path: str | Path) -> None:
             return
     except (OSError, ValueError):
         pass
+    from .. import artifact_files  # deferred: pyarrow's import, only when there is news
+
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(keep))
-    os.replace(tmp, path)
+    with artifact_files.atomic_path(path) as tmp:
+        Path(tmp).write_text(json.dumps(keep))
 
 
 @functools.cache
