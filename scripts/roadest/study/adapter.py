@@ -87,8 +87,9 @@ def run(main, snakemake) -> None:
     Once ``main`` returns, the job's outputs, log and timings are written and closed
     (:func:`logged`, :func:`roadest.artifact_files.write_artifact`): what the interpreter
     would do next is tear down every module of numpy, scipy, scikit-learn and pyarrow and
-    free the job's arrays, work nobody reads (about 0.4 CPU s per job measured here, a tenth
-    of a median estimates job's CPU). So the logging is shut down, the standard streams are
+    free the job's arrays, work nobody reads (about 0.4 CPU s with an estimates job's
+    imports, measured here; a median estimates job's CPU after its adapter fell from 0.60 to
+    0.21 s, benchmarks/README.md). So the logging is shut down, the standard streams are
     flushed and the process exits with status 0 without it (``os._exit``). An exception in
     ``main`` propagates as usual: its traceback, and a non-zero exit status.
     """
