@@ -87,9 +87,13 @@ SNAKEFILE = textwrap.dedent(
 )
 
 
-def test_the_profile_runs_with_the_rate_limit_of_the_library():
+def test_the_profile_runs_with_the_rate_limit_of_the_library_and_the_workflows_end_it():
     profile = yaml.safe_load((ROOT / "profiles" / "default" / "config.yaml").read_text())
     assert profile["max-jobs-per-timespan"] == scheduling.RATE_LIMIT
+    for snakefile in (ROOT / "Snakefile", ROOT / "workflow" / "survey" / "Snakefile"):
+        text = snakefile.read_text()
+        for hook in ("onsuccess", "onerror"):  # the hooks of SNAKEFILE below
+            assert f"\n{hook}:\n    roadest.scheduling.end_waits()\n" in text, (snakefile, hook)
 
 
 @pytest.mark.parametrize("fail", ["none", "2"])
